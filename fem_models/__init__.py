@@ -1,0 +1,1 @@
+"""Finite element side: hardware description, structures, engines, modes and residual flexibility."""

@@ -1,0 +1,347 @@
+"""Modal data: the contract between the finite element side and MASV (SPEC Section 4.1).
+
+A FEM of engines + thrust structure, with each engine free to rotate about its two gimbal axes,
+gives K mass-normalised modes sorted by frequency, the zero-frequency gimbal modes first:
+
+* ``omega`` (K,) rad/s and ``zeta`` (K,) modal damping ratios (paper default 0.005);
+* ``gamma`` (K, m): column j is ``gamma_j = (Phi_b_j - Phi_a_j)^T p_j`` (paper Eq. 34 with the sign
+  of SPEC 4.1: the generalised force of actuator j is ``+gamma_j f_j``);
+* per engine: ``psi_beta`` (3, K) absolute rotation slope of the engine, ``psi_0`` (3, K) rotation
+  slope of the structure side of the gimbal, ``phi_0`` (3, K) translation of the gimbal point, mass,
+  centre-of-mass offset from the gimbal, thrust and its direction, gimbal stiffness and damping;
+* optionally the exact residual flexibility of every mode not in the set: ``R_res`` (m, m) for
+  the actuator strokes and ``S_res`` (n_e, 3, m) for the gimbal angles (SPEC 6.4).
+
+Files: :func:`save_modal_data` / :func:`load_modal_data` use a versioned ``.npz`` (format
+``masv-modal``, version 1) holding arrays, signal names, units and a provenance record.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .files import atomic_path
+from .validation import (
+    ValidationError,
+    as_array,
+    non_negative,
+    positive_semidefinite,
+    unique_names,
+    unit_vector,
+)
+
+FORMAT_NAME = "masv-modal"
+FORMAT_VERSION = 1
+STANDARD_GRAVITY = (0.0, 0.0, -9.80665)
+
+UNITS = {
+    "omega": "rad/s",
+    "zeta": "1",
+    "gamma": "m/(kg^0.5 m)  (stroke per unit modal coordinate, mass-normalised modes)",
+    "psi_beta": "rad per unit modal coordinate",
+    "psi_0": "rad per unit modal coordinate",
+    "phi_0": "m per unit modal coordinate",
+    "mass": "kg",
+    "r_cg": "m",
+    "thrust": "N",
+    "K_n": "N m/rad",
+    "D_n": "N m s/rad",
+    "R_res": "m/N",
+    "S_res": "rad/N",
+    "gravity": "m/s^2",
+}
+
+
+@dataclass(frozen=True)
+class EngineModal:
+    """Modal slopes and rigid-body data of one engine (SPEC 4.1).
+
+    Parameters
+    ----------
+    name : str
+        Engine name.
+    psi_beta, psi_0, phi_0 : array (3, K)
+        Engine rotation, structure-side gimbal rotation (rad) and gimbal translation (m) per unit
+        modal coordinate.
+    mass : float
+        Engine mass, kg.
+    r_cg : array (3,)
+        Centre of mass relative to the gimbal point, global axes, m.
+    thrust : float
+        Thrust ``F_T``, N (0 for ambient tests).
+    u0 : array (3,)
+        Unit direction of the thrust force on the vehicle at null.
+    axes : array (3, 2)
+        The two gimbal axes (pitch, yaw) as unit columns.
+    K_n, D_n : array (3, 3)
+        Gimbal angular stiffness (N m/rad) and damping (N m s/rad) on the relative rotation.
+    """
+
+    name: str
+    psi_beta: np.ndarray
+    psi_0: np.ndarray
+    phi_0: np.ndarray
+    mass: float
+    r_cg: np.ndarray
+    thrust: float = 0.0
+    u0: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    axes: np.ndarray = field(default_factory=lambda: np.array([[0.0, 1.0], [1.0, 0.0], [0.0, 0.0]]))
+    K_n: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    D_n: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ValidationError("engine.name", f"expected a non-empty string, got {self.name!r}")
+        where = f"engines[{self.name}]"
+        psi_beta = as_array(f"{where}.psi_beta", self.psi_beta, (3, None))
+        K = psi_beta.shape[1]
+        object.__setattr__(self, "psi_beta", psi_beta)
+        object.__setattr__(self, "psi_0", as_array(f"{where}.psi_0", self.psi_0, (3, K)))
+        object.__setattr__(self, "phi_0", as_array(f"{where}.phi_0", self.phi_0, (3, K)))
+        object.__setattr__(self, "mass", non_negative(f"{where}.mass", self.mass))
+        object.__setattr__(self, "r_cg", as_array(f"{where}.r_cg", self.r_cg, (3,)))
+        object.__setattr__(self, "thrust", non_negative(f"{where}.thrust", self.thrust))
+        object.__setattr__(self, "u0", unit_vector(f"{where}.u0", self.u0))
+        axes = as_array(f"{where}.axes", self.axes, (3, 2))
+        for i in range(2):
+            if abs(np.linalg.norm(axes[:, i]) - 1) > 1e-9:
+                raise ValidationError(f"{where}.axes", f"column {i} is not a unit vector")
+        if abs(np.linalg.det(np.column_stack([axes, np.cross(axes[:, 0], axes[:, 1])]))) < 1e-6:
+            raise ValidationError(f"{where}.axes", "the two gimbal axes are parallel")
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "K_n", as_array(f"{where}.K_n", self.K_n, (3, 3)))
+        D_n = as_array(f"{where}.D_n", self.D_n, (3, 3))
+        positive_semidefinite(f"{where}.D_n", D_n)
+        object.__setattr__(self, "D_n", D_n)
+
+    @property
+    def psi_tilde(self) -> np.ndarray:
+        """Relative rotation slope ``psi_beta - psi_0`` (paper Eq. 25), (3, K)."""
+        return self.psi_beta - self.psi_0
+
+    @property
+    def n_modes(self) -> int:
+        return self.psi_beta.shape[1]
+
+
+@dataclass(frozen=True)
+class ModalData:
+    """Mass-normalised modes of engines + structure with actuator and gimbal slopes (SPEC 4.1).
+
+    Parameters
+    ----------
+    omega : array (K,)
+        Modal frequencies, rad/s, non-decreasing, >= 0; the gimbal (rigid) modes first.
+    zeta : array (K,)
+        Modal damping ratios.
+    gamma : array (K, m)
+        Modal stroke coefficients, column j for actuator j.
+    actuator_names : sequence of str (m)
+    actuator_engine : sequence of str (m)
+        Name of the engine each actuator drives.
+    engines : sequence of EngineModal
+    R_res : array (m, m) or None
+        Exact residual stroke flexibility of the modes not in the set, m/N (symmetric PSD).
+    S_res : array (n_e, 3, m) or None
+        Exact residual gimbal-angle flexibility of the modes not in the set, rad/N.
+    gravity : array (3,)
+        Gravity acceleration, m/s^2.
+    rigid_tol_hz : float
+        Modes below this frequency are rigid (always dynamic).
+    provenance : dict
+        Free-form string record of where the data came from.
+    """
+
+    omega: np.ndarray
+    zeta: np.ndarray
+    gamma: np.ndarray
+    actuator_names: tuple
+    actuator_engine: tuple
+    engines: tuple
+    R_res: np.ndarray | None = None
+    S_res: np.ndarray | None = None
+    gravity: np.ndarray = field(default_factory=lambda: np.array(STANDARD_GRAVITY))
+    rigid_tol_hz: float = 1e-3
+    provenance: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        omega = as_array("omega", self.omega, (None,))
+        K = omega.shape[0]
+        if K == 0:
+            raise ValidationError("omega", "expected at least one mode")
+        if np.any(omega < 0):
+            raise ValidationError("omega", f"frequencies must be >= 0, smallest is {omega.min():.3e} rad/s")
+        if np.any(np.diff(omega) < 0):
+            k = int(np.argmax(np.diff(omega) < 0))
+            raise ValidationError("omega", f"modes must be sorted by frequency; mode {k + 1} is below mode {k}")
+        object.__setattr__(self, "omega", omega)
+        zeta = as_array("zeta", self.zeta, (K,))
+        if np.any(zeta < 0):
+            raise ValidationError("zeta", "damping ratios must be >= 0")
+        object.__setattr__(self, "zeta", zeta)
+        gamma = as_array("gamma", self.gamma, (K, None))
+        m = gamma.shape[1]
+        if m == 0:
+            raise ValidationError("gamma", "expected at least one actuator column")
+        object.__setattr__(self, "gamma", gamma)
+        names = unique_names("actuator_names", self.actuator_names)
+        if len(names) != m:
+            raise ValidationError("actuator_names", f"expected {m} names (columns of gamma), got {len(names)}")
+        object.__setattr__(self, "actuator_names", names)
+        engines = tuple(self.engines)
+        for e in engines:
+            if not isinstance(e, EngineModal):
+                raise ValidationError("engines", f"expected EngineModal items, got {type(e).__name__}")
+            if e.n_modes != K:
+                raise ValidationError(f"engines[{e.name}].psi_beta", f"expected {K} modal columns, got {e.n_modes}")
+        engine_names = unique_names("engines.name", [e.name for e in engines])
+        object.__setattr__(self, "engines", engines)
+        act_eng = tuple(self.actuator_engine)
+        if len(act_eng) != m:
+            raise ValidationError("actuator_engine", f"expected {m} engine names, got {len(act_eng)}")
+        for a, e in zip(names, act_eng):
+            if e not in engine_names:
+                raise ValidationError("actuator_engine", f"actuator {a!r} drives unknown engine {e!r}; engines: {list(engine_names)}")
+        object.__setattr__(self, "actuator_engine", act_eng)
+        if self.R_res is not None:
+            R_res = as_array("R_res", self.R_res, (m, m))
+            positive_semidefinite("R_res", R_res, rtol=1e-8)
+            object.__setattr__(self, "R_res", R_res)
+        if self.S_res is not None:
+            object.__setattr__(self, "S_res", as_array("S_res", self.S_res, (len(engines), 3, m)))
+        object.__setattr__(self, "gravity", as_array("gravity", self.gravity, (3,)))
+        object.__setattr__(self, "rigid_tol_hz", non_negative("rigid_tol_hz", self.rigid_tol_hz))
+        if not isinstance(self.provenance, dict):
+            raise ValidationError("provenance", "expected a dict of strings")
+        object.__setattr__(self, "provenance", {str(k): str(v) for k, v in self.provenance.items()})
+        n_rigid = self.n_rigid
+        if n_rigid == 0:
+            raise ValidationError("omega", "expected the gimbal (zero-frequency) modes first, found none")
+
+    # -- sizes -------------------------------------------------------------------------------
+    @property
+    def n_modes(self) -> int:
+        return self.omega.shape[0]
+
+    @property
+    def n_actuators(self) -> int:
+        return self.gamma.shape[1]
+
+    @property
+    def n_engines(self) -> int:
+        return len(self.engines)
+
+    @property
+    def n_rigid(self) -> int:
+        """Number of leading modes below ``rigid_tol_hz`` (the gimbal modes)."""
+        return int(np.sum(self.omega < 2 * np.pi * self.rigid_tol_hz))
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.omega / (2 * np.pi)
+
+    @property
+    def engine_names(self) -> tuple:
+        return tuple(e.name for e in self.engines)
+
+    def engine(self, name: str) -> EngineModal:
+        for e in self.engines:
+            if e.name == name:
+                return e
+        raise ValidationError("engine", f"unknown engine {name!r}; engines: {list(self.engine_names)}")
+
+    def truncated(self, n_modes: int) -> "ModalData":
+        """The first ``n_modes`` modes (the residual, if any, no longer exact for the dropped ones)."""
+        if not self.n_rigid <= n_modes <= self.n_modes:
+            raise ValidationError("n_modes", f"expected {self.n_rigid}..{self.n_modes}, got {n_modes}")
+        sl = slice(0, n_modes)
+        engines = tuple(
+            EngineModal(e.name, e.psi_beta[:, sl], e.psi_0[:, sl], e.phi_0[:, sl], e.mass, e.r_cg,
+                        e.thrust, e.u0, e.axes, e.K_n, e.D_n)
+            for e in self.engines
+        )
+        return ModalData(self.omega[sl], self.zeta[sl], self.gamma[sl], self.actuator_names,
+                         self.actuator_engine, engines, None, None, self.gravity, self.rigid_tol_hz,
+                         dict(self.provenance, truncated_to=str(n_modes)))
+
+
+# -- files ------------------------------------------------------------------------------------
+
+def save_modal_data(modal: ModalData, path) -> Path:
+    """Write ``modal`` to a versioned ``.npz`` atomically; returns the path."""
+    path = Path(path)
+    E = modal.engines
+    arrays = dict(
+        format_name=np.array(FORMAT_NAME),
+        format_version=np.array(FORMAT_VERSION),
+        units=np.array(json.dumps(UNITS)),
+        provenance=np.array(json.dumps(modal.provenance)),
+        omega=modal.omega,
+        zeta=modal.zeta,
+        gamma=modal.gamma,
+        actuator_names=np.array(modal.actuator_names),
+        actuator_engine=np.array(modal.actuator_engine),
+        engine_names=np.array([e.name for e in E]),
+        psi_beta=np.array([e.psi_beta for e in E]),
+        psi_0=np.array([e.psi_0 for e in E]),
+        phi_0=np.array([e.phi_0 for e in E]),
+        mass=np.array([e.mass for e in E]),
+        r_cg=np.array([e.r_cg for e in E]),
+        thrust=np.array([e.thrust for e in E]),
+        u0=np.array([e.u0 for e in E]),
+        axes=np.array([e.axes for e in E]),
+        K_n=np.array([e.K_n for e in E]),
+        D_n=np.array([e.D_n for e in E]),
+        gravity=modal.gravity,
+        rigid_tol_hz=np.array(modal.rigid_tol_hz),
+    )
+    if modal.R_res is not None:
+        arrays["R_res"] = modal.R_res
+    if modal.S_res is not None:
+        arrays["S_res"] = modal.S_res
+    with atomic_path(path, suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **arrays)
+    return path
+
+
+def load_modal_data(path) -> ModalData:
+    """Read and validate a ``masv-modal`` file; errors name the file and the field."""
+    path = Path(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise ValidationError(str(path), f"not a readable .npz file ({exc})") from exc
+    with data:
+        if "format_name" not in data or str(data["format_name"]) != FORMAT_NAME:
+            raise ValidationError(f"{path}:format_name", f"expected {FORMAT_NAME!r}")
+        version = int(data["format_version"])
+        if version != FORMAT_VERSION:
+            raise ValidationError(f"{path}:format_version", f"expected {FORMAT_VERSION}, got {version}")
+        required = ["omega", "zeta", "gamma", "actuator_names", "actuator_engine", "engine_names",
+                    "psi_beta", "psi_0", "phi_0", "mass", "r_cg", "thrust", "u0", "axes", "K_n", "D_n",
+                    "gravity", "rigid_tol_hz", "provenance"]
+        for key in required:
+            if key not in data:
+                raise ValidationError(f"{path}:{key}", "missing from the file")
+        d = {k: data[k] for k in data.files}
+    n_e = len(d["engine_names"])
+    for key in ("psi_beta", "psi_0", "phi_0", "mass", "r_cg", "thrust", "u0", "axes", "K_n", "D_n"):
+        if d[key].shape[:1] != (n_e,):
+            raise ValidationError(f"{path}:{key}", f"expected {n_e} engine entries, got shape {d[key].shape}")
+    engines = tuple(
+        EngineModal(str(d["engine_names"][i]), d["psi_beta"][i], d["psi_0"][i], d["phi_0"][i],
+                    float(d["mass"][i]), d["r_cg"][i], float(d["thrust"][i]), d["u0"][i], d["axes"][i],
+                    d["K_n"][i], d["D_n"][i])
+        for i in range(n_e)
+    )
+    return ModalData(
+        omega=d["omega"], zeta=d["zeta"], gamma=d["gamma"],
+        actuator_names=[str(s) for s in d["actuator_names"]],
+        actuator_engine=[str(s) for s in d["actuator_engine"]],
+        engines=engines, R_res=d.get("R_res"), S_res=d.get("S_res"), gravity=d["gravity"],
+        rigid_tol_hz=float(d["rigid_tol_hz"]), provenance=json.loads(str(d["provenance"])),
+    )
+

@@ -1,0 +1,1 @@
+"""Multibody side: Pinocchio gimbal kinematics and the Exudyn flexible-multibody model."""
