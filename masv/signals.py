@@ -1,9 +1,10 @@
 """Signal names shared by MASV and the multibody linearisation, so their systems line up by name.
 
-Inputs:  ``i_c[<actuator>]`` (A), ``tau_ext[<engine>].x|y|z`` (N m, on the engine).
+Inputs:  ``i_c[<actuator>]`` (A), ``tau_x|tau_y|tau_z[<engine>]`` (N m, external torque on the engine).
 Outputs: ``x_a[<actuator>]`` stroke (m), ``f[<actuator>]`` force (N), ``dP[<actuator>]`` differential
-pressure ``f/A_p`` (Pa), ``x_i[<actuator>]`` ideal piston position (m), ``beta[<engine>].x|y|z``
-relative engine rotation (rad, global axes) and ``beta[<engine>].pitch|yaw`` its gimbal-axis components.
+pressure ``f/A_p`` (Pa), ``x_i[<actuator>]`` ideal piston position (m), ``beta_x|beta_y|beta_z[<engine>]``
+relative engine rotation (rad, global axes) and ``beta_pitch|beta_yaw[<engine>]`` its gimbal-axis components.
+(python-control forbids '.' in signal names, so names of actuators and engines must not contain one.)
 States: ``x_i|z_d|Q|z_v[<actuator>]`` and ``eta[k]``, ``eta_dot[k]`` (k from 0).
 """
 from __future__ import annotations
@@ -19,7 +20,7 @@ def command(actuator: str) -> str:
 
 
 def torque(engine: str, axis: str) -> str:
-    return f"tau_ext[{engine}].{axis}"
+    return f"tau_{axis}[{engine}]"
 
 
 def actuator_signal(quantity: str, actuator: str) -> str:
@@ -28,7 +29,7 @@ def actuator_signal(quantity: str, actuator: str) -> str:
 
 def beta(engine: str, component: str) -> str:
     """``component`` is one of x, y, z (global) or pitch, yaw (gimbal axes)."""
-    return f"beta[{engine}].{component}"
+    return f"beta_{component}[{engine}]"
 
 
 def modal_state(k: int, rate: bool = False) -> str:

@@ -92,8 +92,8 @@ def unique_names(field: str, names) -> tuple[str, ...]:
     """A tuple of distinct, non-empty strings."""
     names = tuple(names)
     for n in names:
-        if not isinstance(n, str) or not n:
-            raise ValidationError(field, f"expected non-empty strings, got {n!r}")
+        if not isinstance(n, str) or not n or any(c in n for c in ". \t\n[]"):
+            raise ValidationError(field, f"expected non-empty names without '.', '[', ']' or blanks, got {n!r}")
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ValidationError(field, f"names must be unique, repeated: {dup}")
