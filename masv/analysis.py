@@ -1,0 +1,192 @@
+"""Derived quantities of a MASV model (SPEC 4.3): pendulum and load-resonance modes, loop breaks,
+closed-loop transfers, step responses, piston antiresonance, closed-loop eigenvalues."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy.optimize import minimize_scalar
+from scipy.signal import argrelmin
+
+from . import signals
+from .frequency import frequency_response, port_response
+from .margins import Margins, loop_margins
+from .model import MasvModel, loop_port
+from .validation import ValidationError
+
+
+@dataclass(frozen=True)
+class ModeSet:
+    """Undamped modes of a stiffness ``K`` on the dynamic modal coordinates (unit modal mass)."""
+
+    frequencies_hz: np.ndarray      # (n,) ascending
+    shapes: np.ndarray              # (J, n) modal-coordinate shapes
+    stroke_participation: np.ndarray  # (n, m): |Gamma^T phi| normalised per mode
+    dominant_actuator: tuple        # per mode, the actuator with the largest stroke
+
+
+def _modes(K: np.ndarray, gamma: np.ndarray, names, n: int | None, project=None) -> ModeSet:
+    if project is not None:          # constrained problem on the null space N (orthonormal)
+        K = project.T @ K @ project
+    w2, V = np.linalg.eig(K)
+    order = np.argsort(w2.real)
+    w2, V = w2.real[order], V[:, order].real
+    if project is not None:
+        V = project @ V
+    if n is not None:
+        w2, V = w2[:n], V[:, :n]
+    f = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
+    part = np.abs(gamma.T @ V).T
+    norm = part.max(axis=1, keepdims=True)
+    part = part / np.where(norm > 0, norm, 1.0)
+    dom = tuple(names[int(i)] for i in np.argmax(part, axis=1))
+    return ModeSet(f, V, part, dom)
+
+
+def pendulum_modes(model: MasvModel, n: int | None = None) -> ModeSet:
+    """Modes with the actuators frozen (``x_i = 0``): ``Omega^2 + K_tilde + Gamma K_0 Gamma^T`` (SPEC 4.3).
+
+    With ``n=None`` all J modes; the pendulum modes are the ``n_rigid`` lowest.
+    """
+    G = model.gamma
+    K = np.diag(model.omega**2) + model.stiffness_tilde() + G @ model.K_0 @ G.T
+    return _modes(K, G, model.actuator_names, n)
+
+
+def load_resonance_modes(model: MasvModel, n: int | None = None, *, rtol: float = 1e-12) -> ModeSet:
+    """Modes with rigid actuators (``K_ac -> inf``): stiffness ``Gamma C_s^-1 Gamma^T``, or the
+    constraint ``Gamma^T eta = 0`` on directions where ``C_s`` vanishes (SPEC 4.3)."""
+    G = model.gamma
+    K = np.diag(model.omega**2) + model.stiffness_tilde()
+    lam, U = np.linalg.eigh(model.C_s)
+    big = lam > rtol * max(lam.max(initial=0.0), 1e-300)
+    if np.any(big):
+        Ub = U[:, big]
+        K = K + G @ Ub @ np.diag(1 / lam[big]) @ Ub.T @ G.T
+    project = None
+    if np.any(~big):
+        Gc = G @ U[:, ~big]               # constraint Gc^T eta = 0
+        _, sv, Vt = np.linalg.svd(Gc.T)
+        rank = int(np.sum(sv > 1e-12 * max(sv.max(initial=0.0), 1e-300)))
+        project = Vt[rank:].T
+    return _modes(K, G, model.actuator_names, n, project)
+
+
+def pendulum_frequencies_hz(model: MasvModel) -> np.ndarray:
+    """The ``n_rigid`` pendulum frequencies, Hz."""
+    return pendulum_modes(model, model.modal.n_rigid).frequencies_hz
+
+
+def load_resonance_frequencies_hz(model: MasvModel) -> np.ndarray:
+    """The ``n_rigid`` load-resonance frequencies, Hz."""
+    return load_resonance_modes(model, model.modal.n_rigid).frequencies_hz
+
+
+@dataclass(frozen=True)
+class Eigenvalue:
+    value: complex
+    frequency_hz: float
+    damping_ratio: float
+
+
+def closed_loop_eigenvalues(model: MasvModel) -> list[Eigenvalue]:
+    """Eigenvalues of the closed servo loops, sorted by natural frequency (one of each conjugate pair)."""
+    ev = np.linalg.eigvals(model.ss.A)
+    ev = ev[ev.imag >= -1e-9 * np.maximum(abs(ev), 1)]
+    ev = ev[np.argsort(abs(ev))]
+    out = []
+    for z in ev:
+        wn = abs(z)
+        out.append(Eigenvalue(complex(z), wn / (2 * np.pi), float(-z.real / wn) if wn > 0 else 1.0))
+    return out
+
+
+def unstable_eigenvalues(model: MasvModel, tol: float = 1e-9) -> list[complex]:
+    """Eigenvalues with positive real part (an unstable parameter set is a finding to report)."""
+    ev = np.linalg.eigvals(model.ss.A)
+    return [complex(z) for z in ev if z.real > tol * max(abs(z), 1.0)]
+
+
+def _actuator_index(model: MasvModel, actuator) -> int:
+    names = model.actuator_names
+    if isinstance(actuator, (int, np.integer)):
+        if not 0 <= actuator < len(names):
+            raise ValidationError("actuator", f"index {actuator} out of range 0..{len(names) - 1}")
+        return int(actuator)
+    if actuator not in names:
+        raise ValidationError("actuator", f"unknown actuator {actuator!r}; known: {list(names)}")
+    return names.index(actuator)
+
+
+def loop_break_response(model: MasvModel, actuator, freqs_hz) -> np.ndarray:
+    """``L_j(j w)``: valve feedback torque ``k_fb x_a + k_d z_d'`` of actuator j per unit torque injected
+    at its summing junction, with every other loop closed (paper Figure 5, SPEC 4.3)."""
+    j = _actuator_index(model, actuator)
+    port = loop_port(model, j)
+    m = model.modal.n_actuators
+    n_in = port.n_ext_in
+    n_out = port.n_ext_out
+    f = np.atleast_1d(np.asarray(freqs_hz, float))
+    H = port_response(model, port, 2j * np.pi * f, [n_in - m + j], [n_out - m + j])
+    return H[:, 0, 0]
+
+
+def loop_break_margins(model: MasvModel, actuator, f_min_hz=0.01, f_max_hz=1000.0, n=4000) -> Margins:
+    """Gain/phase margins of the loop break of one actuator."""
+    f = np.geomspace(f_min_hz, f_max_hz, n)
+    return loop_margins(lambda x: loop_break_response(model, actuator, x), f)
+
+
+def closed_loop_response(model: MasvModel, freqs_hz, outputs=None, inputs=None) -> np.ndarray:
+    """Closed-loop transfers, e.g. ``x_a[j]/i_c[k]`` and ``beta_pitch[e]/i_c[k]`` incl. cross-coupling."""
+    return frequency_response(model, freqs_hz, inputs=inputs, outputs=outputs)
+
+
+def piston_antiresonance_hz(model: MasvModel, actuator, band_hz=(1.0, 40.0), n=2000) -> float:
+    """Frequency of the deepest notch of ``|x_a,j / i_c,j|`` in ``band_hz`` (paper Section 2, Figure 7).
+
+    The notch is the local minimum with the largest prominence (depth below the lower neighbouring
+    maximum, in dB), refined by a bounded 1-D minimisation of ``log|G|``.  NaN if there is none.
+    """
+    j = _actuator_index(model, actuator)
+    name = model.actuator_names[j]
+    ins = [signals.command(name)]
+    outs = [signals.actuator_signal("x_a", name)]
+
+    def mag_db(x):
+        return 20 * np.log10(np.abs(frequency_response(model, np.atleast_1d(x), ins, outs)[:, 0, 0]))
+
+    f = np.geomspace(band_hz[0], band_hz[1], n)
+    g = mag_db(f)
+    mins = argrelmin(g)[0]
+    if mins.size == 0:
+        return float("nan")
+    best, best_prom = None, -np.inf
+    for i in mins:
+        left = g[:i].max() if i > 0 else g[i]
+        right = g[i + 1:].max() if i + 1 < g.size else g[i]
+        prom = min(left, right) - g[i]
+        if prom > best_prom:
+            best, best_prom = i, prom
+    lo, hi = f[max(best - 1, 0)], f[min(best + 1, f.size - 1)]
+    res = minimize_scalar(lambda x: mag_db(x)[0], bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-10 * f[best]})
+    return float(res.x)
+
+
+def step_response(model: MasvModel, input_name: str, outputs=None, t_end: float = 1.0, n: int = 2001,
+                  amplitude: float = 1.0):
+    """Response to a step of ``amplitude`` on ``input_name`` (A for ``i_c``): ``(t, y[n_out, n_t], names)``."""
+    ii = model.ss.input_labels
+    if input_name not in ii:
+        raise ValidationError("input_name", f"unknown input {input_name!r}; known: {ii}")
+    oo = list(model.ss.output_labels) if outputs is None else list(outputs)
+    for o in oo:
+        if o not in model.ss.output_labels:
+            raise ValidationError("outputs", f"unknown output {o!r}")
+    sub = model.ss[[model.ss.output_labels.index(o) for o in oo], ii.index(input_name)]
+    t = np.linspace(0.0, t_end, n)
+    r = control.forced_response(sub, T=t, U=amplitude * np.ones_like(t))
+    y = np.atleast_2d(r.outputs)
+    return t, y, oo

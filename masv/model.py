@@ -1,0 +1,335 @@
+"""The MASV modal state-space model for many actuators and engines (paper Sections 3-4, SPEC 4.2).
+
+The model is assembled as an interconnection of two parts, which is also how the fast frequency
+response works (``masv.frequency``):
+
+* the **modal part**: the J dynamic modes, ``eta'' + D eta' + Omega^2 eta = E_in v``, whose outputs
+  are the modal slopes ``w_pos = E_pos eta`` and ``w_vel = E_vel eta'``.  ``E_in`` stacks
+  ``[Gamma, psi_tilde_e^T, psi_beta_e^T, phi_0_e^T]`` and ``E_pos`` stacks ``[Gamma^T; psi_tilde_e; psi_beta_e]``;
+* the **port part**: the 4 hydraulic states per actuator and every static term (``K_0``, ``C_s``,
+  ``S``, gimbal springs and dampers, gravity and follower thrust), mapping ``[w, i_c, tau_ext]`` to the
+  generalised loads ``v = [f, g_rel,e, g_abs,e, f_0,e]`` and the outputs.
+
+Port equations (SPEC 4.2; paper Eqs. 38, 41-43, 55-61 with SPEC's sign fixes)::
+
+    f      = K_0 (x_i - Gamma^T eta)                      (Eq. 57)
+    x_a    = Gamma^T eta + C_s f                          (Eq. 55)
+    x_i'   = Q / A_p                                       (Eq. 3)
+    z_d'   = -z_d / tau_d + f / A_p                        (Eq. 41)
+    Q'     = z_v
+    z_v'   = -2 zeta_v omega_v z_v - omega_v^2 Q + k_v omega_v^2 u,  u = k_tm i_c - k_fb x_a - k_d z_d'   (Eqs. 14, 42)
+    g_rel  = -K_n psi_tilde eta - D_n psi_tilde eta'     (gimbal spring/damper, Eqs. 27-28)
+    g_abs  = m [g]x [r]x psi_beta eta + tau_ext           (gravity torque on the engine, Eq. 27)
+    f_0    = -F_T [u0]x psi_beta eta                      (follower thrust at the gimbal, Eq. 30)
+    beta_e = psi_tilde_e eta + S_e f                      (Eq. 61)
+
+so that ``eta'' = Gamma f - D_eff eta' - (Omega^2 + K_tilde) eta + sum_e psi_beta_e^T tau_ext,e`` (Eq. 59).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from . import signals
+from .modal_data import ModalData
+from .params import ActuatorParams
+from .partition import Partition, effective_stiffness, partition_modes
+from .validation import ValidationError
+
+
+def skew(v) -> np.ndarray:
+    """``[v]x`` with ``[v]x w = v x w``."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+@dataclass(frozen=True)
+class PortSystem:
+    """The port part as a state-space map (see module docstring).
+
+    Inputs, in order: ``w_gamma`` (m), per engine ``w_rel`` (3) and ``w_abs`` (3), per engine
+    ``w_vel`` (3), then ``i_c`` (m), ``tau_ext`` (3 per engine), and, with loop signals, the injected
+    valve torques ``u_inj`` (m).  Outputs: ``v`` (m + 9 n_e), the external outputs, and with loop
+    signals the valve feedback torques ``k_fb x_a + k_d z_d'`` (m).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    n_w: int          # modal-slope inputs (position + velocity)
+    n_w_pos: int
+    n_v: int          # generalised-load outputs
+    n_ext_in: int
+    n_ext_out: int
+
+
+@dataclass(frozen=True)
+class MasvModel:
+    """An assembled MASV model.
+
+    Attributes
+    ----------
+    modal : ModalData
+        The modal data it was built from.
+    actuators : tuple of ActuatorParams
+        Per actuator, in ``modal.actuator_names`` order.
+    partition : Partition
+        Dynamic mode indices, static compliance ``C_s`` (m/N) and gimbal static gain ``S`` (rad/N).
+    K_0 : ndarray (m, m)
+        Effective actuator stiffness, N/m (Eq. 58).
+    ss : control.StateSpace
+        The dense model with named states, inputs and outputs (SPEC 4.2 order).
+    """
+
+    modal: ModalData
+    actuators: tuple
+    partition: Partition
+    K_0: np.ndarray
+    omega: np.ndarray        # (J,) dynamic-mode frequencies, rad/s
+    damping: np.ndarray      # (J,) 2 zeta omega
+    E_in: np.ndarray         # (J, n_v)
+    E_pos: np.ndarray        # (n_w_pos, J)
+    E_vel: np.ndarray        # (n_w_vel, J)
+    port: PortSystem
+    ss: control.StateSpace = field(repr=False)
+
+    # -- convenient views ----------------------------------------------------------------------
+    @property
+    def C_s(self) -> np.ndarray:
+        return self.partition.C_s
+
+    @property
+    def S(self) -> np.ndarray:
+        return self.partition.S
+
+    @property
+    def cutoff_hz(self):
+        return self.partition.cutoff_hz
+
+    @property
+    def n_dynamic(self) -> int:
+        return self.omega.shape[0]
+
+    @property
+    def actuator_names(self) -> tuple:
+        return self.modal.actuator_names
+
+    @property
+    def engine_names(self) -> tuple:
+        return self.modal.engine_names
+
+    @property
+    def gamma(self) -> np.ndarray:
+        """Gamma of the dynamic set, (J, m)."""
+        return self.modal.gamma[self.partition.dynamic]
+
+    @property
+    def K_ac(self) -> np.ndarray:
+        return np.array([a.K_ac for a in self.actuators])
+
+    def stiffness_tilde(self) -> np.ndarray:
+        """``K_tilde`` of SPEC 4.2 over the dynamic set (J x J): gimbal springs, gravity, follower thrust."""
+        dyn = self.partition.dynamic
+        J = dyn.size
+        Kt = np.zeros((J, J))
+        g = self.modal.gravity
+        for e in self.modal.engines:
+            pt = e.psi_tilde[:, dyn]
+            pb = e.psi_beta[:, dyn]
+            Kt += pt.T @ e.K_n @ pt
+            Kt -= e.mass * pb.T @ skew(g) @ skew(e.r_cg) @ pb
+            Kt += e.thrust * e.phi_0[:, dyn].T @ skew(e.u0) @ pb
+        return Kt
+
+    def damping_effective(self) -> np.ndarray:
+        """``D_eff = diag(2 zeta omega) + sum_e psi_tilde^T D_n psi_tilde`` (J x J)."""
+        dyn = self.partition.dynamic
+        D = np.diag(self.damping)
+        for e in self.modal.engines:
+            pt = e.psi_tilde[:, dyn]
+            D = D + pt.T @ e.D_n @ pt
+        return D
+
+
+def _as_actuator_list(modal: ModalData, actuators) -> tuple:
+    m = modal.n_actuators
+    if isinstance(actuators, ActuatorParams):
+        return (actuators,) * m
+    if isinstance(actuators, dict):
+        missing = [n for n in modal.actuator_names if n not in actuators]
+        extra = [n for n in actuators if n not in modal.actuator_names]
+        if missing or extra:
+            raise ValidationError("actuators", f"names must match the modal data: missing {missing}, unknown {extra}")
+        actuators = [actuators[n] for n in modal.actuator_names]
+    actuators = tuple(actuators)
+    if len(actuators) != m:
+        raise ValidationError("actuators", f"expected {m} ActuatorParams (one per actuator), got {len(actuators)}")
+    for a in actuators:
+        if not isinstance(a, ActuatorParams):
+            raise ValidationError("actuators", f"expected ActuatorParams, got {type(a).__name__}")
+    return actuators
+
+
+def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.ndarray, *,
+                loop_signals: bool = False, broken=()) -> PortSystem:
+    """Assemble the port part (see module docstring) by composing each signal as a row map.
+
+    ``broken``: actuator indices whose valve feedback is removed from the summing junction (loop
+    break of SPEC 4.3); with ``loop_signals`` the injected torques and feedback torques appear as
+    extra inputs and outputs.
+    """
+    m, n_e = modal.n_actuators, modal.n_engines
+    A_p = np.array([a.A_p for a in actuators])
+    k_v = np.array([a.k_v for a in actuators])
+    w_v = np.array([a.omega_v for a in actuators])
+    z_v = np.array([a.zeta_v for a in actuators])
+    k_fb = np.array([a.k_fb for a in actuators])
+    k_d = np.array([a.k_d for a in actuators])
+    tau = np.array([a.tau_d for a in actuators])
+    k_tm = np.array([a.k_tm for a in actuators])
+
+    # column layout of z = [x_p ; inputs]
+    n_x = 4 * m
+    sizes = [("x_i", m), ("z_d", m), ("Q", m), ("z_v", m), ("w_gamma", m), ("w_engine", 6 * n_e),
+             ("w_vel", 3 * n_e), ("i_c", m), ("tau", 3 * n_e)]
+    if loop_signals:
+        sizes.append(("u_inj", m))
+    cols, start = {}, 0
+    for name, n in sizes:
+        cols[name] = slice(start, start + n)
+        start += n
+    N = start
+
+    def sel(name, idx=None):
+        s = cols[name]
+        rows = np.zeros((s.stop - s.start, N))
+        rows[:, s] = np.eye(s.stop - s.start)
+        return rows if idx is None else rows[idx]
+
+    X_i, Z_d, Q, Z_v = sel("x_i"), sel("z_d"), sel("Q"), sel("z_v")
+    W_g = sel("w_gamma")
+    W_eng = sel("w_engine")
+    W_vel = sel("w_vel")
+    I_c = sel("i_c")
+    TAU = sel("tau")
+
+    F = K_0 @ (X_i - W_g)
+    X_a = W_g + part.C_s @ F
+    Zd_dot = -Z_d / tau[:, None] + F / A_p[:, None]
+    FB = k_fb[:, None] * X_a + k_d[:, None] * Zd_dot
+    keep = np.ones(m)
+    keep[list(broken)] = 0.0
+    U = k_tm[:, None] * I_c - keep[:, None] * FB
+    if loop_signals:
+        U = U + sel("u_inj")
+    Xi_dot = Q / A_p[:, None]
+    Q_dot = Z_v
+    Zv_dot = -(2 * z_v * w_v)[:, None] * Z_v - (w_v**2)[:, None] * Q + (k_v * w_v**2)[:, None] * U
+
+    v_rows = [F]
+    g = modal.gravity
+    beta_rows = []
+    for i, e in enumerate(modal.engines):
+        W_rel = W_eng[6 * i:6 * i + 3]
+        W_abs = W_eng[6 * i + 3:6 * i + 6]
+        W_rv = W_vel[3 * i:3 * i + 3]
+        v_rows.append(-e.K_n @ W_rel - e.D_n @ W_rv)
+        v_rows.append(e.mass * skew(g) @ skew(e.r_cg) @ W_abs + TAU[3 * i:3 * i + 3])
+        v_rows.append(-e.thrust * skew(e.u0) @ W_abs)
+        beta_xyz = W_rel + part.S[i] @ F
+        beta_rows += [beta_xyz, np.linalg.pinv(e.axes) @ beta_xyz]
+    y_rows = [X_a, F, F / A_p[:, None], X_i] + beta_rows
+    if loop_signals:
+        y_rows.append(FB)
+    Xdot = np.vstack([Xi_dot, Zd_dot, Q_dot, Zv_dot])
+    Y = np.vstack(v_rows + y_rows)
+    n_v = m + 9 * n_e
+    return PortSystem(
+        A=Xdot[:, :n_x], B=Xdot[:, n_x:], C=Y[:, :n_x], D=Y[:, n_x:],
+        n_w=m + 9 * n_e, n_w_pos=m + 6 * n_e, n_v=n_v,
+        n_ext_in=N - n_x - (m + 9 * n_e), n_ext_out=Y.shape[0] - n_v,
+    )
+
+
+def modal_maps(modal: ModalData, dyn: np.ndarray):
+    """``E_in`` (J, n_v), ``E_pos`` (m + 6 n_e, J), ``E_vel`` (3 n_e, J) over the dynamic modes."""
+    G = modal.gamma[dyn]
+    ins, pos, vel = [G], [G.T], []
+    for e in modal.engines:
+        pt, pb, p0 = e.psi_tilde[:, dyn], e.psi_beta[:, dyn], e.phi_0[:, dyn]
+        ins += [pt.T, pb.T, p0.T]
+        pos += [pt, pb]
+        vel += [pt]
+    return np.hstack(ins), np.vstack(pos), np.vstack(vel)
+
+
+def assemble_dense(omega, damping, E_in, E_pos, E_vel, port: PortSystem):
+    """Dense ``(A, B, C, D)`` of the interconnection, states ``[x_p, eta, eta_dot]``."""
+    J = omega.shape[0]
+    n_wp = port.n_w_pos
+    Cm = np.zeros((port.n_w, 2 * J))
+    Cm[:n_wp, :J] = E_pos
+    Cm[n_wp:, J:] = E_vel
+    Am = np.block([[np.zeros((J, J)), np.eye(J)], [-np.diag(omega**2), -np.diag(damping)]])
+    Bm = np.vstack([np.zeros((J, port.n_v)), E_in])
+    nw, nv = port.n_w, port.n_v
+    Bw, Be = port.B[:, :nw], port.B[:, nw:]
+    Cv, Cy = port.C[:nv], port.C[nv:]
+    Dvw, Dve = port.D[:nv, :nw], port.D[:nv, nw:]
+    Dyw, Dye = port.D[nv:, :nw], port.D[nv:, nw:]
+    A = np.block([[port.A, Bw @ Cm], [Bm @ Cv, Am + Bm @ Dvw @ Cm]])
+    B = np.vstack([Be, Bm @ Dve])
+    C = np.hstack([Cy, Dyw @ Cm])
+    return A, B, C, Dye
+
+
+def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, residual: bool = True,
+               zeta: float | None = None) -> MasvModel:
+    """Assemble the MASV model of ``modal`` with the given actuators (SPEC 4.2).
+
+    Parameters
+    ----------
+    modal : ModalData
+        Modal data of engines + structure (SPEC 4.1).
+    actuators : ActuatorParams, sequence or dict by actuator name
+        Hydraulic parameters, one per actuator (or one for all).
+    cutoff_hz : float or None
+        Cutoff frequency ``f_c``, Hz: modes above it are static (paper Section 4). None keeps every
+        mode dynamic.
+    residual : bool
+        Add the exact residual flexibility of the modes not in the data (SPEC 6.4), if present.
+    zeta : float or None
+        Override every modal damping ratio (default: the data's ``zeta``).
+
+    Returns
+    -------
+    MasvModel
+    """
+    acts = _as_actuator_list(modal, actuators)
+    part = partition_modes(modal, cutoff_hz, residual=residual)
+    K_0 = effective_stiffness([a.K_ac for a in acts], part.C_s)
+    dyn = part.dynamic
+    omega = modal.omega[dyn]
+    z = modal.zeta[dyn] if zeta is None else np.full(dyn.size, float(zeta))
+    if np.any(z < 0):
+        raise ValidationError("zeta", "modal damping must be >= 0")
+    damping = 2 * z * omega
+    E_in, E_pos, E_vel = modal_maps(modal, dyn)
+    port = port_system(modal, acts, part, K_0)
+    A, B, C, D = assemble_dense(omega, damping, E_in, E_pos, E_vel, port)
+    names = modal.actuator_names
+    states = [signals.actuator_signal(q, a) for q in signals.ACTUATOR_STATES for a in names]
+    states += [signals.modal_state(int(k)) for k in dyn] + [signals.modal_state(int(k), True) for k in dyn]
+    ss = control.ss(A, B, C, D, states=states,
+                    inputs=signals.input_names(names, modal.engine_names),
+                    outputs=signals.output_names(names, modal.engine_names), name="masv")
+    return MasvModel(modal, acts, part, K_0, omega, damping, E_in, E_pos, E_vel, port, ss)
+
+
+def loop_port(model: MasvModel, actuator: int) -> PortSystem:
+    """Port part with actuator ``actuator``'s valve loop broken and loop signals exposed."""
+    return port_system(model.modal, model.actuators, model.partition, model.K_0,
+                       loop_signals=True, broken=(actuator,))
