@@ -123,20 +123,29 @@ class NozzleGeometry:
         The powerhead is a solid cylinder of this size for its own inertia.
     sections : int
         Number of sections of revolution for the shell mesh (256-1024 keeps the polygon error small).
+    bell_initial_angle_deg, bell_exit_angle_deg : float
+        Wall angles at the throat and at the exit of the parabolic (Rao) bell contour, deg.
+
+    The defaults give an RS-25-like engine (representative, not flight data): 4.3 m from gimbal to
+    exit, 2.3 m exit diameter, 3,412 kg, inertia about a gimbal axis 9.0e3 kg m^2 (SPEC Section 5).
+    The shell density 3300 kg/m^3 over 12 mm is a smeared tube-wall nozzle (coolant tubes, jackets,
+    stiffener hoops); the powerhead (turbopumps, main combustion chamber, ~2,800 kg) is lumped.
     """
 
     shape: str = "bell"
     throat_offset: float = 1.2
-    length: float = 3.0
+    length: float = 3.1
     throat_radius: float = 0.14
     exit_radius: float = 1.15
-    wall_thickness: float = 0.02
-    density: float = 8000.0
-    powerhead_mass: float = 2000.0
-    powerhead_offset: float = 0.8
+    wall_thickness: float = 0.012
+    density: float = 3300.0
+    powerhead_mass: float = 2800.0
+    powerhead_offset: float = 0.85
     powerhead_radius: float = 0.6
     powerhead_length: float = 1.2
     sections: int = 512
+    bell_initial_angle_deg: float = 30.0
+    bell_exit_angle_deg: float = 8.0
 
     def __post_init__(self):
         if self.shape not in ("bell", "cone"):
@@ -148,6 +157,13 @@ class NozzleGeometry:
             object.__setattr__(self, name, non_negative(f"nozzle.{name}", getattr(self, name)))
         if self.exit_radius <= self.throat_radius:
             raise ValidationError("nozzle.exit_radius", "expected exit_radius > throat_radius")
+        for name in ("bell_initial_angle_deg", "bell_exit_angle_deg"):
+            v = positive(f"nozzle.{name}", getattr(self, name))
+            if v >= 90.0:
+                raise ValidationError(f"nozzle.{name}", f"expected an angle below 90 deg, got {v}")
+            object.__setattr__(self, name, v)
+        if self.bell_exit_angle_deg >= self.bell_initial_angle_deg:
+            raise ValidationError("nozzle.bell_exit_angle_deg", "expected the exit angle below the initial wall angle")
         if not isinstance(self.sections, int) or self.sections < 16:
             raise ValidationError("nozzle.sections", f"expected an integer >= 16, got {self.sections!r}")
 
