@@ -1,0 +1,376 @@
+"""Exudyn flexible-multibody model of the TVC system: the independent formulation MASV is checked against.
+
+Model (SPEC Section 7)
+----------------------
+- Thrust structure: the FE mesh reduced by Hurty-Craig-Bampton (``ObjectFFRFreducedOrder``).  The
+  reference node of the floating frame is fixed to ground (``ObjectJointGeneric``, all 6 axes).
+  Static modes (recorded in ``model.metadata["static_modes"]``):
+
+  * ``"RBE2"`` (default, the lead's rigid fittings): ``ComputeHurtyCraigBamptonModes(RBE2)`` with
+    the clamp as the FIRST interface (excluded: its rigid motion is the floating frame, which is
+    grounded, so every clamp node is fixed = Dirichlet clamp) and every gimbal / actuator patch as a
+    further interface whose nodes follow a rigid-body motion about the patch's weighted centroid.
+  * ``"RBE3"``: Exudyn's RBE3 mode with the clamp as first interface would only constrain the
+    clamp's *weighted average* motion (the clamp nodes deform with zero average: a much softer
+    boundary, and not the test stand).  This module therefore uses a documented construction: the
+    clamp nodes are removed (Dirichlet rows of the mode basis are zero), and the RBE3 modes are
+    computed on the remaining nodes with ``excludeRigidBodyMotion=False`` (6 static modes per
+    gimbal / actuator patch: unit weighted-average motion with the others held in average, and
+    fixed-interface eigenmodes constrained in the weighted average only).  The patches are then
+    *not* rigid: they are seen only through the weighted-average markers below.
+
+  Structural damping: modal, ``zeta`` on the eigenmodes of the reduced clamped structure
+  (``dampingMatrixReduced = M_r V diag(2 zeta omega) V^T M_r``); the engines and actuators add none.
+
+- Markers (Exudyn ``MarkerSuperElementRigid`` / ``MarkerSuperElementPosition`` documentation, checked
+  against the 1.13.6 item interface).  With mesh nodes ``i`` of the patch, normalised weights
+  ``w_i`` (``sum w_i = 1``, area weights from the FE side), reference positions ``x_i``, the
+  weighted centroid ``x_avg = sum w_i x_i``, ``p_i = x_i - x_avg`` and displacements ``u_i``, in the
+  body frame (which here is the grounded global frame, ``p_r = 0``, ``A_r = I``):
+
+  * position (both markers): ``r_m = x_avg + o + sum w_i u_i``, ``o`` the marker ``offset`` (only
+    the rigid marker has one; this model sets ``o = G - x_avg`` so the gimbal frame sits exactly at
+    the hardware gimbal point ``G``);
+  * rotation of the rigid marker (``useAlternativeApproach=True``, the default):
+    ``theta_m = W^-1 sum w_i [p_i]x u_i``, ``W = -sum w_i [p_i]x [p_i]x = sum w_i (|p_i|^2 I - p_i p_i^T)``;
+    with ``rotationsExponentialMap=2`` the marker rotation matrix is ``exp([theta_m]x)`` and the
+    angular velocity uses the tangent map.  This is exactly the RBE3 map of SPEC 6.2.  For RBE2
+    patches ``u_i = u + theta x p_i`` so the marker returns the fitting's motion exactly.
+  * the position marker has no offset: the structure-side actuator point is the patch centroid
+    (``metadata["attach_mismatch"]`` gives its distance to the hardware point; the FE side builds
+    patches whose centroid is the hardware point).
+
+- Engines: rigid bodies (``NodeType.RotationRxyz``, no Euler-parameter constraint), reference point at
+  the centre of mass ``G + cg``, mass properties from ``fem_models.hardware.engine_mass_properties``,
+  gravity ``hardware.gravity``, on ``CreateGenericJoint(constrainedAxes=[1,1,1,0,0,1])`` in a joint
+  frame with axes ``[pitch_axis, yaw_axis, pitch x yaw]``: Tait-Bryan xyz relative rotation, so the
+  two free angles are pitch then yaw (Cardan), roll locked.  Follower thrust ``F_T u0`` as a
+  body-fixed force at the gimbal point (on the engine axis, no moment about the gimbal).
+
+- Actuators: ``ObjectConnectorSpringDamper`` between the structure patch marker and a
+  ``MarkerBodyPosition`` at the engine point ``b``; ``referenceLength`` = the null length, so
+  ``deltaL = x_a`` (geometric stroke).  Force user function returns ``K_ac (x_a - x_i)`` (Exudyn's
+  force is positive in tension; SPEC ``f = K_ac (x_i - x_a)`` pushes apart).  Four ODE1 states
+  ``[x_i, z_d, Q, z_v]`` per actuator (``NodeGenericODE1`` + ``ObjectGenericODE1``) with the
+  right-hand side of :mod:`multibody.hydraulics`.  Commands ``i_c(t)`` are read from
+  ``model.commands[name]`` (a callable of time in s returning A), which :func:`multibody.simulate`
+  replaces.
+
+Speed: set ``sys.exudynFast = True`` before the first ``import exudyn`` (fast module without range
+checks, ~1.7x faster) for production runs; tests run the checked module.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sps
+
+import exudyn as exu
+import exudyn.itemInterface as eii
+from exudyn.FEM import FEMinterface, HCBstaticModeSelection, ObjectFFRFreducedOrderInterface
+from exudyn.rigidBodyUtilities import RigidBodyInertia
+
+from fem_models.hardware import Hardware, engine_mass_properties
+from masv.validation import ValidationError
+
+from .hydraulics import actuator_rhs, zero_command
+
+STATIC_MODES = ("RBE2", "RBE3")
+
+
+@dataclass
+class EngineItems:
+    """Exudyn items of one engine (indices into ``model.mbs``)."""
+
+    name: str
+    body: object            # ObjectIndex of the rigid body
+    node: object            # NodeIndex of its rigid-body node
+    gimbal_marker: object   # MarkerSuperElementRigid on the gimbal patch
+    joint: object           # ObjectJointGeneric (Cardan)
+    thrust_load: object | None
+    mass: float
+    cg: np.ndarray          # COM relative to the gimbal, global axes
+    inertia_cg: np.ndarray
+    axes: np.ndarray        # (3, 2) pitch, yaw
+    gimbal: np.ndarray
+    sensor_rotation: object = None  # joint relative rotation (Tait-Bryan in the joint frame)
+
+
+@dataclass
+class ActuatorItems:
+    """Exudyn items of one actuator."""
+
+    name: str
+    engine: str
+    params: object
+    structure_marker: object
+    engine_marker: object
+    connector: object       # ObjectConnectorSpringDamper
+    ode1_node: object
+    ode1_object: object
+    reference_length: float
+    sensor_distance: object
+    sensor_states: object
+    structure_point: np.ndarray   # marker point (patch centroid)
+    engine_point: np.ndarray
+
+
+@dataclass
+class ExudynTVCModel:
+    """A built (assembled) Exudyn TVC model; see the module docstring for its kinematics."""
+
+    SC: object
+    mbs: object
+    hardware: Hardware
+    fem: FEMinterface
+    ffrf: object                  # ObjectIndex of ObjectFFRFreducedOrder
+    ffrf_rigid_node: object
+    ffrf_modal_node: object
+    engines: dict
+    actuators: dict
+    commands: dict
+    metadata: dict = field(default_factory=dict)
+    reduced_mass: np.ndarray | None = None
+    reduced_stiffness: np.ndarray | None = None
+
+    @property
+    def actuator_names(self) -> tuple:
+        return tuple(self.actuators)
+
+    @property
+    def engine_names(self) -> tuple:
+        return tuple(self.engines)
+
+
+# -- FE side ---------------------------------------------------------------------------------
+
+def _node_set(fem: FEMinterface, name: str) -> tuple[np.ndarray, np.ndarray]:
+    for ns in fem.nodeSets:
+        if ns.get("Name") == name:
+            nodes = np.asarray(ns["NodeNumbers"], dtype=int)
+            w = np.asarray(ns.get("NodeWeights", np.full(len(nodes), 1.0 / len(nodes))), float)
+            if len(nodes) < 3 or len(w) != len(nodes) or np.any(w < 0) or w.sum() <= 0:
+                raise ValidationError(f"fem.nodeSets[{name}]", "expected >= 3 nodes with non-negative weights")
+            return nodes, w / w.sum()
+    raise ValidationError("fem.nodeSets", f"missing node set {name!r}; have {[ns.get('Name') for ns in fem.nodeSets]}")
+
+
+def _as_fem(mesh) -> FEMinterface:
+    if isinstance(mesh, FEMinterface):
+        return mesh
+    try:
+        from fem_models.mesh import to_exudyn_fem
+    except ImportError as exc:  # pragma: no cover - depends on the fem helper's module
+        raise ValidationError("mesh", "expected an exudyn FEMinterface or a fem_models.mesh.StructureMesh") from exc
+    return to_exudyn_fem(mesh)
+
+
+def _interleaved(nodes: np.ndarray) -> np.ndarray:
+    return (3 * nodes[:, None] + np.arange(3)[None, :]).ravel()
+
+
+def compute_static_modes(fem: FEMinterface, clamp, interfaces, weights, n_modes: int, static_modes: str) -> None:
+    """Set ``fem.modeBasis`` / ``fem.eigenValues`` to the Craig-Bampton basis (module docstring).
+
+    ``clamp`` is a node array; ``interfaces``/``weights`` lists for the gimbal and actuator patches.
+    """
+    clamp_w = np.full(len(clamp), 1.0 / len(clamp))
+    if static_modes == "RBE2":
+        fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[clamp] + list(interfaces), nEigenModes=n_modes,
+                                          useSparseSolver=True, computationMode=HCBstaticModeSelection.RBE2,
+                                          boundaryNodesWeights=[clamp_w] + list(weights), excludeRigidBodyMotion=True)
+        return
+    if static_modes != "RBE3":
+        raise ValidationError("static_modes", f"expected one of {STATIC_MODES}, got {static_modes!r}")
+    # Dirichlet clamp construction: reduce the FE problem to the unclamped nodes.
+    P = fem.GetNodePositionsAsArray()
+    nn = len(P)
+    free = np.setdiff1d(np.arange(nn), clamp)
+    remap = -np.ones(nn, dtype=int)
+    remap[free] = np.arange(len(free))
+    dofs = _interleaved(free)
+    K = sps.csr_matrix(fem.GetStiffnessMatrix(sparse=True))[dofs][:, dofs]
+    M = sps.csr_matrix(fem.GetMassMatrix(sparse=True))[dofs][:, dofs]
+    sub = FEMinterface()
+    sub.nodes = {"Position": P[free]}
+    sub.stiffnessMatrix = K.tocsr()
+    sub.massMatrix = M.tocsr()
+    sub_if = [remap[np.asarray(i)] for i in interfaces]
+    if any(np.any(i < 0) for i in sub_if):
+        raise ValidationError("fem.nodeSets", "an interface patch overlaps the clamp")
+    sub.ComputeHurtyCraigBamptonModes(boundaryNodesList=sub_if, nEigenModes=n_modes, useSparseSolver=True,
+                                      computationMode=HCBstaticModeSelection.RBE3,
+                                      boundaryNodesWeights=list(weights), excludeRigidBodyMotion=False)
+    B = np.zeros((3 * nn, sub.modeBasis["matrix"].shape[1]))
+    B[dofs] = sub.modeBasis["matrix"]
+    fem.modeBasis = {"matrix": B, "type": "HCBmodes"}
+    fem.eigenValues = sub.eigenValues
+
+
+# -- model -----------------------------------------------------------------------------------
+
+def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str = "RBE2", commands=None,
+                       progress: Callable[[str], None] | None = None, zeta: float = 0.005) -> ExudynTVCModel:
+    """Build and assemble the Exudyn TVC model (module docstring).
+
+    Parameters
+    ----------
+    mesh : fem_models.mesh.StructureMesh or exudyn.FEM.FEMinterface
+        Structure FE data with node sets ``"clamp"``, ``"gimbal:<engine>"``, ``"attach:<actuator>"``
+        (area weights in ``NodeWeights``).  A FEMinterface is modified (its mode basis is set).
+    hardware : Hardware
+    n_modes : int
+        Number of fixed-interface eigenmodes (the basis has ``6 * patches + n_modes`` modes).
+    static_modes : {"RBE2", "RBE3"}
+    commands : dict actuator -> callable(t) -> A, optional
+        Command currents ``i_c``; default zero.
+    zeta : float
+        Modal damping ratio of the reduced structure (SPEC default 0.005).
+    """
+    say = progress or (lambda s: None)
+    if not isinstance(hardware, Hardware):
+        raise ValidationError("hardware", "expected fem_models.hardware.Hardware")
+    if not isinstance(n_modes, (int, np.integer)) or n_modes < 0:
+        raise ValidationError("n_modes", f"expected a non-negative integer, got {n_modes!r}")
+    if static_modes not in STATIC_MODES:
+        raise ValidationError("static_modes", f"expected one of {STATIC_MODES}, got {static_modes!r}")
+    commands = dict(commands or {})
+    unknown = sorted(set(commands) - set(hardware.actuator_names))
+    if unknown:
+        raise ValidationError("commands", f"unknown actuators {unknown}; actuators: {list(hardware.actuator_names)}")
+    for a in hardware.actuator_names:
+        commands.setdefault(a, zero_command)
+
+    fem = _as_fem(mesh)
+    P = fem.GetNodePositionsAsArray()
+    clamp, _ = _node_set(fem, "clamp")
+    patch_names = [f"gimbal:{e.name}" for e in hardware.engines] + [f"attach:{a.name}" for a in hardware.actuators]
+    patches = {n: _node_set(fem, n) for n in patch_names}
+    say(f"Craig-Bampton modes ({static_modes}, {len(patches)} patches, {n_modes} eigenmodes)")
+    compute_static_modes(fem, clamp, [patches[n][0] for n in patch_names], [patches[n][1] for n in patch_names],
+                         int(n_modes), static_modes)
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    g = np.asarray(hardware.gravity, float)
+    say("reduced matrices")
+    cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType=exu.NodeType.RotationRxyz)
+    objs = cms.AddObjectFFRFreducedOrder(mbs, positionRef=[0, 0, 0], initialVelocity=[0, 0, 0],
+                                         initialAngularVelocity=[0, 0, 0], gravity=list(g))
+    oF, nR, nG = objs["oFFRFreducedOrder"], objs["nRigidBody"], objs["nGenericODE2"]
+    Mr = np.asarray(cms.massMatrixReduced)
+    Kr = np.asarray(cms.stiffnessMatrixReduced)
+    if zeta > 0:
+        import scipy.linalg as sla
+        w2, V = sla.eigh(Kr, Mr)
+        om = np.sqrt(np.maximum(w2, 0.0))
+        Dr = Mr @ V @ np.diag(2 * zeta * om) @ V.T @ Mr
+        Dr = 0.5 * (Dr + Dr.T)
+        mc = exu.MatrixContainer()
+        mc.SetWithDenseMatrix(Dr, useDenseMatrix=False)
+        mbs.SetObjectParameter(oF, "dampingMatrixReduced", mc)
+    oGround = mbs.AddObject(eii.ObjectGround())
+    mG = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=oGround, localPosition=[0, 0, 0]))
+    mRef = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=nR))
+    mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mG, mRef], constrainedAxes=[1] * 6,
+                                         visualization=eii.VObjectJointGeneric(show=False)))
+
+    engines, actuators, mismatch = {}, {}, {}
+    for e in hardware.engines:
+        nodes, w = patches[f"gimbal:{e.name}"]
+        centroid = w @ P[nodes]
+        mGim = mbs.AddMarker(eii.MarkerSuperElementRigid(bodyNumber=oF, meshNodeNumbers=list(map(int, nodes)),
+                                                         weightingFactors=list(w), offset=list(e.gimbal - centroid),
+                                                         useAlternativeApproach=True, rotationsExponentialMap=2,
+                                                         visualization=eii.VMarkerSuperElementRigid(show=False)))
+        mp = engine_mass_properties(e)
+        body = mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=mp.mass, inertiaTensor=mp.inertia_cg),
+                                   referencePosition=list(e.gimbal + mp.cg), gravity=list(g),
+                                   nodeType=exu.NodeType.RotationRxyz, create2D=False)
+        node = mbs.GetObject(body)["nodeNumber"]
+        a1, a2 = e.pitch_axis, e.yaw_axis
+        R = np.column_stack([a1, a2, np.cross(a1, a2)])
+        joint = mbs.CreateGenericJoint(itemNumbers=[mGim, body], rotationMatrixAxes=R,
+                                       constrainedAxes=[1, 1, 1, 0, 0, 1], useGlobalFrame=True, show=False)
+        load = None
+        if e.thrust > 0:
+            load = mbs.CreateForce(itemNumber=body, localPosition=list(-mp.cg),
+                                   loadVector=list(e.thrust * e.thrust_direction), bodyFixed=True)
+        sRot = mbs.AddSensor(eii.SensorObject(objectNumber=joint, outputVariableType=exu.OutputVariableType.Rotation,
+                                              storeInternal=True, writeToFile=False))
+        engines[e.name] = EngineItems(e.name, body, node, mGim, joint, load, mp.mass, mp.cg, mp.inertia_cg,
+                                      e.axes, e.gimbal, sRot)
+
+    for a in hardware.actuators:
+        eng = engines[a.engine]
+        nodes, w = patches[f"attach:{a.name}"]
+        centroid = w @ P[nodes]
+        mismatch[a.name] = float(np.linalg.norm(centroid - a.structure_point))
+        mS = mbs.AddMarker(eii.MarkerSuperElementPosition(bodyNumber=oF, meshNodeNumbers=list(map(int, nodes)),
+                                                          weightingFactors=list(w),
+                                                          visualization=eii.VMarkerSuperElementPosition(show=False)))
+        mE = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=eng.body,
+                                                  localPosition=list(a.engine_point - eng.gimbal - eng.cg)))
+        L0 = float(np.linalg.norm(a.engine_point - centroid))
+        nOde = mbs.AddNode(eii.NodeGenericODE1(referenceCoordinates=[0.0] * 4, initialCoordinates=[0.0] * 4,
+                                               numberOfODE1Coordinates=4))
+
+        def spring_force(mbs_, t, itemNumber, deltaL, deltaL_t, stiffness, damping, force,
+                         _n=nOde, _K=a.params.K_ac):
+            x_i = mbs_.GetNodeOutput(_n, exu.OutputVariableType.Coordinates)[0]
+            return _K * (deltaL - x_i)
+
+        oSD = mbs.AddObject(eii.ObjectConnectorSpringDamper(markerNumbers=[mS, mE], referenceLength=L0,
+                                                            stiffness=a.params.K_ac, damping=0.0,
+                                                            springForceUserFunction=spring_force,
+                                                            visualization=eii.VObjectConnectorSpringDamper(show=False)))
+
+        def rhs(mbs_, t, itemNumber, q, _oSD=oSD, _L0=L0, _p=a.params, _name=a.name, _cmd=commands):
+            x_a = mbs_.GetObjectOutput(_oSD, exu.OutputVariableType.Distance) - _L0
+            return actuator_rhs(_p, q, x_a, _cmd[_name](t))
+
+        oOde = mbs.AddObject(eii.ObjectGenericODE1(nodeNumbers=[nOde], rhsUserFunction=rhs))
+        sD = mbs.AddSensor(eii.SensorObject(objectNumber=oSD, outputVariableType=exu.OutputVariableType.Distance,
+                                            storeInternal=True, writeToFile=False))
+        sY = mbs.AddSensor(eii.SensorNode(nodeNumber=nOde, outputVariableType=exu.OutputVariableType.Coordinates,
+                                          storeInternal=True, writeToFile=False))
+        actuators[a.name] = ActuatorItems(a.name, a.engine, a.params, mS, mE, oSD, nOde, oOde, L0, sD, sY, centroid,
+                                          np.asarray(a.engine_point, float))
+    say("assemble")
+    mbs.Assemble()
+    nb = fem.modeBasis["matrix"].shape[1]
+    metadata = {
+        "static_modes": static_modes,
+        "clamp": "Dirichlet on all clamp nodes" + (" (RBE2 first interface, grounded)" if static_modes == "RBE2"
+                                                   else " (clamp nodes removed before RBE3 modes)"),
+        "patch_kinematics": "rigid (RBE2)" if static_modes == "RBE2" else "weighted average (RBE3)",
+        "n_eigenmodes": int(n_modes),
+        "n_modes_total": int(nb),
+        "n_fe_nodes": int(len(P)),
+        "fixed_interface_frequencies_hz": (np.sqrt(np.abs(np.asarray(fem.eigenValues))) / (2 * np.pi)).tolist(),
+        "zeta": float(zeta),
+        "attach_mismatch": mismatch,
+        "exudyn_version": exu.__version__,
+        "exudyn_fast": bool(getattr(__import__("sys"), "exudynFast", False)),
+    }
+    return ExudynTVCModel(SC, mbs, hardware, fem, oF, nR, nG, engines, actuators, commands, metadata, Mr, Kr)
+
+
+def marker_points(model: ExudynTVCModel) -> dict:
+    """Reference-configuration points from the Exudyn markers (V5): per actuator ``a``, ``b``, ``p`` and
+    per engine the gimbal frame origin ``G`` and its axes (columns pitch, yaw)."""
+    mbs = model.mbs
+    cfg = exu.ConfigurationType.Reference
+    out = {"actuators": {}, "engines": {}}
+    for name, it in model.actuators.items():
+        a = np.asarray(mbs.GetMarkerOutput(it.structure_marker, exu.OutputVariableType.Position, configuration=cfg))
+        b = np.asarray(mbs.GetMarkerOutput(it.engine_marker, exu.OutputVariableType.Position, configuration=cfg))
+        out["actuators"][name] = {"a": a, "b": b, "p": (b - a) / np.linalg.norm(b - a)}
+    for name, it in model.engines.items():
+        G = np.asarray(mbs.GetMarkerOutput(it.gimbal_marker, exu.OutputVariableType.Position, configuration=cfg))
+        A = np.asarray(mbs.GetMarkerOutput(it.gimbal_marker, exu.OutputVariableType.RotationMatrix,
+                                           configuration=cfg)).reshape(3, 3)
+        out["engines"][name] = {"G": G, "R": A}
+    return out

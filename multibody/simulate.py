@@ -1,0 +1,143 @@
+"""Nonlinear time simulation of the Exudyn TVC model.
+
+Integrator: Exudyn's generalized-alpha (``spectral_radius`` rho_inf, default 0.9; 1.0 is the
+trapezoidal rule without numerical damping), ODE1 actuator states integrated together with the
+ODE2 structure/engine coordinates; modified Newton with ``relativeTolerance = 1e-6``
+(``notes/exudyn.md``: the default 1e-8 stalls for small excitations; the Jacobian lacks the
+spring <-> ODE1 cross terms and modified Newton converges anyway).
+
+Step size: the generalized-alpha method needs ~20 steps per period of the highest mode whose
+response matters (phase error ~ (omega h)^2 / 12, 0.8 % at 20 steps/period).  The servovalve (80 Hz)
+and the load/pendulum modes (5-15 Hz) are the modes of interest; structural modes above are excited
+only weakly and are damped numerically with rho_inf < 1.  :func:`suggest_step` returns
+``1 / (20 f_max)``; the benchmark quantifies the error of h = 1e-3 and 1e-4 against a finer step.
+
+The run starts from the static equilibrium of :func:`multibody.linearize.static_equilibrium`
+(actuators frozen as springs under gravity and thrust).
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+import exudyn as exu
+
+from masv.validation import ValidationError
+
+from .exudyn_model import ExudynTVCModel
+from .linearize import _Quiet, static_equilibrium
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time histories (SI units) keyed by actuator / engine name.
+
+    ``x_a`` stroke (m), ``f`` force (N), ``dP`` differential pressure (Pa), ``x_i`` ideal piston
+    position (m); ``beta_pitch`` / ``beta_yaw`` the relative engine rotation about the gimbal axes
+    (rad, Tait-Bryan angles of the Cardan joint, exact).  Values are deviations from nothing: they
+    are absolute, the static equilibrium is the first sample.
+    """
+
+    time: np.ndarray
+    x_a: dict
+    f: dict
+    dP: dict
+    x_i: dict
+    beta_pitch: dict
+    beta_yaw: dict
+    wall_time: float
+    h: float
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return float(self.time[-1] - self.time[0]) / self.wall_time if self.wall_time > 0 else np.inf
+
+
+def suggest_step(f_max_hz: float, steps_per_period: int = 20) -> float:
+    """Step size ``1 / (steps_per_period f_max)``, s."""
+    if f_max_hz <= 0:
+        raise ValidationError("f_max_hz", "expected a positive frequency")
+    return 1.0 / (steps_per_period * f_max_hz)
+
+
+def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
+             progress: Callable[[str], None] | None = None, spectral_radius: float = 0.9,
+             relative_tolerance: float = 1e-6) -> SimulationResult:
+    """Simulate from the static equilibrium with command currents ``commands[act](t)`` (A).
+
+    Parameters
+    ----------
+    model : ExudynTVCModel
+    commands : dict actuator -> callable(t) -> float
+        Missing actuators get zero command.
+    t_end, h : float
+        End time and fixed step size, s.
+    """
+    if not (t_end > 0 and h > 0 and h <= t_end):
+        raise ValidationError("t_end/h", f"expected 0 < h <= t_end, got h={h}, t_end={t_end}")
+    unknown = sorted(set(commands) - set(model.actuators))
+    if unknown:
+        raise ValidationError("commands", f"unknown actuators {unknown}; actuators: {list(model.actuators)}")
+    say = progress or (lambda s: None)
+    mbs = model.mbs
+    static_equilibrium(model)
+    saved = dict(model.commands)
+    for a in model.actuators:
+        model.commands[a] = commands.get(a, saved[a])
+    n = int(round(t_end / h))
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = n
+    ti.endTime = n * h
+    ti.verboseMode = 0
+    ti.generalizedAlpha.spectralRadius = spectral_radius
+    ti.generalizedAlpha.computeInitialAccelerations = True
+    ti.newton.relativeTolerance = relative_tolerance
+    ti.newton.absoluteTolerance = 1e-10
+    ti.newton.useModifiedNewton = True
+    ss.solutionSettings.writeSolutionToFile = False
+    ss.solutionSettings.sensorsWritePeriod = h
+    ss.displayComputationTime = False
+    ss.displayStatistics = False
+    marks = {"next": 0.1}
+
+    def pre_step(mbs_, t):
+        if t >= marks["next"] * ti.endTime:
+            say(f"t = {t:.4g} s of {ti.endTime:.4g} s")
+            marks["next"] += 0.1
+        return True
+
+    if progress is not None:
+        mbs.SetPreStepUserFunction(pre_step)
+    t0 = _time.perf_counter()
+    try:
+        with _Quiet():
+            mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    finally:
+        wall = _time.perf_counter() - t0
+        model.commands.update(saved)
+        if progress is not None:
+            mbs.SetPreStepUserFunction(0)
+    data = {}
+    for name, it in model.actuators.items():
+        d = np.asarray(mbs.GetSensorStoredData(it.sensor_distance))
+        y = np.asarray(mbs.GetSensorStoredData(it.sensor_states))
+        data[name] = (d[:, 0], d[:, 1] - it.reference_length, y[:, 1])
+    time = next(iter(data.values()))[0]
+    xa = {k: v[1] for k, v in data.items()}
+    xi = {k: v[2] for k, v in data.items()}
+    f = {k: model.actuators[k].params.K_ac * (xi[k] - xa[k]) for k in data}
+    dP = {k: f[k] / model.actuators[k].params.A_p for k in data}
+    bp, by = {}, {}
+    for name, it in model.engines.items():
+        r = np.asarray(mbs.GetSensorStoredData(it.sensor_rotation))
+        bp[name], by[name] = r[:, 1], r[:, 2]
+    return SimulationResult(time, xa, f, dP, xi, bp, by, wall, h,
+                            {"solver": "generalized-alpha", "spectral_radius": spectral_radius,
+                             "relative_tolerance": relative_tolerance, "steps": n,
+                             "static_modes": model.metadata.get("static_modes")})
