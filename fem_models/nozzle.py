@@ -30,7 +30,7 @@ from masv.validation import ValidationError, unit_vector
 from .hardware import MassProperties, NozzleGeometry
 
 
-def nozzle_contour(nozzle: NozzleGeometry, n_points: int = 200) -> np.ndarray:
+def nozzle_contour(nozzle: NozzleGeometry, n_points: int = 120) -> np.ndarray:
     """Inner wall contour ``(n_points, 2)`` as ``(s, r)``: axial distance from the throat, radius (m)."""
     L, rt, re = nozzle.length, nozzle.throat_radius, nozzle.exit_radius
     t = np.linspace(0.0, 1.0, n_points)
@@ -50,7 +50,7 @@ def nozzle_contour(nozzle: NozzleGeometry, n_points: int = 200) -> np.ndarray:
     return ((1 - t) ** 2)[:, None] * P0 + (2 * t * (1 - t))[:, None] * P1 + (t**2)[:, None] * P2
 
 
-def nozzle_profile(nozzle: NozzleGeometry, n_points: int = 200) -> np.ndarray:
+def nozzle_profile(nozzle: NozzleGeometry, n_points: int = 120) -> np.ndarray:
     """Closed counter-clockwise meridian polygon ``(k, 2)`` as ``(radius, z)`` in the engine frame.
 
     The engine frame has the gimbal at the origin and the engine axis along ``-z``.

@@ -292,7 +292,7 @@ def _cantilever_generator(hardware, maxh, material=None, *, length=2.0, width=0.
     return cantilever_box(length, width, height, m.E, m.nu, m.rho, maxh, **kw)
 
 
-SINGLE_ENGINE_DEFAULTS = dict(post_half=0.15, post_top=1.0, arm_width=0.14, arm_depth=0.13,
+SINGLE_ENGINE_DEFAULTS = dict(post_half=0.15, post_top=1.0, arm_width=0.14, arm_depth=0.135,
                               pad_size=0.12, pad_thickness=0.06, grading=0.3)
 
 
@@ -319,8 +319,8 @@ def single_engine(hardware: Hardware, maxh: float, material=None, *, progress=No
                                       **{k: f"{v}" for k, v in p.items()}})
 
 
-CORE_STAGE_DEFAULTS = dict(post_half=0.15, post_top=1.2, arm_width=0.14, arm_depth=0.13, pad_size=0.12,
-                           pad_thickness=0.06, beam_width=0.35, beam_depth=0.45, ring_inner=2.45,
+CORE_STAGE_DEFAULTS = dict(post_half=0.15, post_top=1.2, arm_width=0.14, arm_depth=0.152, pad_size=0.12,
+                           pad_thickness=0.06, beam_width=0.35, beam_depth=0.6, ring_inner=2.45,
                            ring_width=0.22, ring_height=0.45, ring_overlap=0.25, grading=0.5)
 
 

@@ -1,0 +1,244 @@
+"""Modes and exact residual flexibility of the assembled FE system -> ``masv.ModalData`` (SPEC 6.4).
+
+* Lowest modes of ``K phi = omega^2 M phi`` by sparse shift-invert Lanczos (ARPACK ``eigsh``) with
+  the shift below zero (``K - sigma M`` is positive definite although K is singular), mass
+  normalised, sorted.  ``K`` has exactly ``2 n_e`` zero eigenvalues (the gimbal angles carry no
+  stiffness and the clamped structure is positive definite); the solver must find exactly that
+  many below ``rigid_tol_hz``, else ValidationError.  Their frequencies are set to exactly 0 and
+  their vectors replaced by the exact null-space basis ``E_beta (A^T I_G A)^{-1/2}`` per engine
+  (pure pitch / yaw rotations when the engine is axisymmetric), which spans the same space.
+* ``gamma = Phi^T B`` (K, m), ``psi_beta, psi_0, phi_0 = rows Phi`` (3, K) per engine.
+* Exact residual (one sparse LU of the stiffness with the gimbal angles held, ``K_c``):
+  ``P = I - M Phi_r Phi_r^T`` (inertia relief), ``G = pad(K_c^-1)`` (zeros on the gimbal rows),
+  ``C_full = (P B)^T G (P B) = sum_{all elastic} gamma gamma^T / omega^2``,
+  ``R_res = C_full - sum_{computed elastic} gamma_k gamma_k^T / omega_k^2``; ``S_res,e`` the same
+  with the rows ``psi_tilde_e`` in place of ``B^T``.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from masv.modal_data import EngineModal, ModalData
+from masv.validation import ValidationError
+
+from .system import FESystem, assemble_system
+
+RIGID_TOL_HZ = 1e-3
+
+
+def _as_system(system_or_mesh, hardware, patch_model) -> FESystem:
+    if isinstance(system_or_mesh, FESystem):
+        return system_or_mesh
+    if hardware is None:
+        raise ValidationError("hardware", "a StructureMesh needs the hardware to couple the engines")
+    return assemble_system(system_or_mesh, hardware, patch_model=patch_model)
+
+
+def rigid_basis(system: FESystem) -> np.ndarray:
+    """Exact M-orthonormal basis (nq, 2 n_e) of the null space of K: the gimbal rotations."""
+    nq = system.n_dofs
+    cols = []
+    M = system.M
+    for e in system.engines:
+        E = np.zeros((nq, 2))
+        E[e.beta_index, [0, 1]] = 1.0
+        Mbb = E.T @ (M @ E)
+        w, V = np.linalg.eigh(Mbb)
+        cols.append(E @ (V @ np.diag(w ** -0.5) @ V.T))
+    return np.hstack(cols)
+
+
+def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None):
+    """The lowest ``n_modes`` eigenpairs ``(omega2 (k,), Phi (nq, k))`` by shift-invert Lanczos."""
+    nq = system.n_dofs
+    n_modes = int(n_modes)
+    if not 1 <= n_modes < nq - 1:
+        raise ValidationError("n_modes", f"expected 1..{nq - 2}, got {n_modes}")
+    if sigma is None:
+        # below zero, a fraction of the smallest structural stiffness-to-mass ratio scale
+        sigma = -1.0 * (2 * np.pi) ** 2
+    if progress:
+        progress(f"eigsh: {n_modes} modes of {nq} DoF (shift {sigma:.3g})")
+    t0 = time.perf_counter()
+    w, V = spla.eigsh(system.K.tocsc(), k=n_modes, M=system.M.tocsc(), sigma=sigma, which="LM")
+    order = np.argsort(w)
+    w, V = w[order], V[:, order]
+    nrm = np.sqrt(np.einsum("ij,ij->j", V, system.M @ V))
+    V = V / nrm
+    if progress:
+        progress(f"eigsh: done in {time.perf_counter() - t0:.1f} s, highest {np.sqrt(max(w[-1], 0)) / 2 / np.pi:.2f} Hz")
+    return w, V
+
+
+def residual_flexibility(system: FESystem, Phi_r: np.ndarray, rows: np.ndarray, *, lu=None):
+    """``(P rows^T)^T G (P B)`` and ``(P B)^T G (P B)``: exact elastic flexibility, one factorisation.
+
+    Parameters
+    ----------
+    Phi_r : (nq, r) M-orthonormal rigid modes.
+    rows : (nq, s) further load/response vectors (e.g. ``psi_tilde^T`` of all engines).
+
+    Returns
+    -------
+    C_BB (m, m), C_RB (s, m), lu
+    """
+    nq = system.n_dofs
+    held = np.zeros(nq, bool)
+    held[system.beta_index] = True
+    keep = np.flatnonzero(~held)
+    if lu is None:
+        Kc = system.K[keep][:, keep].tocsc()
+        lu = spla.splu(Kc)
+    M = system.M
+    MPhi = M @ Phi_r
+
+    def project(X):
+        return X - MPhi @ (Phi_r.T @ X)
+
+    PB = project(system.B)
+    PR = project(rows)
+    X = np.zeros_like(PB)
+    X[keep] = lu.solve(np.ascontiguousarray(PB[keep]))
+    C_BB = PB.T @ X
+    C_RB = PR.T @ X
+    return 0.5 * (C_BB + C_BB.T), C_RB, lu
+
+
+def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = None, f_max_hz: float | None = None,
+                       zeta: float = 0.005, residual: bool = True, patch_model: str | None = None,
+                       progress=None) -> ModalData:
+    """Modal data of engines + structure (SPEC 4.1, 6.4).
+
+    Parameters
+    ----------
+    system_or_mesh : FESystem or StructureMesh
+        With a mesh, ``hardware`` is required and :func:`assemble_system` is called.
+    n_modes : int, optional
+        Number of modes including the ``2 n_e`` gimbal modes (default ``2 n_e + 20``).
+    f_max_hz : float, optional
+        Keep every mode up to this frequency (the solve is repeated with more modes until the
+        highest computed mode exceeds it); overrides ``n_modes``.
+    zeta : float
+        Modal damping ratio of the elastic modes (the rigid modes get 0).
+    residual : bool
+        Compute the exact residual flexibility ``R_res``, ``S_res``.
+    """
+    system = _as_system(system_or_mesh, hardware, patch_model)
+    hw = system.hardware
+    n_e = len(system.engines)
+    n_r = 2 * n_e
+    t0 = time.perf_counter()
+    if f_max_hz is not None:
+        k = max(n_r + 10, n_modes or 0)
+        while True:
+            w2, V = solve_modes(system, min(k, system.n_dofs - 2), progress=progress)
+            if np.sqrt(max(w2[-1], 0.0)) > 2 * np.pi * f_max_hz or k >= system.n_dofs - 2:
+                break
+            k = 2 * k
+        keep = np.sqrt(np.maximum(w2, 0)) <= 2 * np.pi * f_max_hz
+        keep[:n_r] = True
+        w2, V = w2[keep], V[:, keep]
+    else:
+        k = n_r + 20 if n_modes is None else int(n_modes)
+        w2, V = solve_modes(system, k, progress=progress)
+    t_eig = time.perf_counter() - t0
+    tol = (2 * np.pi * RIGID_TOL_HZ) ** 2
+    n_zero = int(np.sum(np.abs(w2) < tol))
+    if n_zero != n_r:
+        raise ValidationError("modes", f"expected exactly {n_r} zero-frequency (gimbal) modes for {n_e} engines, "
+                                       f"found {n_zero} below {RIGID_TOL_HZ} Hz (lowest: {np.sqrt(np.abs(w2[:n_r + 2])) / 2 / np.pi} Hz)")
+    if np.any(w2[n_r:] <= 0):
+        raise ValidationError("modes", "negative eigenvalue among the elastic modes")
+    Phi_r = rigid_basis(system)
+    Phi = np.hstack([Phi_r, V[:, n_r:]])
+    omega = np.concatenate([np.zeros(n_r), np.sqrt(w2[n_r:])])
+    gamma = Phi.T @ system.B
+    engines = []
+    for e in system.engines:
+        engines.append(EngineModal(
+            name=e.name, psi_beta=np.asarray(e.psi_beta @ Phi), psi_0=np.asarray(e.psi_0 @ Phi),
+            phi_0=np.asarray(e.phi_0 @ Phi), mass=e.mass_properties.mass, r_cg=e.mass_properties.cg,
+            thrust=e.thrust, u0=e.u0, axes=e.axes, K_n=e.K_n, D_n=e.D_n))
+    R_res = S_res = None
+    t_res = 0.0
+    if residual:
+        if progress:
+            progress("residual flexibility: one sparse LU of K with the gimbal angles held")
+        t1 = time.perf_counter()
+        rows = sp.vstack([e.psi_tilde for e in system.engines]).T.toarray()
+        C_BB, C_RB, _ = residual_flexibility(system, Phi_r, rows)
+        ge = gamma[n_r:] / omega[n_r:, None] ** 2
+        R_res = C_BB - gamma[n_r:].T @ ge
+        R_res = 0.5 * (R_res + R_res.T)
+        S = C_RB - np.vstack([en.psi_tilde[:, n_r:] for en in engines]) @ ge
+        S_res = S.reshape(n_e, 3, -1)
+        t_res = time.perf_counter() - t1
+    zetas = np.where(omega > 0, float(zeta), 0.0)
+    prov = dict(system.provenance)
+    prov.update({"n_modes": f"{omega.size}", "solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + SuperLU residual",
+                 "t_eigen_s": f"{t_eig:.3f}", "t_residual_s": f"{t_res:.3f}", "residual": f"{residual}",
+                 "rigid_basis": "exact gimbal null space, M-orthonormal per engine"})
+    return ModalData(omega=omega, zeta=zetas, gamma=gamma, actuator_names=system.actuator_names,
+                     actuator_engine=system.actuator_engine, engines=tuple(engines), R_res=R_res, S_res=S_res,
+                     gravity=hw.gravity, rigid_tol_hz=RIGID_TOL_HZ, provenance=prov)
+
+
+# -- derived frequencies (SPEC 4.3), used for calibration and tests ---------------------------
+
+def _k_tilde(modal: ModalData, idx) -> np.ndarray:
+    g = modal.gravity
+    Kt = np.zeros((len(idx), len(idx)))
+    from .patches import skew
+    for e in modal.engines:
+        pb = e.psi_beta[:, idx]
+        pt = e.psi_tilde[:, idx]
+        Kt += pt.T @ e.K_n @ pt - e.mass * pb.T @ skew(g) @ skew(e.r_cg) @ pb
+        Kt += e.thrust * e.phi_0[:, idx].T @ skew(e.u0) @ pb
+    return Kt
+
+
+def static_compliance(modal: ModalData, n_dynamic: int) -> np.ndarray:
+    """``C_s = R_res + sum_{k >= n_dynamic} gamma_k gamma_k^T / omega_k^2`` (m, m)."""
+    if modal.R_res is None:
+        raise ValidationError("R_res", "the modal data carry no residual flexibility")
+    g = modal.gamma[n_dynamic:]
+    return modal.R_res + g.T @ (g / modal.omega[n_dynamic:, None] ** 2)
+
+
+def rigid_frequencies_hz(modal: ModalData, K_ac) -> tuple[np.ndarray, np.ndarray]:
+    """Pendulum and load-resonance frequencies (Hz) with only the rigid modes dynamic (SPEC 4.3).
+
+    Pendulum: eigenfrequencies of ``K_tilde + Gamma K_0 Gamma^T``, ``K_0 = (K_ac^-1 + C_s)^-1``;
+    load resonance: ``K_tilde + Gamma C_s^-1 Gamma^T`` (actuators rigid).  ``K_ac`` (m,) N/m.
+    """
+    n_r = modal.n_rigid
+    idx = np.arange(n_r)
+    C = static_compliance(modal, n_r)
+    G = modal.gamma[:n_r]
+    Kt = _k_tilde(modal, idx)
+    K0 = np.linalg.inv(np.diag(1.0 / np.asarray(K_ac, float)) + C)
+    fp = np.sqrt(np.abs(np.linalg.eigvals(Kt + G @ K0 @ G.T).real)) / 2 / np.pi
+    fl = np.sqrt(np.abs(np.linalg.eigvals(Kt + G @ np.linalg.solve(C, G.T)).real)) / 2 / np.pi
+    return np.sort(fp), np.sort(fl)
+
+
+def full_fem_frequencies_hz(system: FESystem, n: int, *, actuator_stiffness=None, loads: bool = True,
+                            sigma: float = -1.0) -> np.ndarray:
+    """Lowest ``n`` eigenfrequencies (Hz) of the full FEM with actuators as springs (V6 reference).
+
+    Uses ``K + B diag(K_ac) B^T + K_geo``; ``K_geo`` (follower thrust) is not symmetric, so with
+    thrust the general sparse eigensolver is used.
+    """
+    Kt = system.stiffness(actuator_stiffness=actuator_stiffness, loads=loads)
+    sym = abs(Kt - Kt.T).max() <= 1e-12 * abs(Kt).max()
+    if sym:
+        w2 = spla.eigsh(Kt.tocsc(), k=n, M=system.M.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False)
+    else:
+        w2 = spla.eigs(Kt.tocsc(), k=n, M=system.M.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False)
+        w2 = w2.real
+    return np.sort(np.sqrt(np.abs(w2))) / 2 / np.pi
