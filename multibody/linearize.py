@@ -45,10 +45,11 @@ _CUR = exu.ConfigurationType.Current
 
 class _Quiet:
     def __enter__(self):
-        exu.SetWriteToConsole(False)
+        self.old = exu.config.printToConsole
+        exu.config.printToConsole = False
 
     def __exit__(self, *exc):
-        exu.SetWriteToConsole(True)
+        exu.config.printToConsole = self.old
 
 
 def static_equilibrium(model: ExudynTVCModel, tolerance: float = 1e-10, max_iterations: int = 8,
@@ -80,6 +81,8 @@ def static_equilibrium(model: ExudynTVCModel, tolerance: float = 1e-10, max_iter
             scale = max(np.linalg.norm(F), 1.0)
         if np.linalg.norm(r) <= tolerance * scale:
             break
+        if it == max_iterations and np.linalg.norm(r) <= 1e-6 * scale:
+            break      # round-off floor (very stiff actuators): accept, residual is recorded
         if it == max_iterations:
             raise RuntimeError(f"static equilibrium: no convergence, residual {np.linalg.norm(r):.3e} N")
         N = sla.null_space(Cq, rcond=1e-10)

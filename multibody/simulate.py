@@ -100,10 +100,10 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     ti.newton.relativeTolerance = relative_tolerance
     ti.newton.absoluteTolerance = 1e-10
     ti.newton.useModifiedNewton = True
-    ss.solutionSettings.writeSolutionToFile = False
-    ss.solutionSettings.sensorsWritePeriod = h
-    ss.displayComputationTime = False
-    ss.displayStatistics = False
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = h
+    ss.show.computationTime = False
+    ss.show.statistics = False
     marks = {"next": 0.1}
 
     def pre_step(mbs_, t):
