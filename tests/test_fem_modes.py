@@ -1,0 +1,164 @@
+"""Engine coupling, modes and exact residual flexibility (V4), calibration of the configurations."""
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+
+from masv.validation import ValidationError
+from fem_models.configs import load_config
+from fem_models.modes import compute_modal_data, rigid_frequencies_hz, full_fem_frequencies_hz
+from fem_models.patches import rbe3_rows, rigid_slave_blocks, skew
+from fem_models.structures import build_structure
+from fem_models.system import assemble_system
+
+
+@pytest.fixture(scope="module")
+def single():
+    hw = load_config("single-engine")
+    mesh = build_structure(hw)
+    system = assemble_system(mesh, hw)
+    return hw, mesh, system, compute_modal_data(system, n_modes=12)
+
+
+@pytest.fixture(scope="module")
+def small():
+    """A coarse single-engine model for dense all-mode checks (V4)."""
+    hw = load_config("single-engine")
+    mesh = build_structure(hw, maxh=0.3)
+    out = {}
+    for pm in ("rigid", "rbe3"):
+        system = assemble_system(mesh, hw, patch_model=pm)
+        out[pm] = (system, compute_modal_data(system, n_modes=14))
+    return hw, mesh, out
+
+
+def test_system_matrices_symmetric(single):
+    _, _, s, _ = single
+    for A in (s.M, s.K):
+        assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
+
+
+def test_mass_normalisation_and_sorting(single):
+    _, _, s, md = single
+    # rebuild Phi from gamma is not possible; check via a fresh solve of the same system
+    from fem_models.modes import rigid_basis, solve_modes
+    w2, V = solve_modes(s, 8)
+    Phi = np.hstack([rigid_basis(s), V[:, 2:]])
+    np.testing.assert_allclose(Phi.T @ (s.M @ Phi), np.eye(Phi.shape[1]), atol=1e-9)
+    np.testing.assert_allclose(Phi[:, 2:].T @ (s.K @ Phi[:, 2:]), np.diag(w2[2:]), rtol=1e-8, atol=1e-6 * w2[-1])
+    assert np.all(np.diff(md.omega) >= 0)
+
+
+def test_exactly_two_zero_modes_per_engine(single):
+    _, _, _, md = single
+    assert md.n_rigid == 2 * md.n_engines
+    assert np.all(md.omega[:2] == 0.0) and md.omega[2] > 2 * np.pi * 1.0
+
+
+def test_rigid_gamma_is_geometric_moment_arm(single):
+    hw, _, s, md = single
+    for k in range(md.n_rigid):
+        for j, a in enumerate(hw.actuators):
+            e = s.engine(a.engine)
+            en = md.engine(a.engine)
+            theta = en.psi_tilde[:, k]
+            # mode k rotates the engine by theta about the gimbal; the arm gives p . (theta x (b - G))
+            expect = a.line_of_action @ np.cross(theta, a.engine_point - e.gimbal)
+            assert md.gamma[k, j] == pytest.approx(expect, abs=1e-12)
+    # and per gimbal axis: gamma = p . (axis x (b - G)) * amplitude
+    a = hw.actuators[0]
+    e = s.engine(a.engine)
+    amp = md.engine(a.engine).psi_tilde[:, 0] @ e.axes[:, 0]
+    assert md.gamma[0, 0] == pytest.approx(a.line_of_action @ np.cross(e.axes[:, 0], a.engine_point - e.gimbal) * amp, rel=1e-12)
+    # the rigid modes are unit rotations normalised by the engine inertia about the gimbal axis
+    J = e.mass_properties.inertia_about(np.zeros(3))
+    assert amp == pytest.approx(1 / np.sqrt(e.axes[:, 0] @ J @ e.axes[:, 0]), rel=1e-9)
+
+
+@pytest.mark.parametrize("pm", ["rigid", "rbe3"])
+def test_residual_flexibility_equals_all_mode_sum(small, pm):
+    """V4: R_res + computed modes == dense sum over ALL elastic modes (1e-8)."""
+    _, _, out = small
+    s, md = out[pm]
+    w2, V = la.eigh(s.K.toarray(), s.M.toarray())
+    nr = md.n_rigid
+    assert np.sum(np.abs(w2) < 1e-6 * w2[-1] * 1e-6) >= nr
+    g = V[:, nr:].T @ s.B
+    C_all = g.T @ (g / w2[nr:, None])
+    C = md.R_res + md.gamma[nr:].T @ (md.gamma[nr:] / md.omega[nr:, None] ** 2)
+    assert np.abs(C - C_all).max() <= 1e-8 * np.abs(C_all).max()
+    for i, e in enumerate(s.engines):
+        pt = (e.psi_tilde @ V[:, nr:])
+        S_all = pt @ (g / w2[nr:, None])
+        en = md.engines[i]
+        S = md.S_res[i] + en.psi_tilde[:, nr:] @ (md.gamma[nr:] / md.omega[nr:, None] ** 2)
+        # the gimbal-angle flexibility is small (cross terms only): the dense reference sum itself
+        # carries ~1e-16 absolute rounding, so compare at 1e-7 of its largest entry
+        assert np.abs(S - S_all).max() <= 1e-7 * np.abs(S_all).max()
+    # computed frequencies equal the dense ones
+    np.testing.assert_allclose(md.omega[nr:] ** 2, w2[nr:nr + md.n_modes - nr], rtol=1e-6)
+
+
+def test_rbe3_and_rigid_patch_agree_on_rigid_motion(single):
+    _, mesh, _, _ = single
+    ns = mesh.node_set("attach:E1-pitch")
+    c = ns.centroid(mesh.nodes)
+    u0, th = np.array([1e-3, -2e-3, 5e-4]), np.array([2e-3, 1e-3, -3e-3])
+    u = np.zeros((mesh.n_nodes, 3))
+    u[ns.nodes] = u0 + np.cross(th, mesh.nodes[ns.nodes] - c)
+    np.testing.assert_allclose(rbe3_rows(ns, mesh.nodes) @ u.ravel(), np.concatenate([u0, th]), atol=1e-15)
+    blocks = rigid_slave_blocks(ns, mesh.nodes)
+    np.testing.assert_allclose(blocks @ np.concatenate([u0, th]), u[ns.nodes], atol=1e-15)
+
+
+def test_rbe3_is_softer_than_rigid(small):
+    _, _, out = small
+    # full elastic compliance of each actuator: the RBE3 patch does not stiffen
+    def C(md):
+        nr = md.n_rigid
+        return np.diag(md.R_res + md.gamma[nr:].T @ (md.gamma[nr:] / md.omega[nr:, None] ** 2))
+    assert np.all(C(out["rbe3"][1]) > C(out["rigid"][1]))
+
+
+def test_single_engine_load_resonance_and_pendulum(single):
+    hw, _, s, md = single
+    fp, fl = rigid_frequencies_hz(md, [a.params.K_ac for a in hw.actuators])
+    assert np.all((6.0 < fl) & (fl < 12.0))
+    assert np.all(fp < fl.min())
+    # full FEM with actuators as springs: the two lowest modes are the pendulum modes
+    f = full_fem_frequencies_hz(s, 3)
+    np.testing.assert_allclose(f[:2], fp, rtol=0.02)
+
+
+def test_core_stage_ambient_and_hotfire():
+    amb = load_config("core-stage-ambient")
+    hot = load_config("core-stage-hotfire")
+    assert [e.thrust for e in amb.engines] == [0.0] * 4 and [e.thrust for e in hot.engines] == [1.86e6] * 4
+    for a, b in zip(amb.engines, hot.engines):  # the hardware differs only in thrust
+        assert a.name == b.name and np.array_equal(a.gimbal, b.gimbal) and a.nozzle == b.nozzle
+    for a, b in zip(amb.actuators, hot.actuators):
+        assert a.name == b.name and np.array_equal(a.structure_point, b.structure_point)
+        assert np.array_equal(a.engine_point, b.engine_point) and a.params == b.params
+    assert amb.structure == hot.structure
+    mesh = build_structure(amb)
+    assert mesh.n_dofs <= 17000
+    md = compute_modal_data(assemble_system(mesh, amb), n_modes=10)
+    assert md.n_rigid == 8
+    fp, fl = rigid_frequencies_hz(md, [a.params.K_ac for a in amb.actuators])
+    assert np.all((6.0 < fl) & (fl < 12.0)) and np.all(fp < fl.min())
+
+
+def test_bad_hardware_against_mesh(single):
+    hw, mesh, _, _ = single
+    e = dataclasses.replace(hw.engines[0], name="E9")
+    acts = tuple(dataclasses.replace(a, engine="E9") for a in hw.actuators)
+    with pytest.raises(ValidationError, match="gimbal:E9"):
+        assemble_system(mesh, dataclasses.replace(hw, engines=(e,), actuators=acts))
+    with pytest.raises(ValidationError, match="unknown engine"):
+        dataclasses.replace(hw, actuators=(dataclasses.replace(hw.actuators[0], engine="nope"),))
+    moved = dataclasses.replace(hw.engines[0], gimbal=np.array([0.0, 0.0, 0.01]))
+    with pytest.raises(ValidationError, match="off the structure"):
+        assemble_system(mesh, dataclasses.replace(hw, engines=(moved,)))
+    with pytest.raises(ValidationError, match="patch_model"):
+        assemble_system(mesh, hw, patch_model="glue")
