@@ -162,3 +162,15 @@ def test_bad_hardware_against_mesh(single):
         assemble_system(mesh, dataclasses.replace(hw, engines=(moved,)))
     with pytest.raises(ValidationError, match="patch_model"):
         assemble_system(mesh, hw, patch_model="glue")
+
+
+def test_ks_convergence(single):
+    """V10 ingredients: K_s(f_c) monotone in f_c, truncated sum stiffer than exact, exact limit at f_c = 0."""
+    from fem_models.convergence import ks_convergence, plot_ks_convergence
+    _, _, _, md = single
+    c = ks_convergence(md)
+    np.testing.assert_allclose(c.K_s_exact[0], c.K_s_limit, rtol=1e-12)
+    assert np.all(np.diff(c.K_s_exact, axis=0) >= -1e-6 * c.K_s_limit)
+    assert np.all(c.K_s_truncated >= c.K_s_exact * (1 - 1e-12))
+    fig = plot_ks_convergence(c)
+    assert fig.axes and fig.axes[0].get_xlabel().startswith("cutoff")
