@@ -6,10 +6,11 @@ the modes per frequency block, O(J n_w n_v).  The port part (hydraulics and ever
 small dense system ``P(s)``.  Closing the interconnection ``w = T v``, ``v = P_vw w + P_ve u`` is a
 small solve per frequency:
 
-    w = (I - T P_vw)^-1 T P_ve u,     y = P_yw w + P_ye u.
+    w = (I - T P_vw)^-1 T P_ve u,     y = P_yw w + P_ye u   (solved as one bordered system).
 
-Static (residual) modes only change the constant port matrices, so thousands of them cost nothing
-per frequency.  :func:`dense_frequency_response` is the plain ``C (sI - A)^-1 B + D`` reference.
+The rigid (gimbal) modes are kept as explicit unknowns of that small solve (their ``1/s^2`` would
+cost digits at low frequency).  Static (residual) modes only change the constant port matrices, so
+thousands of them cost nothing per frequency.  :func:`dense_frequency_response` is the plain ``C (sI - A)^-1 B + D`` reference.
 """
 from __future__ import annotations
 
@@ -63,51 +64,87 @@ def frequency_response(model: MasvModel, freqs_hz, inputs=None, outputs=None) ->
     return port_response(model, model.port, 2j * np.pi * f, ii, oo)
 
 
+def _row_basis(U: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """Orthonormal basis (r, n) of the row space of ``U``; rows are normalised first so that the
+    rank decision does not depend on the units of each row."""
+    norms = np.linalg.norm(U, axis=1)
+    U = U[norms > 0] / norms[norms > 0, None]
+    if U.size == 0:
+        return np.zeros((0, U.shape[1]))
+    _, sv, Vt = np.linalg.svd(U, full_matrices=False)
+    return Vt[: int(np.sum(sv > tol * sv[0]))]
+
+
 def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out_idx) -> np.ndarray:
     """Structured response of the interconnection of ``model``'s modes with ``port`` at points ``s``.
 
-    ``in_idx``/``out_idx`` index the port's external inputs/outputs.
+    ``in_idx``/``out_idx`` index the port's external inputs/outputs.  First the modal slopes ``w``
+    and loads ``v`` are compressed to the subspaces the port actually uses for the selected
+    signals (an orthonormal change of basis, exact).  The elastic modes are eliminated through their
+    diagonal transfer ``T_e(s)``; the rigid (gimbal) modes, whose ``1/s^2`` would make that
+    elimination lose digits at low frequency, stay explicit unknowns of a small bordered system per
+    frequency with the port states ``x`` and the slopes ``w`` (``v = C_v x + D_vw w + D_vu u``)::
+
+        (sI - A) x                    - B_w w                = B_u u
+        -E_r C_v x   + s^2 eta_r      - E_r D_vw w           = E_r D_vu u
+        -T_e C_v x   - S_r(s) eta_r   + (I - T_e D_vw) w     = T_e D_vu u
     """
     nw, nv, nwp = port.n_w, port.n_v, port.n_w_pos
     in_cols = nw + np.asarray(in_idx, int)
     out_rows = nv + np.asarray(out_idx, int)
-    # Restrict to the modal slopes and loads the selected signals actually use.
-    Bw, Dw = port.B[:, :nw], port.D[:, :nw]
-    rows_used = np.concatenate([np.arange(nv), out_rows])
-    w_act = np.flatnonzero(np.any(Bw != 0, axis=0) | np.any(Dw[rows_used] != 0, axis=0))
-    v_act = np.flatnonzero(np.any(port.C[:nv] != 0, axis=1)
-                           | np.any(port.D[:nv][:, np.concatenate([w_act, in_cols])] != 0, axis=1))
-    E_out = np.vstack([model.E_pos, model.E_vel])[w_act]            # (n_wa, J)
-    is_vel = w_act >= nwp
-    E_in = model.E_in[:, v_act]                                      # (J, n_va)
-    J = model.omega.size
-    Pm = (E_out[:, :, None] * E_in[None, :, :]).transpose(1, 0, 2).reshape(J, -1)
-    n_wa, n_va = w_act.size, v_act.size
-
-    A = port.A
-    n_x = A.shape[0]
-    Bsel = np.hstack([port.B[:, w_act], port.B[:, in_cols]])
-    Csel = np.vstack([port.C[v_act], port.C[out_rows]])
-    Dsel = np.vstack([port.D[v_act], port.D[out_rows]])[:, np.concatenate([w_act, in_cols])]
-    out = np.empty((s.size, len(out_idx), len(in_idx)), complex)
-    eye_x = np.eye(n_x)
-    eye_w = np.eye(n_wa)
+    Bw, Bu = port.B[:, :nw], port.B[:, in_cols]
+    Cv, Cy = port.C[:nv], port.C[out_rows]
+    Dvw, Dvu = port.D[:nv, :nw], port.D[:nv][:, in_cols]
+    Dyw, Dyu = port.D[out_rows][:, :nw], port.D[out_rows][:, in_cols]
+    use_w = np.vstack([Bw, Dvw, Dyw])
+    Rp, Rv = _row_basis(use_w[:, :nwp]), _row_basis(use_w[:, nwp:])
+    Lv = _row_basis(np.hstack([Cv, Dvw, Dvu]).T).T                   # (nv, r_v): range of v
+    r_p, r_wv, r_v = Rp.shape[0], Rv.shape[0], Lv.shape[1]
+    R = np.zeros((r_p + r_wv, nw))
+    R[:r_p, :nwp], R[r_p:, nwp:] = Rp, Rv
+    E_out = np.vstack([Rp @ model.E_pos, Rv @ model.E_vel])           # (r_w, J)
+    is_vel = np.arange(r_p + r_wv) >= r_p
+    E_in = model.E_in @ Lv                                            # (J, r_v)
+    Bw, Dyw = Bw @ R.T, Dyw @ R.T
+    Cv, Dvw, Dvu = Lv.T @ Cv, Lv.T @ Dvw @ R.T, Lv.T @ Dvu
+    rigid = (model.omega == 0) & (model.damping == 0)
+    ela = ~rigid
+    r_w, n_r, n_x, n_in = E_out.shape[0], int(rigid.sum()), port.A.shape[0], len(in_idx)
+    Pm = (E_out[:, ela, None] * E_in[None, ela, :]).transpose(1, 0, 2).reshape(int(ela.sum()), r_w * r_v)
+    Er_out, Er_in = E_out[:, rigid], E_in[rigid]
+    ox, orr, ow = 0, n_x, n_x + n_r
+    N = ow + r_w
+    base = np.zeros((N, N), complex)
+    base[ox:orr, ox:orr] = -port.A
+    base[ox:orr, ow:] = -Bw
+    base[orr:ow, ox:orr] = -Er_in @ Cv
+    base[orr:ow, ow:] = -Er_in @ Dvw
+    base[ow:, ow:] = np.eye(r_w)
+    rhs = np.zeros((N, n_in), complex)
+    rhs[ox:orr] = Bu
+    rhs[orr:ow] = Er_in @ Dvu
+    CvDv = np.hstack([Cv, Dvw, Dvu])                                  # (r_v, n_x + r_w + n_in)
+    eye_x, eye_r = np.eye(n_x), np.eye(n_r)
+    out = np.empty((s.size, len(out_idx), n_in), complex)
     for lo in range(0, s.size, _BLOCK):
         sb = s[lo:lo + _BLOCK]
-        # port transfer P(s) = C (sI - A)^-1 B + D
-        if n_x:
-            X = np.linalg.solve(sb[:, None, None] * eye_x - A, np.broadcast_to(Bsel, (sb.size,) + Bsel.shape))
-            P = Csel @ X + Dsel
-        else:
-            P = np.broadcast_to(Dsel, (sb.size,) + Dsel.shape).astype(complex)
-        P_vw, P_ve = P[:, :n_va, :n_wa], P[:, :n_va, n_wa:]
-        P_yw, P_ye = P[:, n_va:, :n_wa], P[:, n_va:, n_wa:]
-        # modal transfer T(s)
-        g = 1.0 / (sb[:, None] ** 2 + model.damping * sb[:, None] + model.omega**2)   # (nb, J)
-        T = (g @ Pm).reshape(sb.size, n_wa, n_va)
+        nb = sb.size
+        g = 1.0 / (sb[:, None] ** 2 + model.damping[ela] * sb[:, None] + model.omega[ela] ** 2)
+        T = (g @ Pm).reshape(nb, r_w, r_v)
         T[:, is_vel, :] *= sb[:, None, None]
-        W = np.linalg.solve(eye_w - T @ P_vw, T @ P_ve)
-        out[lo:lo + sb.size] = P_yw @ W + P_ye
+        TC = T @ CvDv                                                 # (nb, r_w, n_x + r_w + n_in)
+        Mb = np.broadcast_to(base, (nb, N, N)).copy()
+        Mb[:, ox:orr, ox:orr] += sb[:, None, None] * eye_x
+        Mb[:, orr:ow, orr:ow] = (sb**2)[:, None, None] * eye_r
+        Sr = np.broadcast_to(Er_out, (nb, r_w, n_r)).astype(complex)
+        Sr[:, is_vel, :] *= sb[:, None, None]
+        Mb[:, ow:, orr:ow] = -Sr
+        Mb[:, ow:, ox:orr] = -TC[:, :, :n_x]
+        Mb[:, ow:, ow:] -= TC[:, :, n_x:n_x + r_w]
+        rb = np.broadcast_to(rhs, (nb, N, n_in)).copy()
+        rb[:, ow:] = TC[:, :, n_x + r_w:]
+        X = np.linalg.solve(Mb, rb)
+        out[lo:lo + nb] = Cy @ X[:, ox:orr] + Dyw @ X[:, ow:] + Dyu
     return out
 
 
