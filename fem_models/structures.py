@@ -355,9 +355,7 @@ def core_stage(hardware: Hardware, maxh: float, material=None, *, progress=None,
             raise ValidationError("engines.gimbal", "engine row outside the ring")
         xe = math.sqrt(R_mid**2 - y**2)
         parts.append(_box([-xe, y - 0.5 * p["beam_width"], beam_bottom], [xe, y + 0.5 * p["beam_width"], beam_top]))
-    for e in hardware.engines:
-        if np.hypot(*e.gimbal[:2]) + 0.75 >= p["ring_inner"]:
-            pass  # arms may pass under the ring; the ring sits above the beams' lower part
+    for e in hardware.engines:  # arms may pass under the ring: it sits above the beams' lower part
         parts += _engine_mount(e.gimbal, by_engine[e.name], post_half=p["post_half"], post_top=beam_bottom + 0.5 * p["beam_depth"],
                                arm_width=p["arm_width"], arm_depth=p["arm_depth"], pad_size=p["pad_size"],
                                pad_thickness=p["pad_thickness"], gimbal_name=f"gimbal:{e.name}")
