@@ -1,0 +1,253 @@
+"""Reports: terminal table, masv-verify JSON (strict, validated), HTML/PNG directory written atomically."""
+from __future__ import annotations
+
+import copy
+import json
+import math
+from pathlib import Path
+
+import pytest
+from matplotlib.figure import Figure
+
+from verification.checks import CaseResult, absolute_check, bound_check, flag_check, relative_check
+from verification.report import (figure_files, format_table, results_to_json, validate_results_json,
+                                 write_report)
+
+
+def _figure(title="bode"):
+    fig = Figure(figsize=(3, 2))
+    ax = fig.add_subplot()
+    ax.plot([1, 10, 100], [0, -3, -20])
+    ax.set_title(title)
+    return fig
+
+
+class _BrokenFigure:
+    def savefig(self, *args, **kwargs):
+        raise RuntimeError("disk on fire")
+
+
+def _results(broken=False):
+    ok_case = CaseResult(
+        name="V6 open-loop", description="open-loop eigenfrequencies <html> & co",
+        checks=[
+            relative_check("V6", "load resonance", "Hz", 9.50123, "full FEM", 9.50150, "Exudyn", 0.005),
+            absolute_check("V5", "attach point a_x", "m", 1.25, "Pinocchio", 1.25 + 1.2e-10, "FEM geometry", 1e-9),
+            bound_check("V8", "Bode magnitude x_a/i_c", "dB", 0.13, "dB", 0.5, "MASV", "Exudyn linearised"),
+        ],
+        figures={"bode": _figure()} if not broken else {"bode": _figure(), "nichols": _BrokenFigure(),
+                                                        "step": _figure("step")},
+        tables={"geometry": {"columns": ["point", "x [m]", "y [m]"], "rows": [["a", 1.25, 0.5], ["b", math.nan, 0.0]]}},
+        timings={"build": 1.5, "solve": 2.0}, settings={"f_c": 200.0, "n_modes": 12},
+    )
+    fail_case = CaseResult(
+        name="V10 convergence",
+        checks=[
+            relative_check("V6", "pendulum mode 1 frequency", "Hz", 9.50, "full FEM", 9.41, "MASV", 0.005,
+                           note="paired by MAC"),
+            flag_check("V10", "monotone convergence", False, "with residual", "without residual",
+                       note="f_c = 200 Hz is worse than 150 Hz"),
+        ],
+        findings=["closed loop unstable for gain x2"],
+        figures={"convergence": _figure("conv")},
+    )
+    err_case = CaseResult(name="V9 step", error="Exudyn solver diverged at t = 0.3 s")
+    return [ok_case, fail_case, err_case]
+
+
+# ----------------------------------------------------------------------------- text table
+
+def test_table_shows_values_errors_and_verdicts():
+    txt = format_table(_results())
+    assert "PASS" in txt and "FAIL" in txt
+    # both values with their formulations; frequency with 6 significant digits
+    assert "9.50123 Hz (full FEM)" in txt and "9.5015 (Exudyn)" in txt
+    # error kinds: relative in %, absolute with unit, dB, flag
+    rel = abs(9.5015 - 9.50123) / 9.50123 * 100
+    assert f"{rel:.2g} %" in txt
+    assert "0.95 %" in txt                       # |9.41 - 9.50| / 9.50 = 0.947 %
+    assert "1.2e-10 m" in txt and "0.13 dB" in txt and " NO " in txt
+    assert "<= 0.5 %" in txt and "<= 1e-9 m" in txt
+    # case headers with status and total time, findings, errors, notes of failing checks
+    assert "== V6 open-loop [PASS]" in txt and "total 3.5 s" in txt
+    assert "== V10 convergence [FAIL]" in txt and "== V9 step [ERROR]" in txt
+    assert "FINDING: closed loop unstable for gain x2" in txt
+    assert "ERROR: Exudyn solver diverged" in txt
+    assert "note: paired by MAC" in txt
+    last = txt.strip().splitlines()[-1]
+    assert last.startswith("5 checks: 3 passed, 2 failed; cases: 1 passed, 1 failed, 1 error")
+
+
+def test_table_rows_are_fixed_width():
+    txt = format_table(_results()[:1])
+    rows = [l for l in txt.splitlines() if l.startswith("  V")]
+    assert len(rows) == 3
+    bars = {tuple(i for i, ch in enumerate(r) if ch == "|") for r in rows}
+    assert len(bars) == 1                        # columns aligned
+
+
+# ----------------------------------------------------------------------------- JSON
+
+def test_json_round_trip_is_strict_and_valid():
+    res = _results()
+    doc = results_to_json(res, command="masv verify --all", settings={"cutoff": 200.0, "tol": math.inf})
+    text = json.dumps(doc, allow_nan=False)       # would raise on NaN/inf floats
+    back = json.loads(text)
+    validate_results_json(back)
+    assert back["schema"] == "masv-verify" and back["version"] == 1
+    assert back["created"].endswith("Z")
+    assert back["summary"] == {"checks": 5, "passed": 3, "failed": 2, "cases": 3, "cases_passed": 1,
+                               "cases_failed": 1, "cases_error": 1, "all_passed": False}
+    assert [c["status"] for c in back["cases"]] == ["pass", "fail", "error"]
+    assert back["cases"][2]["error"].startswith("Exudyn solver diverged")
+    assert back["cases"][0]["figures"] == ["V6_open-loop/bode.png"]
+    assert back["cases"][0]["checks"][0]["reference"] == {"value": 9.50123, "formulation": "full FEM"}
+    assert back["settings"]["tol"] == "inf"
+
+
+def test_nan_and_inf_serialise_as_strings():
+    nan_case = CaseResult("nan case", checks=[
+        bound_check("V8", "phase difference", "deg", math.nan, "deg", 3.0, "MASV", "Exudyn"),
+        relative_check("V7", "K_L", "N/m", 0.0, "Eq. 52", 1.0, "Exudyn", 0.005),   # error inf
+    ], timings={"total": math.nan}, settings={"arr": [1.0, math.nan, -math.inf]})
+    doc = results_to_json([nan_case], command="x", settings={})
+    back = json.loads(json.dumps(doc, allow_nan=False))
+    validate_results_json(back)
+    c0, c1 = back["cases"][0]["checks"]
+    assert c0["error"] == "nan" and c0["reference"]["value"] == "nan" and c0["passed"] is False
+    assert c1["error"] == "inf" and c1["passed"] is False
+    assert back["cases"][0]["settings"]["arr"] == [1.0, "nan", "-inf"]
+    assert back["cases"][0]["timings"]["total"] == "nan"
+
+
+@pytest.mark.parametrize("path, field", [
+    (("schema",), "schema"),
+    (("summary", "cases_error"), "summary.cases_error"),
+    (("cases", 0, "status"), "cases[0].status"),
+    (("cases", 1, "checks", 0, "tolerance"), "cases[1].checks[0].tolerance"),
+    (("cases", 0, "checks", 2, "reference", "formulation"), "cases[0].checks[2].reference.formulation"),
+])
+def test_validate_rejects_missing_field_naming_it(path, field):
+    doc = json.loads(json.dumps(results_to_json(_results(), command="c", settings={})))
+    bad = copy.deepcopy(doc)
+    node = bad
+    for k in path[:-1]:
+        node = node[k]
+    del node[path[-1]]
+    with pytest.raises(ValueError, match=r"^" + field.replace("[", r"\[").replace("]", r"\]") + ": missing"):
+        validate_results_json(bad)
+
+
+def test_validate_rejects_ill_typed_and_inconsistent():
+    doc = json.loads(json.dumps(results_to_json(_results(), command="c", settings={})))
+    bad = copy.deepcopy(doc)
+    bad["cases"][0]["checks"][0]["passed"] = "yes"
+    with pytest.raises(ValueError, match=r"cases\[0\]\.checks\[0\]\.passed: expected a boolean"):
+        validate_results_json(bad)
+    bad = copy.deepcopy(doc)
+    bad["cases"][0]["checks"][0]["error"] = None
+    with pytest.raises(ValueError, match=r"cases\[0\]\.checks\[0\]\.error"):
+        validate_results_json(bad)
+    bad = copy.deepcopy(doc)
+    bad["summary"]["passed"] += 1
+    with pytest.raises(ValueError, match=r"summary\.passed"):
+        validate_results_json(bad)
+    with pytest.raises(ValueError, match="document"):
+        validate_results_json([])
+
+
+def test_figure_names_are_safe_and_unique():
+    a = CaseResult("case/1", figures={"a b": None, "a?b": None})
+    b = CaseResult("case 1", figures={"x": None})
+    paths = [rel for pairs in figure_files([a, b]) for _, rel in pairs]
+    assert len(set(paths)) == 3
+    assert all(p.count("/") == 1 and p.endswith(".png") and " " not in p and "?" not in p for p in paths)
+    assert len({p.split("/")[0] for p in paths}) == 2          # the two cases get distinct folders
+
+
+# ----------------------------------------------------------------------------- report directory
+
+def _snapshot(d: Path) -> dict:
+    return {str(p.relative_to(d)): (p.read_bytes() if p.is_file() else None) for p in sorted(d.rglob("*"))}
+
+
+def test_write_report_creates_files(tmp_path):
+    res = _results()
+    json_path = tmp_path / "elsewhere" / "run.json"
+    out = write_report(res, tmp_path / "rep", command="masv verify", settings={"a": 1}, json_path=json_path)
+    assert out == tmp_path / "rep"
+    for name in ("results.json", "report.html", "report.txt", "V6_open-loop/bode.png",
+                 "V10_convergence/convergence.png"):
+        assert (out / name).is_file(), name
+    assert (out / "V6_open-loop/bode.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    doc = json.loads((out / "results.json").read_text())
+    validate_results_json(doc)
+    assert json.loads(json_path.read_text()) == doc
+    for case in doc["cases"]:
+        for rel in case["figures"]:
+            assert (out / rel).is_file()
+    html = (out / "report.html").read_text()
+    assert html.startswith("<!DOCTYPE html>")
+    assert "&lt;html&gt; &amp; co" in html and "<html> & co" not in html      # escaped
+    assert 'src="V6_open-loop/bode.png"' in html
+    assert "http://" not in html and "https://" not in html                  # self-contained
+    assert 'class="failrow"' in html and "geometry" in html and "Exudyn solver diverged" in html
+    assert "PASS" in (out / "report.txt").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["elsewhere", "rep"]  # no temp dirs
+
+
+def test_failure_midway_leaves_existing_report_untouched(tmp_path):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "results.json").write_text('{"old": true}')
+    (out / "sub").mkdir()
+    (out / "sub" / "keep.png").write_bytes(b"\x00\x01old")
+    before = _snapshot(out)
+    json_path = tmp_path / "run.json"
+    json_path.write_text("old json")
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        write_report(_results(broken=True), out, command="c", settings={}, json_path=json_path)
+    assert _snapshot(out) == before
+    assert json_path.read_text() == "old json"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep", "run.json"]
+
+
+def test_failing_json_path_undoes_the_swap(tmp_path):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "results.json").write_text('{"old": true}')
+    before = _snapshot(out)
+    json_path = tmp_path / "is_a_dir"
+    (json_path / "x").mkdir(parents=True)               # os.replace onto a non-empty directory fails
+    with pytest.raises(OSError):
+        write_report(_results()[:1], out, command="c", settings={}, json_path=json_path)
+    assert _snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["is_a_dir", "rep"]
+    assert [p.name for p in json_path.iterdir()] == ["x"]
+
+
+def test_failure_without_existing_dir_leaves_nothing(tmp_path):
+    with pytest.raises(RuntimeError):
+        write_report(_results(broken=True), tmp_path / "rep", command="c", settings={})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_success_replaces_existing_dir_completely(tmp_path):
+    out = tmp_path / "rep"
+    (out / "stale_case").mkdir(parents=True)
+    (out / "stale_case" / "old.png").write_bytes(b"old")
+    (out / "results.json").write_text("{}")
+    write_report(_results()[:1], out, command="c", settings={})
+    assert not (out / "stale_case").exists()
+    names = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
+    assert names == ["V6_open-loop", "V6_open-loop/bode.png", "report.html", "report.txt", "results.json"]
+    validate_results_json(json.loads((out / "results.json").read_text()))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+def test_out_dir_that_is_a_file_is_refused(tmp_path):
+    f = tmp_path / "rep"
+    f.write_text("not a dir")
+    with pytest.raises(NotADirectoryError, match="out_dir"):
+        write_report(_results()[:1], f, command="c", settings={})
+    assert f.read_text() == "not a dir"
