@@ -1,10 +1,19 @@
-"""The ``masv`` command line.  Exit codes: 0 success / all checks pass, 1 a check failed or the
-model is unstable, 2 bad input."""
+"""The ``masv`` command line.
+
+Exit codes: 0 success (every check passes), 1 a check failed, a case could not run or the model is
+unstable, 2 bad input (unknown case, malformed configuration, wrong arguments).
+
+    masv verify [--case NAME ... | --config FILE] [--out DIR] [--json FILE] [--quick]
+    masv cases | modes | frf | margins | convergence | geometry | simplex  [--json]
+    masv baseline check|update [--case NAME ...] [--quick]
+"""
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+import time
 
 import numpy as np
 
@@ -21,8 +30,291 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def _clean(o):
+    if isinstance(o, float) and (math.isnan(o) or math.isinf(o)):
+        return str(o)
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    return o
+
+
 def dumps(obj) -> str:
-    return json.dumps(obj, indent=2, default=_json_default, allow_nan=True)
+    """JSON text; NaN/inf become strings so the output is always valid JSON."""
+    return json.dumps(_clean(json.loads(json.dumps(obj, default=_json_default))), indent=2)
+
+
+def _progress(args):
+    """Progress messages go to stderr, so stdout stays a clean table or JSON document."""
+    return lambda s: print(s, file=sys.stderr, flush=True)
+
+
+def _cases(args):
+    """The cases selected by --case/--config (default: the default case)."""
+    from .cases import DEFAULT_CASE, load_case, load_case_file
+
+    if getattr(args, "config", None):
+        return [load_case_file(args.config)]
+    names = getattr(args, "case", None) or [DEFAULT_CASE]
+    if isinstance(names, str):
+        names = [names]
+    return [load_case(n) for n in names]
+
+
+# -- verify ---------------------------------------------------------------------------------------
+
+def cmd_verify(args) -> int:
+    from .report import format_table, write_report
+    from .runner import run_case
+
+    cases = _cases(args)
+    say = _progress(args)
+    results = []
+    for case in cases:
+        say(f"== case {case.name} ({'quick' if args.quick else 'default'} settings)")
+        results.append(run_case(case, quick=args.quick, progress=say))
+    command = "masv " + " ".join(sys.argv[1:]) if args.argv is None else "masv " + " ".join(args.argv)
+    settings = {"quick": args.quick, "cases": [c.name for c in cases]}
+    print(format_table(results))
+    if args.out:
+        path = write_report(results, args.out, command=command, settings=settings, json_path=args.json)
+        print(f"report: {path / 'report.html'}")
+    elif args.json:
+        from masv.files import atomic_write_text
+        from .report import results_to_json
+        atomic_write_text(args.json, json.dumps(results_to_json(results, command=command, settings=settings), indent=2) + "\n")
+    if args.json:
+        print(f"json: {args.json}")
+    return 0 if all(r.passed for r in results) else 1
+
+
+# -- small commands -------------------------------------------------------------------------------
+
+def cmd_cases(args) -> int:
+    from .cases import DEFAULT_CASE, case_names, case_path, load_case
+
+    rows = []
+    for n in case_names():
+        c = load_case(n)
+        rows.append({"name": n, "kind": c.kind, "description": c.description, "file": str(case_path(n)),
+                     "default": n == DEFAULT_CASE})
+    if args.json:
+        print(dumps(rows))
+    else:
+        for r in rows:
+            print(f"{r['name']:22s} {r['kind']:8s} {'(default) ' if r['default'] else ''}{r['description']}")
+            print(f"{'':22s} {r['file']}")
+    return 0
+
+
+def _fem_models(case, quick, say, *, exudyn=False):
+    """FEM mesh, system, modal data and MASV model of a FEM case (and the Exudyn model if asked)."""
+    from fem_models.modes import compute_modal_data
+    from fem_models.structures import build_structure
+    from fem_models.system import assemble_system
+    from masv.model import build_masv
+
+    if case.kind != "fem":
+        raise ValidationError("case", f"case {case.name!r} is a {case.kind!r} case; this command needs a FEM case")
+    st = case.settings(quick)
+    hw = case.hardware
+    mesh = build_structure(hw, maxh=st.maxh, progress=say)
+    system = assemble_system(mesh, hw)
+    modal = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + st.fem_modes, zeta=st.zeta, progress=say)
+    model = build_masv(modal, {a.name: a.params for a in hw.actuators}, cutoff_hz=st.cutoff_hz, residual=st.residual)
+    ex = None
+    if exudyn:
+        from multibody.exudyn_model import build_exudyn_model
+        ex = build_exudyn_model(mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta, progress=say)
+    return st, mesh, system, modal, model, ex
+
+
+def _model_for(args, say):
+    """(case, masv model) for commands that work on the MASV model of a case (simplex or FEM)."""
+    from masv.model import build_masv
+    from masv.simplex import simplex_modal_data
+
+    case = _cases(args)[0]
+    if case.kind == "simplex":
+        act, load = case.simplex
+        return case, build_masv(simplex_modal_data(load), act)
+    return case, _fem_models(case, args.quick, say)[4]
+
+
+def cmd_modes(args) -> int:
+    from masv.analysis import closed_loop_eigenvalues, load_resonance_modes, pendulum_modes
+
+    say = _progress(args)
+    case, model = _model_for(args, say)
+    n = model.modal.n_rigid
+    pm, lm = pendulum_modes(model, n), load_resonance_modes(model, n)
+    ev = [e for e in closed_loop_eigenvalues(model) if e.frequency_hz < 100.0]
+    out = {"case": case.name, "structural_modes_hz": model.modal.frequencies_hz.tolist(),
+           "dynamic_modes": int(model.n_dynamic), "cutoff_hz": model.cutoff_hz,
+           "pendulum_hz": pm.frequencies_hz.tolist(), "pendulum_dominant_actuator": list(pm.dominant_actuator),
+           "load_resonance_hz": lm.frequencies_hz.tolist(), "load_resonance_dominant_actuator": list(lm.dominant_actuator),
+           "closed_loop_eigenvalues_below_100_hz": [{"real": e.value.real, "imag": e.value.imag, "frequency_hz": e.frequency_hz,
+                                                     "damping_ratio": e.damping_ratio} for e in ev]}
+    if args.json:
+        print(dumps(out))
+        return 0
+    f = model.modal.frequencies_hz
+    print(f"{case.name}: {f.size} modes ({model.modal.n_rigid} gimbal), {model.n_dynamic} dynamic below "
+          f"f_c = {model.cutoff_hz} Hz")
+    print("  structural modes (gimbals free), Hz: " + ", ".join(f"{x:.3f}" for x in f[: min(f.size, 24)]))
+    print("  pendulum modes (actuators as springs), Hz:")
+    for x, a in zip(pm.frequencies_hz, pm.dominant_actuator):
+        print(f"    {x:9.4f}   largest stroke: {a}")
+    print("  load-resonance modes (actuators rigid), Hz:")
+    for x, a in zip(lm.frequencies_hz, lm.dominant_actuator):
+        print(f"    {x:9.4f}   largest stroke: {a}")
+    print("  closed-loop eigenvalues below 100 Hz:   freq Hz   damping")
+    for e in ev:
+        print(f"    {e.value.real:12.4f} {e.value.imag:+12.4f}j   {e.frequency_hz:8.3f}   {e.damping_ratio:7.4f}")
+    return 0
+
+
+def cmd_frf(args) -> int:
+    from masv import signals as sig
+    from masv.frequency import frequency_response
+
+    say = _progress(args)
+    case, model = _model_for(args, say)
+    names = model.actuator_names
+    inp = args.input or names[0]
+    if inp not in names:
+        raise ValidationError("--input", f"unknown actuator {inp!r}; actuators: {list(names)}")
+    outs = args.output or [sig.actuator_signal("x_a", n) for n in names] + \
+        [sig.beta(e, c) for e in model.engine_names for c in ("pitch", "yaw")]
+    f = np.geomspace(args.f_min, args.f_max, args.n)
+    H = frequency_response(model, f, [sig.command(inp)], outs)[:, :, 0]
+    if args.json:
+        print(dumps({"case": case.name, "input": sig.command(inp), "frequency_hz": f,
+                     "responses": {o: {"magnitude_db": 20 * np.log10(np.abs(H[:, k])), "phase_deg": np.degrees(np.unwrap(np.angle(H[:, k])))}
+                                   for k, o in enumerate(outs)}}))
+        return 0
+    print(f"{case.name}: closed-loop responses to {sig.command(inp)} (magnitude dB / phase deg)")
+    sel = np.unique(np.round(np.geomspace(0, f.size - 1, 12)).astype(int))
+    print("  f Hz     " + "".join(f"{o[:20]:>22s}" for o in outs))
+    for i in sel:
+        print(f"  {f[i]:8.3f} " + "".join(f"{20 * np.log10(abs(H[i, k])):11.2f} {np.degrees(np.angle(H[i, k])):9.1f} " for k in range(len(outs))))
+    return 0
+
+
+def cmd_margins(args) -> int:
+    from masv.analysis import loop_break_margins
+
+    say = _progress(args)
+    case, model = _model_for(args, say)
+    out = {n: loop_break_margins(model, j).as_dict() for j, n in enumerate(model.actuator_names)}
+    if args.json:
+        print(dumps({"case": case.name, "margins": out}))
+        return 0
+    print(f"{case.name}: servo loop break at each valve summing junction (other loops closed)")
+    print(f"  {'actuator':14s} {'GM dB':>8s} {'at Hz':>8s} {'PM deg':>8s} {'at Hz':>8s}")
+    for n, m in out.items():
+        print(f"  {n:14s} {m['gain_margin_db']:8.2f} {m['phase_crossover_hz']:8.3f} {m['phase_margin_deg']:8.2f} {m['gain_crossover_hz']:8.3f}")
+    return 0
+
+
+def cmd_convergence(args) -> int:
+    from masv.partition import load_stiffness_convergence
+
+    say = _progress(args)
+    case = _cases(args)[0]
+    st, mesh, system, modal, model, _ = _fem_models(case, args.quick, say)
+    conv = load_stiffness_convergence(modal)
+    if args.out:
+        from masv import plots
+        from masv.files import atomic_path
+        with atomic_path(args.out, suffix=".png") as tmp:
+            plots.ks_convergence(conv, f"{case.name}: K_s against cutoff").savefig(tmp, dpi=110, format="png")
+        say(f"plot: {args.out}")
+    if args.json:
+        print(dumps({"case": case.name, "cutoff_hz": conv.cutoff_hz, "actuators": list(conv.actuator_names),
+                     "K_s_truncated": conv.K_s, "K_s_with_residual": conv.K_s_residual, "K_s_exact": conv.K_s_exact}))
+        return 0
+    print(f"{case.name}: static load stiffness K_s (N/m, paper Eq. 52) against the cutoff f_c")
+    print(f"  exact (every elastic mode static): " + ", ".join(f"{n} {k:.4e}" for n, k in zip(conv.actuator_names, conv.K_s_exact)))
+    sel = np.unique(np.round(np.linspace(0, conv.cutoff_hz.size - 1, 10)).astype(int))
+    print(f"  {'f_c Hz':>10s} {'truncated (' + conv.actuator_names[0] + ')':>26s} {'with residual':>16s}")
+    for i in sel:
+        print(f"  {conv.cutoff_hz[i]:10.2f} {conv.K_s[i, 0]:26.4e} {conv.K_s_residual[i, 0]:16.4e}")
+    return 0
+
+
+def cmd_geometry(args) -> int:
+    from multibody.kinematics import GimbalKinematics
+
+    case = _cases(args)[0]
+    if case.kind != "fem":
+        raise ValidationError("case", "geometry needs a FEM case (hardware with engines and actuators)")
+    hw = case.hardware
+    kin = GimbalKinematics(hw)
+    q0 = kin.neutral()
+    G = kin.stroke_jacobian(q0)
+    arms = kin.moment_arms()
+    rows = []
+    for j, a in enumerate(hw.actuators):
+        rows.append({"actuator": a.name, "engine": a.engine, "a": a.structure_point.tolist(), "b": a.engine_point.tolist(),
+                     "length_m": a.length, "p": a.line_of_action.tolist(), "moment_arm_pitch_m": float(arms[j, 0]),
+                     "moment_arm_yaw_m": float(arms[j, 1])})
+    eng = [{"engine": e.name, "gimbal": e.gimbal.tolist(), "pitch_axis": e.pitch_axis.tolist(), "yaw_axis": e.yaw_axis.tolist(),
+            "inertia_about_gimbal_axes": kin.engine_inertia_about_gimbal()[i].tolist()} for i, e in enumerate(hw.engines)]
+    if args.json:
+        print(dumps({"case": case.name, "actuators": rows, "engines": eng, "stroke_jacobian": G}))
+        return 0
+    print(f"{case.name}: actuator geometry at null (Pinocchio)")
+    print(f"  {'actuator':12s} {'a (m)':>26s} {'b (m)':>26s} {'L m':>7s} {'arm pitch':>10s} {'arm yaw':>9s}")
+    for r in rows:
+        print(f"  {r['actuator']:12s} {str(np.round(r['a'], 3)):>26s} {str(np.round(r['b'], 3)):>26s} {r['length_m']:7.3f} "
+              f"{r['moment_arm_pitch_m']:10.4f} {r['moment_arm_yaw_m']:9.4f}")
+    for e in eng:
+        J = np.asarray(e["inertia_about_gimbal_axes"])
+        print(f"  engine {e['engine']}: gimbal {np.round(e['gimbal'], 3)}, inertia about pitch/yaw axes {J[0, 0]:.1f} / {J[1, 1]:.1f} kg m^2")
+    return 0
+
+
+def cmd_baseline(args) -> int:
+    from .baseline import baseline_checks, has_baseline, update_baseline
+    from .cases import case_names, load_case
+    from .runner import fem_frequencies, simplex_frequencies
+
+    names = args.case or case_names()
+    say = _progress(args)
+    failed = False
+    report = {}
+    for n in names:
+        case = load_case(n)
+        if case.kind == "simplex":
+            vals = simplex_frequencies(*case.simplex)
+        else:
+            vals = fem_frequencies(_fem_models(case, args.quick, say)[4])
+        if args.action == "update":
+            p = update_baseline(n, args.quick, vals)
+            report[n] = {"written": str(p), "values": vals}
+            if not args.json:
+                print(f"{n}: baseline written to {p}")
+        else:
+            if not has_baseline(n, args.quick):
+                report[n] = {"status": "missing"}
+                failed = True
+                if not args.json:
+                    print(f"{n}: no stored baseline ({'quick' if args.quick else 'default'} settings)")
+                continue
+            checks = baseline_checks(n, args.quick, vals)
+            ok = all(c.passed for c in checks)
+            failed |= not ok
+            report[n] = {"status": "pass" if ok else "fail", "checks": [c.as_dict() for c in checks]}
+            if not args.json:
+                print(f"{n}: {'PASS' if ok else 'FAIL'} ({sum(c.passed for c in checks)}/{len(checks)} within 0.1 %)")
+                for c in checks:
+                    if not c.passed:
+                        print(f"    {c.quantity}: baseline {c.reference:.6g} Hz, now {c.value:.6g} Hz ({c.error:.3%})")
+    if args.json:
+        print(dumps(report))
+    return 1 if failed else 0
 
 
 def cmd_simplex(args) -> int:
@@ -35,9 +327,60 @@ def cmd_simplex(args) -> int:
     return 0 if s["stable"] else 1
 
 
+# -- parser ---------------------------------------------------------------------------------------
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="masv", description="MASV thrust-vector-control model and its multibody cross-verification")
     sub = p.add_subparsers(dest="command", required=True)
+
+    def case_args(s, many=False):
+        g = s.add_mutually_exclusive_group()
+        g.add_argument("--case", action="append" if many else None, nargs=None if many else None,
+                       help="embedded case name (see `masv cases`)" + ("; repeat for several" if many else ""))
+        g.add_argument("--config", help="a case TOML file (copy an embedded one and edit it)")
+        s.add_argument("--quick", action="store_true", help="coarse meshes and fewer modes (the case's [quick] table)")
+
+    s = sub.add_parser("verify", help="run the verification checks V1-V11 and write the report")
+    case_args(s, many=True)
+    s.add_argument("--out", help="output directory for report.html, results.json, report.txt and plots")
+    s.add_argument("--json", help="also write results.json to this file")
+    s.set_defaults(func=cmd_verify)
+
+    s = sub.add_parser("cases", help="list the embedded cases")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_cases)
+
+    for name, func, hlp in (("modes", cmd_modes, "structural, pendulum and load-resonance modes, closed-loop eigenvalues"),
+                            ("margins", cmd_margins, "loop-break gain/phase margins per actuator"),
+                            ("geometry", cmd_geometry, "actuator attach points, lines of action and moment arms")):
+        s = sub.add_parser(name, help=hlp)
+        case_args(s)
+        s.add_argument("--json", action="store_true")
+        s.set_defaults(func=func)
+
+    s = sub.add_parser("frf", help="closed-loop frequency responses to one actuator's command")
+    case_args(s)
+    s.add_argument("--input", help="actuator whose i_c is the input (default: the first)")
+    s.add_argument("--output", action="append", help="output signal name (repeatable; default: all strokes and gimbal angles)")
+    s.add_argument("--f-min", type=float, default=0.1, help="Hz")
+    s.add_argument("--f-max", type=float, default=100.0, help="Hz")
+    s.add_argument("-n", type=int, default=400, help="number of frequencies")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_frf)
+
+    s = sub.add_parser("convergence", help="K_s against cutoff frequency (paper Figure 6)")
+    case_args(s)
+    s.add_argument("--out", help="write the plot to this PNG file")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_convergence)
+
+    s = sub.add_parser("baseline", help="check or update the stored V11 baselines")
+    s.add_argument("action", choices=["check", "update"])
+    s.add_argument("--case", action="append", help="case name (repeatable; default: every embedded case)")
+    s.add_argument("--quick", action="store_true")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_baseline)
+
     s = sub.add_parser("simplex", help="pendulum/load resonance, eigenvalues, antiresonance and margins of the simplex actuator")
     s.add_argument("--config", help="TOML with [actuator] (preset/overrides or all fields) and [load] (J_n, R, K_L, K_n, D_n)")
     s.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -51,9 +394,13 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:       # argparse exits 2 on bad usage already
         return int(exc.code or 0)
+    args.argv = argv
     try:
         return args.func(args)
     except ValidationError as exc:
+        print(f"masv: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
         print(f"masv: error: {exc}", file=sys.stderr)
         return 2
 

@@ -1,0 +1,40 @@
+"""Every tolerance of the verification matrix (SPEC Section 8), in one place.
+
+Tolerances are never loosened to make a case pass: a failing check is a finding to explain.
+"""
+from __future__ import annotations
+
+#: V1: MASV (rigid mode + static 1/K_L) vs the simplex model: identical to rounding.
+V1_REL = 1e-9
+#: V2: closed forms of Eqs. 9-10 against the model's eigen-solution (exact to rounding) ...
+V2_CLOSED_FORM_REL = 1e-9
+#: ... and the piston antiresonance against omega_L ("few %").
+V2_ANTIRESONANCE_REL = 0.03
+#: V3: FEM against beam theory (first bending, Euler-Bernoulli) at the default mesh ...
+V3_BEAM_REL = 0.02
+#: ... and the structure mass from M against rho x (element volumes).
+V3_MASS_REL = 1e-9
+#: V4: exact residual flexibility against the sum over all modes (small FEM), relative to max entry.
+V4_REL = 1e-8
+#: V5: geometry (attach points m, lines of action, moment arms, rigid-mode gamma): to rounding.
+V5_ABS_M = 1e-9
+V5_REL = 1e-9
+#: V6: open-loop eigenfrequencies with actuators as springs: MASV / Exudyn vs full FEM.
+V6_REL = 0.005
+#: V7: load stiffness, MASV Eq. 52 vs Exudyn static compliance.
+V7_REL = 0.005
+#: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).
+V8_FREQ_REL = 0.01
+V8_MAG_DB = 0.5
+V8_PHASE_DEG = 3.0
+#: V8 compares responses where the transfer is within this many dB of its own peak over the band
+#: (deep notches are compared through their frequency, not their depth).
+V8_DYNAMIC_RANGE_DB = 40.0
+#: V9: small-step time response, Exudyn nonlinear vs MASV linear: RMS error / peak.
+V9_RMS_OF_PEAK = 0.02
+#: V10: with the exact residual the error must not grow with the cutoff (slack for rounding).
+V10_MONOTONE_SLACK = 1e-9
+#: V11: pendulum / load-resonance frequencies against the stored baseline.
+V11_REL = 0.001
+
+ALL = {k: v for k, v in globals().items() if k[:1] == "V" and k[1].isdigit()}
