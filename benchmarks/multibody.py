@@ -1,11 +1,14 @@
 """Benchmark of the Exudyn TVC model: build time, simulated seconds per wall second, step accuracy.
 
 For single_engine and core_stage (fem_models configs "single-engine", "core-stage-ambient"): build
-(mesh + Craig-Bampton + assembly), then a 10 mA-scale small step on the first actuator simulated at
-h = 1e-3 and 1e-4 s and compared with h = 2.5e-5 s (RMS of the stroke difference over its peak).
+(mesh + Craig-Bampton + assembly), then a 0.1 mA small step on the first actuator simulated at
+h = 1e-3 s, at ``suggest_step(f_valve)`` (20 steps per period of the fastest mode of interest, the
+servovalve, 80 Hz -> 6.25e-4 s) and at 1e-4 s, each compared with h = 2.5e-5 s (RMS of the stroke
+difference over its peak).  Prints a table (wall s, simulated s per wall s, ms per step, Newton
+iterations and Jacobian evaluations per run, error) and the JSON record.
 Uses the fast Exudyn module (``sys.exudynFast = True`` before importing exudyn).
 
-Usage: python benchmarks/multibody.py [--t-end 0.2] [--cases single-engine core-stage-ambient] [--out file.json]
+Usage: python benchmarks/multibody.py [--t-end 0.3] [--cases single-engine core-stage-ambient] [--out file.json]
 """
 from __future__ import annotations
 
@@ -25,10 +28,11 @@ from fem_models.configs import load_config  # noqa: E402
 from fem_models.structures import build_structure  # noqa: E402
 from masv.files import atomic_write_text  # noqa: E402
 from multibody.exudyn_model import build_exudyn_model  # noqa: E402
-from multibody.simulate import simulate  # noqa: E402
+from multibody.simulate import simulate, suggest_step  # noqa: E402
 
 
-def run_case(name: str, t_end: float, n_modes: int, steps=(1e-3, 1e-4), h_ref=2.5e-5) -> dict:
+def run_case(name: str, t_end: float, n_modes: int, steps=(1e-3, None, 1e-4), h_ref=2.5e-5) -> dict:
+    """``None`` in ``steps`` is ``suggest_step`` of the fastest servovalve (omega_v / 2 pi)."""
     hw = load_config(name)
     t0 = time.perf_counter()
     mesh = build_structure(hw)
@@ -36,29 +40,49 @@ def run_case(name: str, t_end: float, n_modes: int, steps=(1e-3, 1e-4), h_ref=2.
     build = time.perf_counter() - t0
     a0 = hw.actuator_names[0]
     cmd = {a0: lambda t: 1e-4}
+    f_valve = max(a.params.omega_v for a in hw.actuators) / (2 * np.pi)
+    h_suggest = suggest_step(f_valve)
     ref = simulate(model, cmd, t_end, h_ref)
     out = {"case": name, "fe_nodes": model.metadata["n_fe_nodes"], "cb_modes": model.metadata["n_modes_total"],
-           "build_s": build, "t_end": t_end, "h_ref": h_ref, "runs": []}
+           "build_s": build, "t_end": t_end, "h_ref": h_ref, "h_suggest": h_suggest, "f_valve_hz": f_valve,
+           "ref_wall_s": ref.wall_time, "runs": []}
     for h in steps:
+        h = h_suggest if h is None else h
         r = simulate(model, cmd, t_end, h)
-        k = int(round(h / h_ref))
-        xr = ref.x_a[a0][::k][: len(r.time)] - ref.x_a[a0][0]
+        # compare at common times (interpolate the reference: h need not be a multiple of h_ref)
+        xr = np.interp(r.time, ref.time, ref.x_a[a0]) - ref.x_a[a0][0]
         x = r.x_a[a0] - r.x_a[a0][0]
         err = float(np.sqrt(np.mean((x - xr)**2)) / np.abs(xr).max())
         out["runs"].append({"h": h, "wall_s": r.wall_time, "sim_s_per_wall_s": r.realtime_factor,
+                            "ms_per_step": 1e3 * r.wall_time / r.metadata["steps"],
+                            "newton_iterations": r.metadata.get("newton_iterations"),
+                            "jacobian_evaluations": r.metadata.get("jacobian_evaluations"),
                             "rms_err_over_peak_x_a": err})
     return out
 
 
+def table(results) -> str:
+    rows = ["| case | FE nodes | CB modes | build s | h s | wall s | sim-s/wall-s | ms/step | Newton | Jacobians | err x_a |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in results:
+        for r in c["runs"]:
+            rows.append(f"| {c['case']} | {c['fe_nodes']} | {c['cb_modes']} | {c['build_s']:.1f} | {r['h']:.3g} | "
+                        f"{r['wall_s']:.2f} | {r['sim_s_per_wall_s']:.3f} | {r['ms_per_step']:.2f} | "
+                        f"{r['newton_iterations']} | {r['jacobian_evaluations']} | {100 * r['rms_err_over_peak_x_a']:.3f} % |")
+    return "\n".join(rows)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--t-end", type=float, default=0.2)
+    ap.add_argument("--t-end", type=float, default=0.3)
     ap.add_argument("--n-modes", type=int, default=20)
     ap.add_argument("--cases", nargs="+", default=["single-engine", "core-stage-ambient"])
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     results = [run_case(c, args.t_end, args.n_modes) for c in args.cases]
     text = json.dumps(results, indent=2)
+    print(f"t_end = {args.t_end} s, error = RMS(x_a - x_a[h_ref]) / peak, h_ref = {results[0]['h_ref']} s")
+    print(table(results))
     print(text)
     if args.out:
         atomic_write_text(args.out, text)

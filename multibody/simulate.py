@@ -3,8 +3,17 @@
 Integrator: Exudyn's generalized-alpha (``spectral_radius`` rho_inf, default 0.9; 1.0 is the
 trapezoidal rule without numerical damping), ODE1 actuator states integrated together with the
 ODE2 structure/engine coordinates; modified Newton with ``relativeTolerance = 1e-6``
-(``notes/exudyn.md``: the default 1e-8 stalls for small excitations; the Jacobian lacks the
-spring <-> ODE1 cross terms and modified Newton converges anyway).
+(``notes/exudyn.md``: the default 1e-8 stalls for small excitations).
+
+Newton Jacobian (the cost): by default Exudyn differentiates item by item, so the Jacobian lacks
+the actuator cross terms (spring force <- ``x_i``, ODE1 right-hand side <- ``x_a``).  For h ~ 1e-3
+that inexact Jacobian no longer contracts (modified Newton contractivity 0.5), so Exudyn rebuilds
+it every step: on core-stage-ambient (92 CB modes) one ODE2 Jacobian of the flexible body costs
+~0.1 s against ~2 ms per residual, and 90 % of the wall time went into rebuilding a Jacobian that
+stays wrong (h = 1e-3 was slower than 1e-4).  ``doSystemWideDifferentiation = True`` differentiates
+the whole residual, cross terms included: the Jacobian is exact for this nearly linear system
+and modified Newton keeps ONE Jacobian for the whole run (~2 residuals per step).
+(``jacobian_evaluations`` / ``newton_iterations`` in the result metadata.)
 
 Step size: the generalized-alpha method needs ~20 steps per period of the highest mode whose
 response matters (phase error ~ (omega h)^2 / 12, 0.8 % at 20 steps/period).  The servovalve (80 Hz)
@@ -100,19 +109,27 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     ti.newton.relativeTolerance = relative_tolerance
     ti.newton.absoluteTolerance = 1e-10
     ti.newton.useModifiedNewton = True
-    ss.solution.file.write = False
+    ti.newton.modifiedNewtonJacUpdatePerStep = False     # keep the Jacobian across steps
+    # exact Jacobian incl. the spring <-> ODE1 cross terms (module docstring): one Jacobian per run
+    ti.newton.numericalDifferentiation.doSystemWideDifferentiation = True
+    ss.linearSolver.solverType = exu.LinearSolverType.EXUdense   # ~200 unknowns: dense LU is fastest
+    ss.solution.file.write = False          # no coordinatesSolution.txt in the CWD
     ss.solution.sensors.writePeriod = h
     ss.show.computationTime = False
     ss.show.statistics = False
     marks = {"next": 0.1}
 
     def pre_step(mbs_, t):
-        if t >= marks["next"] * ti.endTime:
-            say(f"t = {t:.4g} s of {ti.endTime:.4g} s")
+        if t >= marks["next"] * ti.endTime - 0.5 * h:
+            wall_ = _time.perf_counter() - t0
+            say(f"t = {t:.4g} s of {ti.endTime:.4g} s ({wall_:.1f} s wall, "
+                f"{t / wall_ if wall_ > 0 else 0.0:.3g} sim-s per wall-s)")
             marks["next"] += 0.1
         return True
 
+    previous_pre_step = mbs.GetPreStepUserFunction()
     if progress is not None:
+        say(f"simulate: {n} steps of h = {h:.3g} s to t = {ti.endTime:.4g} s")
         mbs.SetPreStepUserFunction(pre_step)
     t0 = _time.perf_counter()
     try:
@@ -122,7 +139,15 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
         wall = _time.perf_counter() - t0
         model.commands.update(saved)
         if progress is not None:
-            mbs.SetPreStepUserFunction(0)
+            mbs.SetPreStepUserFunction(previous_pre_step)
+    stats = {}
+    solver = mbs.sys.get("dynamicSolver") if hasattr(mbs, "sys") else None
+    if solver is not None:
+        stats = {"newton_iterations": int(solver.it.newtonStepsCount),
+                 "jacobian_evaluations": int(solver.it.newtonJacobiCount)}
+    say(f"simulate: done in {wall:.2f} s wall ({ti.endTime / wall if wall > 0 else 0.0:.3g} sim-s per wall-s"
+        + (f", {stats['jacobian_evaluations']} Jacobians, {stats['newton_iterations']} Newton iterations)"
+           if stats else ")"))
     data = {}
     for name, it in model.actuators.items():
         d = np.asarray(mbs.GetSensorStoredData(it.sensor_distance))
@@ -140,4 +165,6 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     return SimulationResult(time, xa, f, dP, xi, bp, by, wall, h,
                             {"solver": "generalized-alpha", "spectral_radius": spectral_radius,
                              "relative_tolerance": relative_tolerance, "steps": n,
-                             "static_modes": model.metadata.get("static_modes")})
+                             "static_modes": model.metadata.get("static_modes"),
+                             "jacobian": "system-wide numerical differentiation, modified Newton",
+                             **stats})
