@@ -84,16 +84,22 @@ class LoadStiffnessConvergence:
     K_s_residual: np.ndarray | None  # (n_c, m) with the exact residual, N/m
     K_s_exact: np.ndarray | None   # (m,) the limit: every elastic mode static (rigid-only dynamic)
     actuator_names: tuple
+    K_s_cumulative: np.ndarray | None = None  # (n_c, m) from the elastic modes up to f_c only, N/m
 
 
 def load_stiffness_convergence(modal: ModalData, cutoffs_hz=None) -> LoadStiffnessConvergence:
     """K_s(f_c) for a range of cutoffs: the static set shrinks as f_c grows.
 
-    The paper's Figure 6 sums the static modes *above* the cutoff; here the "truncated" curve sums
-    only the modes of the data set between the cutoff and the highest computed mode, and the
-    "residual" curve adds the exact residual of every mode not computed, so it is exact at each
-    cutoff.  ``K_s_exact`` (rigid modes dynamic, everything else static, with residual) estimates
-    the simplex load spring ``K_L``.
+    Eq. 52 sums the static modes *above* the cutoff; here the "truncated" curve sums only the modes
+    of the data set between the cutoff and the highest computed mode, and the "residual" curve adds
+    the exact residual of every mode not computed, so it is exact at each cutoff.  ``K_s_exact``
+    (rigid modes dynamic, everything else static, with residual) estimates the simplex load spring
+    ``K_L``.
+
+    ``K_s_cumulative`` is the other reading of the paper's Figure 6 ("K_s as a function of modal
+    frequency"): the load stiffness from the elastic modes up to ``f_c`` only,
+    ``1 / sum_{elastic, f_k <= f_c} gamma_kj^2 / omega_k^2``: it falls monotonically towards
+    ``K_s_exact`` as modes are added and shows how many modes a purely modal estimate needs.
     """
     f = modal.frequencies_hz
     if cutoffs_hz is None:
@@ -106,4 +112,9 @@ def load_stiffness_convergence(modal: ModalData, cutoffs_hz=None) -> LoadStiffne
     has_res = modal.R_res is not None
     Ksr = np.array([load_stiffness(modal, fc, residual=True) for fc in cutoffs_hz]) if has_res else None
     exact = load_stiffness(modal, 1e-9, residual=True) if has_res else None
-    return LoadStiffnessConvergence(cutoffs_hz, Ks, Ksr, exact, modal.actuator_names)
+    nr = modal.n_rigid
+    contrib = modal.gamma[nr:] ** 2 / (modal.omega[nr:] ** 2)[:, None]     # (K - n_rigid, m)
+    cum = np.array([contrib[f[nr:] <= fc].sum(axis=0) for fc in cutoffs_hz]).reshape(cutoffs_hz.size, -1)
+    with np.errstate(divide="ignore"):
+        Kcum = np.where(cum > 0, 1.0 / np.where(cum > 0, cum, 1.0), np.inf)
+    return LoadStiffnessConvergence(cutoffs_hz, Ks, Ksr, exact, modal.actuator_names, Kcum)

@@ -74,7 +74,8 @@ def step(responses: dict, title: str = "", ylabel: str = "") -> Figure:
 
 
 def ks_convergence(conv, title: str = "") -> Figure:
-    """``K_s`` per actuator against cutoff frequency (paper Figure 6), with and without the exact residual."""
+    """``K_s`` per actuator against cutoff frequency (paper Figure 6): static set above ``f_c`` with and
+    without the exact residual, the modes up to ``f_c`` (dashed), the exact limit (thin line)."""
     fig = Figure(figsize=(7, 4.5), layout="constrained")
     ax = fig.subplots()
     for j, name in enumerate(conv.actuator_names):
@@ -82,6 +83,9 @@ def ks_convergence(conv, title: str = "") -> Figure:
         if conv.K_s_residual is not None:
             ax.loglog(conv.cutoff_hz, conv.K_s_residual[:, j], "-", color=line.get_color(),
                       label=f"{name} with exact residual")
+        if getattr(conv, "K_s_cumulative", None) is not None:
+            ax.loglog(conv.cutoff_hz, conv.K_s_cumulative[:, j], "--", color=line.get_color(), lw=0.9,
+                      label=f"{name} modes up to f_c")
         if conv.K_s_exact is not None:
             ax.axhline(conv.K_s_exact[j], color=line.get_color(), lw=0.6, alpha=0.5)
     ax.set_xlabel("cutoff frequency f_c, Hz")

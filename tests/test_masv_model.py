@@ -266,3 +266,25 @@ def test_follower_thrust_term_sign():
     # rotation theta about y tilts +z thrust to F_T (theta x z) = F_T theta (+x): generalised force
     # phi_0^T f = +F_T theta, i.e. K_tilde = -F_T (destabilising for this geometry)
     assert m.stiffness_tilde()[0, 0] == pytest.approx(-1000.0)
+
+
+def test_load_stiffness_convergence_limits_and_monotonicity():
+    """Paper Fig. 6 / Eq. 52: with the exact residual, K_s at a cutoff below every elastic mode is the
+    exact load stiffness; the static-above-f_c K_s can only grow as f_c passes modes; the
+    modes-up-to-f_c K_s can only fall as modes are added and stays above the exact value (the
+    residual is a positive compliance)."""
+    from masv.partition import load_stiffness_convergence
+
+    md = random_modal(np.random.default_rng(7), n_engines=2, n_elastic=12)
+    nr = md.n_rigid
+    f_el = md.frequencies_hz[nr:]
+    conv = load_stiffness_convergence(md, np.concatenate([[0.5 * f_el[0]], f_el * 1.0001]))
+    C_all = np.diag(md.R_res) + (md.gamma[nr:] ** 2 / (md.omega[nr:] ** 2)[:, None]).sum(axis=0)
+    np.testing.assert_allclose(conv.K_s_residual[0], 1.0 / C_all, rtol=1e-12)
+    np.testing.assert_allclose(conv.K_s_exact, 1.0 / C_all, rtol=1e-12)
+    assert np.all(np.diff(conv.K_s_residual, axis=0) >= -1e-9 * conv.K_s_residual[1:])
+    assert np.all(np.diff(conv.K_s_cumulative[1:], axis=0) <= 1e-9 * conv.K_s_cumulative[1:-1])
+    assert np.all(np.isinf(conv.K_s_cumulative[0]))               # no elastic mode below the first
+    assert np.all(conv.K_s_cumulative[1:] > conv.K_s_exact)
+    # all computed modes summed, no residual: the truncated estimate at f_c = 0
+    np.testing.assert_allclose(conv.K_s_cumulative[-1], conv.K_s[0], rtol=1e-12)

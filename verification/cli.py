@@ -10,6 +10,7 @@ unstable, 2 bad input (unknown case, malformed configuration, wrong arguments).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -108,8 +109,12 @@ def cmd_cases(args) -> int:
     return 0
 
 
-def _fem_models(case, quick, say, *, exudyn=False):
-    """FEM mesh, system, modal data and MASV model of a FEM case (and the Exudyn model if asked)."""
+def _fem_models(case, quick, say, *, exudyn=False, zeta=None):
+    """FEM mesh, system, modal data and MASV model of a FEM case (and the Exudyn model if asked).
+
+    ``zeta`` overrides the case's elastic-mode damping ratio (the cross-verification runs at the
+    case's value, 0 by default: undamped elastic modes make loop-break margins at structural
+    resonances meaningless, so the design commands take ``--zeta``)."""
     from fem_models.modes import compute_modal_data
     from fem_models.structures import build_structure
     from fem_models.system import assemble_system
@@ -118,6 +123,8 @@ def _fem_models(case, quick, say, *, exudyn=False):
     if case.kind != "fem":
         raise ValidationError("case", f"case {case.name!r} is a {case.kind!r} case; this command needs a FEM case")
     st = case.settings(quick)
+    if zeta is not None:
+        st = dataclasses.replace(st, zeta=float(zeta))
     hw = case.hardware
     mesh = build_structure(hw, maxh=st.maxh, progress=say)
     system = assemble_system(mesh, hw)
@@ -136,10 +143,13 @@ def _model_for(args, say):
     from masv.simplex import simplex_modal_data
 
     case = _cases(args)[0]
+    zeta = getattr(args, "zeta", None)
+    if zeta is not None and not (np.isfinite(zeta) and 0 <= zeta < 1):
+        raise ValidationError("--zeta", f"expected a modal damping ratio in [0, 1), got {zeta!r}")
     if case.kind == "simplex":
         act, load = case.simplex
         return case, build_masv(simplex_modal_data(load), act)
-    return case, _fem_models(case, args.quick, say)[4]
+    return case, _fem_models(case, args.quick, say, zeta=zeta)[4]
 
 
 def cmd_modes(args) -> int:
@@ -190,15 +200,23 @@ def cmd_frf(args) -> int:
     f = np.geomspace(args.f_min, args.f_max, args.n)
     H = frequency_response(model, f, [sig.command(inp)], outs)[:, :, 0]
     if args.json:
+        # an exactly zero transfer (decoupled by symmetry) is -inf dB: written as the string "-inf"
+        # by dumps; real and imaginary parts are given too so nothing is lost
+        with np.errstate(divide="ignore"):
+            mag_db = 20 * np.log10(np.abs(H))
         print(dumps({"case": case.name, "input": sig.command(inp), "frequency_hz": f,
-                     "responses": {o: {"magnitude_db": 20 * np.log10(np.abs(H[:, k])), "phase_deg": np.degrees(np.unwrap(np.angle(H[:, k])))}
+                     "responses": {o: {"magnitude_db": mag_db[:, k],
+                                       "phase_deg": np.degrees(np.unwrap(np.angle(H[:, k]))),
+                                       "real": H[:, k].real, "imag": H[:, k].imag}
                                    for k, o in enumerate(outs)}}))
         return 0
+    with np.errstate(divide="ignore"):
+        mag_db = 20 * np.log10(np.abs(H))
     print(f"{case.name}: closed-loop responses to {sig.command(inp)} (magnitude dB / phase deg)")
-    sel = np.unique(np.round(np.geomspace(0, f.size - 1, 12)).astype(int))
+    sel = np.unique(np.round(np.linspace(0, f.size - 1, 12)).astype(int))   # f is log-spaced
     print("  f Hz     " + "".join(f"{o[:20]:>22s}" for o in outs))
     for i in sel:
-        print(f"  {f[i]:8.3f} " + "".join(f"{20 * np.log10(abs(H[i, k])):11.2f} {np.degrees(np.angle(H[i, k])):9.1f} " for k in range(len(outs))))
+        print(f"  {f[i]:8.3f} " + "".join(f"{mag_db[i, k]:11.2f} {np.degrees(np.angle(H[i, k])):9.1f} " for k in range(len(outs))))
     return 0
 
 
@@ -208,13 +226,20 @@ def cmd_margins(args) -> int:
     say = _progress(args)
     case, model = _model_for(args, say)
     out = {n: loop_break_margins(model, j).as_dict() for j, n in enumerate(model.actuator_names)}
+    md = model.modal
+    undamped = bool(np.any(md.zeta[md.n_rigid:][: max(model.n_dynamic - md.n_rigid, 0)] == 0)) and model.n_dynamic > md.n_rigid
+    note = ("dynamic elastic modes are undamped (zeta = 0): a gain crossover at a structural resonance gives a "
+            "phase margin that means nothing; rerun with --zeta (e.g. 0.01)") if undamped else None
     if args.json:
-        print(dumps({"case": case.name, "margins": out}))
+        print(dumps({"case": case.name, "margins": out, "note": note}))
         return 0
     print(f"{case.name}: servo loop break at each valve summing junction (other loops closed)")
-    print(f"  {'actuator':14s} {'GM dB':>8s} {'at Hz':>8s} {'PM deg':>8s} {'at Hz':>8s}")
+    print(f"  {'actuator':14s} {'GM dB':>8s} {'at Hz':>8s} {'PM deg':>8s} {'at Hz':>8s}   all gain crossings Hz")
     for n, m in out.items():
-        print(f"  {n:14s} {m['gain_margin_db']:8.2f} {m['phase_crossover_hz']:8.3f} {m['phase_margin_deg']:8.2f} {m['gain_crossover_hz']:8.3f}")
+        print(f"  {n:14s} {m['gain_margin_db']:8.2f} {m['phase_crossover_hz']:8.3f} {m['phase_margin_deg']:8.2f} "
+              f"{m['gain_crossover_hz']:8.3f}   {', '.join(f'{x:.2f}' for x in m['gain_crossings_hz'])}")
+    if note:
+        print(f"  note: {note}")
     return 0
 
 
@@ -233,14 +258,21 @@ def cmd_convergence(args) -> int:
         say(f"plot: {args.out}")
     if args.json:
         print(dumps({"case": case.name, "cutoff_hz": conv.cutoff_hz, "actuators": list(conv.actuator_names),
-                     "K_s_truncated": conv.K_s, "K_s_with_residual": conv.K_s_residual, "K_s_exact": conv.K_s_exact}))
+                     "K_s_truncated": conv.K_s, "K_s_with_residual": conv.K_s_residual, "K_s_exact": conv.K_s_exact,
+                     "K_s_modes_up_to_cutoff": conv.K_s_cumulative,
+                     "definitions": {"K_s_truncated": "1/C_s: computed elastic modes above f_c static, no residual",
+                                     "K_s_with_residual": "1/C_s: every mode above f_c static incl. the exact residual (SPEC 4.2)",
+                                     "K_s_modes_up_to_cutoff": "1/sum of gamma^2/omega^2 over the elastic modes up to f_c",
+                                     "K_s_exact": "every elastic mode static: the load stiffness K_L seen by the actuator"}}))
         return 0
     print(f"{case.name}: static load stiffness K_s (N/m, paper Eq. 52) against the cutoff f_c")
     print(f"  exact (every elastic mode static): " + ", ".join(f"{n} {k:.4e}" for n, k in zip(conv.actuator_names, conv.K_s_exact)))
     sel = np.unique(np.round(np.linspace(0, conv.cutoff_hz.size - 1, 10)).astype(int))
-    print(f"  {'f_c Hz':>10s} {'truncated (' + conv.actuator_names[0] + ')':>26s} {'with residual':>16s}")
+    print(f"  actuator {conv.actuator_names[0]}; 'static above f_c' is K_s = 1/C_s of the MASV partition (it grows as "
+          "f_c passes modes), 'modes up to f_c' converges to the exact value as modes are added")
+    print(f"  {'f_c Hz':>10s} {'static above f_c':>18s} {'+ exact residual':>18s} {'modes up to f_c':>18s}")
     for i in sel:
-        print(f"  {conv.cutoff_hz[i]:10.2f} {conv.K_s[i, 0]:26.4e} {conv.K_s_residual[i, 0]:16.4e}")
+        print(f"  {conv.cutoff_hz[i]:10.2f} {conv.K_s[i, 0]:18.4e} {conv.K_s_residual[i, 0]:18.4e} {conv.K_s_cumulative[i, 0]:18.4e}")
     return 0
 
 
@@ -340,6 +372,11 @@ def build_parser() -> argparse.ArgumentParser:
         g.add_argument("--config", help="a case TOML file (copy an embedded one and edit it)")
         s.add_argument("--quick", action="store_true", help="coarse meshes and fewer modes (the case's [quick] table)")
 
+    def zeta_arg(s):
+        s.add_argument("--zeta", type=float, default=None,
+                       help="damping ratio of the elastic modes (default: the case's, 0 in the embedded cases; "
+                            "e.g. 0.01 for design margins)")
+
     s = sub.add_parser("verify", help="run the verification checks V1-V11 and write the report")
     case_args(s, many=True)
     s.add_argument("--out", help="output directory for report.html, results.json, report.txt and plots")
@@ -355,11 +392,14 @@ def build_parser() -> argparse.ArgumentParser:
                             ("geometry", cmd_geometry, "actuator attach points, lines of action and moment arms")):
         s = sub.add_parser(name, help=hlp)
         case_args(s)
+        if name != "geometry":
+            zeta_arg(s)
         s.add_argument("--json", action="store_true")
         s.set_defaults(func=func)
 
     s = sub.add_parser("frf", help="closed-loop frequency responses to one actuator's command")
     case_args(s)
+    zeta_arg(s)
     s.add_argument("--input", help="actuator whose i_c is the input (default: the first)")
     s.add_argument("--output", action="append", help="output signal name (repeatable; default: all strokes and gimbal angles)")
     s.add_argument("--f-min", type=float, default=0.1, help="Hz")

@@ -21,7 +21,7 @@ from masv.analysis import (loop_break_margins, loop_break_response, load_resonan
                            piston_antiresonance_hz, unstable_eigenvalues)
 from masv.frequency import dense_frequency_response, frequency_response
 from masv.model import build_masv
-from masv.partition import load_stiffness, load_stiffness_convergence
+from masv.partition import load_stiffness, load_stiffness_convergence, partition_modes
 from masv.simplex import (load_resonance_frequency_hz, pendulum_frequency_hz, simplex_modal_data,
                           simplex_model)
 from masv import plots
@@ -146,11 +146,36 @@ def _baseline(name: str, quick: bool, values: dict, res: CaseResult):
                             "V11 not checked; `masv baseline update` stores one")
 
 
-def _stability_findings(model, res: CaseResult):
-    un = unstable_eigenvalues(model)
+PAPER_MODAL_DAMPING = 0.005     # the paper's default modal damping ratio (SPEC 4.1)
+
+
+def _stability_findings(model, res: CaseResult, ss_ex=None):
+    """Unstable or barely damped closed-loop modes are findings (never silently passed).
+
+    The cross-verification runs with undamped elastic modes (``analysis.zeta = 0``, README); when
+    that makes MASV unstable, the same model is rebuilt with the paper's 0.5 % modal damping and
+    the finding says whether the instability survives it, and whether the Exudyn linearisation
+    shows it too."""
+    un = sorted(unstable_eigenvalues(model), key=lambda z: -z.real)
     if un:
-        res.findings.append(f"UNSTABLE: MASV has {len(un)} eigenvalue(s) with positive real part, e.g. "
-                            f"{un[0]:.4g} rad/s ({abs(un[0]) / 2 / math.pi:.2f} Hz)")
+        z = un[0]
+        msg = (f"UNSTABLE: MASV has {len(un)} eigenvalue(s) with positive real part, e.g. "
+               f"{z.real:.4g}{z.imag:+.4g}j rad/s ({abs(z) / 2 / math.pi:.2f} Hz, zeta {damping_ratio(z):.2e})")
+        if ss_ex is not None:
+            ev = np.linalg.eigvals(ss_ex.A)
+            ze = ev[np.argmax(ev.real)]
+            msg += (f"; the Exudyn linearisation's least stable eigenvalue is {ze.real:.4g}{ze.imag:+.4g}j rad/s "
+                    f"({abs(ze) / 2 / math.pi:.2f} Hz, zeta {damping_ratio(ze):.2e})")
+        md = model.modal
+        if np.all(md.zeta[md.n_rigid:] == 0) and md.n_modes > md.n_rigid:
+            damped = build_masv(md, list(model.actuators), cutoff_hz=model.cutoff_hz,
+                                residual=model.partition.residual, zeta=PAPER_MODAL_DAMPING)
+            n_d = len(unstable_eigenvalues(damped))
+            msg += (f"; with the paper's {100 * PAPER_MODAL_DAMPING:g} % modal damping MASV has {n_d}: "
+                    + ("an undamped elastic mode coupled to the servo loop (a finding of the zeta = 0 "
+                       "cross-verification, not of the damped design model)" if n_d == 0 else
+                       "the instability is not an artefact of zero structural damping"))
+        res.findings.append(msg)
     ev = upper_eigenvalues(np.linalg.eigvals(model.ss.A), 30.0)
     osc = [z for z in ev if z.imag > 1e-6 and abs(z) > 2 * math.pi * 2]
     low = [z for z in osc if damping_ratio(z) < MIN_LOAD_MODE_DAMPING]
@@ -219,6 +244,17 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
             res.checks.append(relative_check("V7", f"load stiffness K_s[{a}]", "N/m", Ks[j], "MASV Eq. 52 (exact residual)",
                                              sc["K_L"][j], "Exudyn static compliance", tol.V7_REL,
                                              note="inertia-relieved elastic compliance, gimbals free"))
+        # the whole matrix: cross-actuator coupling through the backup structure (C_s off-diagonal)
+        Cm = partition_modes(modal, 1e-9, residual=True).C_s
+        scale = np.sqrt(np.outer(np.diag(Cm), np.diag(Cm)))
+        err = np.abs(sc["C"] - Cm) / scale
+        jk = np.unravel_index(np.argmax(err), err.shape)
+        coup = np.abs(Cm / scale - np.eye(m))
+        res.checks.append(bound_check(
+            "V7", "static compliance matrix C_s, every entry (cross-actuator coupling included)", "1",
+            float(err.max()), "relative", tol.V7_REL, "MASV Eq. 52 (exact residual)", "Exudyn static compliance",
+            note=f"|C_ex - C_masv|_jk / sqrt(C_jj C_kk), largest at ({names[jk[0]]}, {names[jk[1]]}); "
+                 f"largest coupling |C_jk|/sqrt(C_jj C_kk) = {coup.max():.3g}"))
     with step("V8 closed loop"):
         figs8 = _v8(model, ss_ex, hw, st, res)
     with step("V9 step response"):
@@ -232,7 +268,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
         res.figures.update(figs8)
         conv = load_stiffness_convergence(modal)
         res.figures["ks_convergence"] = plots.ks_convergence(conv, f"{case.name}: K_s against cutoff (paper Fig. 6)")
-    _stability_findings(model, res)
+    _stability_findings(model, res, ss_ex)
     res.tables["frequencies"] = {
         "columns": ["quantity"] + [f"mode {k + 1}" for k in range(modal.n_rigid)],
         "rows": [["pendulum (MASV), Hz"] + freqs["pendulum_hz"], ["load resonance (MASV), Hz"] + freqs["load_resonance_hz"],
@@ -408,6 +444,8 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
         db, deg, npts = response_differences(Hm[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
         q = f"{o_name}/{i_name}"
         note = f"{npts} of {f.size} frequencies {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz within {tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak"
+        if o_name != sig.actuator_signal("x_a", i_name[len("i_c["):-1]) and o_name.startswith("x_a["):
+            note += f"; this coupling peaks {20 * np.log10(peak / direct):.1f} dB relative to the direct stroke response"
         res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised", note=note))
         res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised", note=note))
     figs = {}
