@@ -145,6 +145,7 @@ class _Evaluator:
         self.model = model
         mbs = model.mbs
         ss = exu.SimulationSettings()
+        ss.solution.file.write = False      # InitializeSolver would open solution/ in the CWD
         self.S = exu.MainSolverStatic()
         self.D = exu.MainSolverImplicitSecondOrder()
         sd = mbs.systemData
@@ -345,6 +346,7 @@ def exudyn_ode2_eigenfrequencies_hz(model: ExudynTVCModel, n: int | None = None)
     """Exudyn's own ``ComputeODE2Eigenvalues`` (constraints projected out, ODE1 ignored, no
     constraint geometric stiffness) at the current state, Hz."""
     ss = exu.SimulationSettings()
+    ss.solution.file.write = False
     with _Quiet():
         ev = model.mbs.ComputeODE2Eigenvalues(ss, useSparseSolver=False, numberOfEigenvalues=0,
                                               convert2Frequencies=True, useAbsoluteValues=True)

@@ -113,7 +113,7 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     # exact Jacobian incl. the spring <-> ODE1 cross terms (module docstring): one Jacobian per run
     ti.newton.numericalDifferentiation.doSystemWideDifferentiation = True
     ss.linearSolver.solverType = exu.LinearSolverType.EXUdense   # ~200 unknowns: dense LU is fastest
-    ss.solution.file.write = False          # no coordinatesSolution.txt in the CWD
+    ss.solution.file.write = False           # no solution/coordinatesSolution.txt in the CWD
     ss.solution.sensors.writePeriod = h
     ss.show.computationTime = False
     ss.show.statistics = False

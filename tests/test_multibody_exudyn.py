@@ -188,8 +188,9 @@ def test_closed_loop_eigenvalues_approach_simplex_on_stiff_structure(hw):
 
 # -- V9: nonlinear vs linear ----------------------------------------------------------------
 
-def test_small_step_nonlinear_matches_linearisation(model, hw):
+def test_small_step_nonlinear_matches_linearisation(model, hw, tmp_path, monkeypatch):
     import control
+    monkeypatch.chdir(tmp_path)                            # Exudyn must not write solution files here
     sys_ = linearize(model)
     assert np.max(np.linalg.eigvals(sys_.A).real) < 0      # servo loops closed and stable
     a0 = hw.actuator_names[0]
@@ -205,6 +206,7 @@ def test_small_step_nonlinear_matches_linearisation(model, hw):
         y = lin.outputs[sys_.output_labels.index(name)]
         d = arr - arr[0]
         assert np.sqrt(np.mean((d - y)**2)) < 0.02 * np.abs(y).max(), name
+    assert list(tmp_path.iterdir()) == []
 
 
 # -- static modes ----------------------------------------------------------------------------

@@ -18,8 +18,11 @@ def run_cli(args):
 
 def test_verify_simplex_json(tmp_path, capsys):
     out = tmp_path / "r.json"
-    assert run_cli(["verify", "--case", "rs25-simplex", "--json", str(out)]) == 0
+    rep = tmp_path / "report"
+    assert run_cli(["verify", "--case", "rs25-simplex", "--out", str(rep), "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
+    assert json.loads((rep / "results.json").read_text())["summary"] == doc["summary"]
+    assert (rep / "report.html").stat().st_size > 1000
     validate_results_json(doc)
     ids = {c["id"] for c in doc["cases"][0]["checks"]}
     assert {"V1", "V2"} <= ids
@@ -70,7 +73,8 @@ def test_wrong_moment_arm_is_caught(monkeypatch):
 def test_wrong_gamma_sign_is_caught_and_reported(monkeypatch, tmp_path):
     _perturb(monkeypatch, "gamma_sign")
     out = tmp_path / "r.json"
-    assert run_cli(["verify", "--case", "single-engine", "--quick", "--json", str(out)]) == 1
+    assert run_cli(["verify", "--case", "single-engine", "--quick", "--out", str(tmp_path / "rep"),
+                    "--json", str(out)]) == 1
     doc = json.loads(out.read_text())
     validate_results_json(doc)
     case = doc["cases"][0]
@@ -131,6 +135,12 @@ def test_small_commands_json(capsys):
     assert run_cli(["frf", "--case", "rs25-simplex", "--json", "-n", "20"]) == 0
     f = json.loads(capsys.readouterr().out)
     assert len(f["frequency_hz"]) == 20
+    # the simplex engine has no yaw actuator: its yaw angle is exactly decoupled (-inf dB, not an error)
+    assert f["responses"]["beta_yaw[E1]"]["magnitude_db"][0] == "-inf"
+    assert run_cli(["frf", "--case", "rs25-simplex", "-n", "30"]) == 0
+    assert "x_a[A1]" in capsys.readouterr().out
+    assert run_cli(["margins", "--case", "rs25-simplex", "--zeta", "-0.1"]) == 2
+    assert "--zeta" in capsys.readouterr().err
 
 
 def test_unstable_simplex_parameters_exit_1(tmp_path, capsys):

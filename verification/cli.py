@@ -379,7 +379,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("verify", help="run the verification checks V1-V11 and write the report")
     case_args(s, many=True)
-    s.add_argument("--out", help="output directory for report.html, results.json, report.txt and plots")
+    s.add_argument("--out", default="masv-report",
+                   help="output directory for report.html, results.json, report.txt and plots (default: ./masv-report; "
+                        "an existing directory is replaced only once the new report is complete)")
     s.add_argument("--json", help="also write results.json to this file")
     s.set_defaults(func=cmd_verify)
 
