@@ -448,6 +448,7 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
             note += f"; this coupling peaks {20 * np.log10(peak / direct):.1f} dB relative to the direct stroke response"
         res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised", note=note))
         res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised", note=note))
+    _v8_diagnosis(model, f, ins, outs, He, res)
     figs = {}
     j0 = (ins.index(sig.command(first.name)), outs.index(sig.actuator_signal("x_a", first.name)))
     figs["bode_x_a"] = plots.bode(f, {"MASV": Hm[:, j0[1], j0[0]], "Exudyn": He[:, j0[1], j0[0]]},
@@ -479,6 +480,31 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
     return figs
 
 
+def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult):
+    """For each failing V8 response check, say whether the static partition is the cause: the same
+    comparison with every computed mode dynamic (only the exact residual static).  The static
+    condensation neglects gravity and thrust on the static modes (paper Section 4, SPEC 4.2), so a
+    difference that vanishes here is the partition's, one that stays is elsewhere (e.g. the
+    linearisation point: Exudyn linearises about the loaded equilibrium, MASV about the undeformed
+    geometry)."""
+    failing = [c for c in res.checks if c.id == "V8" and not c.passed and c.quantity.endswith(" magnitude")
+               and "/" in c.quantity]
+    if not failing:
+        return
+    full = build_masv(model.modal, list(model.actuators), cutoff_hz=None, residual=model.partition.residual)
+    Hf = frequency_response(full, f, ins, outs)
+    for c in failing:
+        o_name, i_name = c.quantity[: -len(" magnitude")].split("/")
+        i, o = ins.index(i_name), outs.index(o_name)
+        db, deg, _ = response_differences(Hf[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+        res.findings.append(
+            f"V8 {o_name}/{i_name}: {c.error:.2f} dB with f_c = {model.cutoff_hz:g} Hz; with every computed mode "
+            f"dynamic ({model.modal.n_modes} modes, residual static) {db:.2f} dB / {deg:.2f} deg: "
+            + ("the static partition (gravity/thrust neglected on static modes) is the cause"
+               if db <= tol.V8_MAG_DB else
+               "the partition is not the whole cause (see README, Findings)"))
+
+
 def _v9(model, ex, hw, st, res: CaseResult):
     from multibody.simulate import simulate
 
@@ -502,7 +528,22 @@ def _v9(model, ex, hw, st, res: CaseResult):
         if k == 0:
             res.figures["step"] = plots.step({"MASV linear": (t, y_m[k]), "Exudyn nonlinear": (t, ye)},
                                              f"step {amp:g} A on {name}", "x_a, m")
+        if k == 2:
+            res.figures["step_force"] = plots.step({"MASV linear": (t, y_m[k]), "Exudyn nonlinear": (t, ye)},
+                                                   f"step {amp:g} A on {name}: actuator force", "f, N")
     res.settings["exudyn_realtime_factor"] = float(sim.realtime_factor)
+    failing = [k for k, c in enumerate(res.checks[-3:]) if not c.passed]
+    if failing:
+        # the static partition's share: the same comparison with every computed mode dynamic
+        full = build_masv(model.modal, list(model.actuators), cutoff_hz=None, residual=model.partition.residual)
+        sub = full.ss[[full.ss.output_labels.index(o) for o in outs], full.ss.input_labels.index(sig.command(name))]
+        y_f = np.atleast_2d(control.forced_response(sub, T=t - t[0], U=amp * np.ones_like(t)).outputs)
+        for k in failing:
+            e = rms_of_peak(y_f[k], y_e[k] - y_e[k][0])
+            res.findings.append(
+                f"V9 {outs[k]}: {res.checks[-3 + k].error:.4f} of peak with f_c = {model.cutoff_hz:g} Hz; with every "
+                f"computed mode dynamic in MASV {e:.4f}: the step excites undamped modes above f_c that MASV "
+                f"treats as static (zeta = 0)" + ("" if e <= tol.V9_RMS_OF_PEAK else "; the partition is not the whole cause"))
 
 
 def _v10(modal, acts, st, f_ref, K_ac, res: CaseResult):
