@@ -39,12 +39,12 @@ The same description drives the FEM (``fem_models``), the Pinocchio kinematics a
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from masv.files import read_toml
 from masv.params import ActuatorParams, actuator_preset
 from masv.validation import ValidationError, as_array, finite, non_negative, positive, unique_names, unit_vector
 
@@ -382,16 +382,11 @@ def hardware_from_dict(data: dict, *, where: str = "hardware") -> Hardware:
 def load_hardware(path) -> Hardware:
     """Read a hardware TOML file; errors name the file and the field."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ValidationError(str(path), f"cannot read file ({exc.strerror})") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ValidationError(str(path), f"malformed TOML ({exc})") from exc
+    data = read_toml(path)
     try:
         return hardware_from_dict(data)
     except ValidationError as exc:
-        raise ValidationError(f"{path}:{exc.field}", str(exc).split(": ", 1)[1]) from exc
+        raise exc.in_file(path) from exc
     except TypeError as exc:
         raise ValidationError(str(path), f"invalid hardware description ({exc})") from exc
 

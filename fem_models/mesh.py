@@ -294,7 +294,7 @@ def load_mesh(path) -> StructureMesh:
                              material=MaterialParams(E=E, nu=nu, rho=rho),
                              provenance=json.loads(str(d["provenance"])))
     except ValidationError as exc:
-        raise ValidationError(f"{path}:{exc.field}", str(exc).split(": ", 1)[1]) from exc
+        raise exc.in_file(path) from exc
 
 
 # -- Exudyn ------------------------------------------------------------------------------------

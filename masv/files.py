@@ -1,10 +1,25 @@
-"""Atomic file writing: a result file is either the complete new one or the old one, never half."""
+"""Files: atomic writing (a result file is either the complete new one or the old one, never
+half) and reading TOML input with errors that name the file."""
 from __future__ import annotations
 
 import contextlib
 import os
 import tempfile
+import tomllib
 from pathlib import Path
+
+from .validation import ValidationError
+
+
+def read_toml(path) -> dict:
+    """Parse the TOML file ``path``; unreadable or malformed files raise a ValidationError naming it."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValidationError(str(path), f"cannot read file ({exc.strerror})") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ValidationError(str(path), f"malformed TOML ({exc})") from exc
 
 
 @contextlib.contextmanager

@@ -14,7 +14,12 @@ class ValidationError(ValueError):
 
     def __init__(self, field: str, message: str):
         self.field = field
+        self.message = message
         super().__init__(f"{field}: {message}")
+
+    def in_file(self, path) -> "ValidationError":
+        """The same error with the file name in front of the field (``case.toml:analysis.zeta``)."""
+        return ValidationError(f"{path}:{self.field}", self.message)
 
 
 def as_array(field: str, value, shape=None, *, dtype=float) -> np.ndarray:

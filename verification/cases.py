@@ -25,11 +25,11 @@ Layout of a case file::
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from fem_models.hardware import Hardware, hardware_from_dict
+from masv.files import read_toml
 from masv.params import ActuatorParams, RigidLoad
 from masv.validation import ValidationError
 
@@ -110,7 +110,7 @@ def _analysis(where: str, data: dict) -> Analysis:
     try:
         return Analysis(**data)
     except ValidationError as exc:
-        raise ValidationError(f"{where}.{exc.field.split('.', 1)[-1]}", str(exc).split(": ", 1)[1]) from exc
+        raise ValidationError(f"{where}.{exc.field.split('.', 1)[-1]}", exc.message) from exc
 
 
 def case_from_dict(data: dict, source: str = "") -> Case:
@@ -148,16 +148,11 @@ def case_from_dict(data: dict, source: str = "") -> Case:
 
 def load_case_file(path) -> Case:
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ValidationError(str(path), f"cannot read file ({exc.strerror})") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ValidationError(str(path), f"malformed TOML ({exc})") from exc
+    data = read_toml(path)
     try:
         return case_from_dict(data, source=str(path))
     except ValidationError as exc:
-        raise ValidationError(f"{path}:{exc.field}", str(exc).split(": ", 1)[1]) from exc
+        raise exc.in_file(path) from exc
     except TypeError as exc:
         raise ValidationError(str(path), f"invalid case ({exc})") from exc
 

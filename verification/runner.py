@@ -462,7 +462,7 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
         figs["bode_cross"] = plots.bode(f, {"MASV": Hm[:, outs.index(oc), j0[0]], "Exudyn": He[:, outs.index(oc), j0[0]]},
                                         f"cross-coupling x_a[{others[0].name}]/i_c[{first.name}]", "m/A")
     # loop breaks: MASV directly; Exudyn from its closed loop, L = T/(1 - T), T = fb/(k_tm i_c)
-    fl = np.geomspace(0.1, 200.0, 800)
+    fl = np.geomspace(0.1, 200.0, 4000)     # dense: undamped (zeta = 0) resonances are narrow
     rows, loops, margins = [], {}, {}
     for j, name in enumerate(names):
         mg = loop_break_margins(model, j)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ from masv.model import build_masv
 from masv.params import ActuatorParams, RigidLoad, actuator_preset, rs25_reference, total_stiffness
 from masv.simplex import (load_resonance_frequency_hz, pendulum_frequency_hz, simplex_modal_data,
                           simplex_model)
+from masv.files import read_toml
 from masv.validation import ValidationError
 
 #: A load mode with less damping than this is reported as barely damped.
@@ -45,18 +45,13 @@ def simplex_from_dict(data: dict, where: str = "simplex") -> tuple[ActuatorParam
 
 def load_simplex_config(path) -> tuple[ActuatorParams, RigidLoad]:
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ValidationError(str(path), f"cannot read file ({exc.strerror})") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ValidationError(str(path), f"malformed TOML ({exc})") from exc
+    data = read_toml(path)
     if "simplex" in data:
         data = data["simplex"]
     try:
         return simplex_from_dict(data)
     except ValidationError as exc:
-        raise ValidationError(f"{path}:{exc.field}", str(exc).split(": ", 1)[1]) from exc
+        raise exc.in_file(path) from exc
 
 
 def simplex_summary(actuator: ActuatorParams, load: RigidLoad) -> dict:
