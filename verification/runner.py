@@ -563,6 +563,14 @@ def _v10(modal, acts, st, f_ref, K_ac, res: CaseResult):
                                  better, "MASV without residual", "MASV with residual", note=table))
     res.checks.append(bound_check("V10", f"pendulum frequencies at the largest cutoff {st.cutoffs_hz[-1]:g} Hz (with residual)",
                                   "1", err_r[-1], "relative", tol.V6_REL, "full FEM", "MASV with residual"))
+    if not (mono and better):
+        fp = pendulum_modes(build_masv(modal, acts, cutoff_hz=None, residual=True), modal.n_rigid).frequencies_hz
+        floor = float(np.max(np.abs(fp / f_ref - 1)))
+        res.findings.append(
+            f"V10: the pendulum error with the exact residual does not fall monotonically ({table}); with every computed "
+            f"mode dynamic it is {floor:.2e}: an error floor the cutoff cannot remove. The static set (at least the "
+            "residual) is condensed without gravity and thrust (paper Section 4, SPEC 4.2); a floor that grows with "
+            "the load (hot fire against ambient) points there")
     res.tables["cutoff_convergence"] = {"columns": ["cutoff Hz", "max pendulum error, with residual", "without residual"],
                                         "rows": [[fc, r, t] for fc, r, t in zip(st.cutoffs_hz, err_r, err_t)]}
     from matplotlib.figure import Figure
