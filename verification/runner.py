@@ -462,18 +462,17 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
         figs["bode_cross"] = plots.bode(f, {"MASV": Hm[:, outs.index(oc), j0[0]], "Exudyn": He[:, outs.index(oc), j0[0]]},
                                         f"cross-coupling x_a[{others[0].name}]/i_c[{first.name}]", "m/A")
     # loop breaks: MASV directly; Exudyn from its closed loop, L = T/(1 - T), T = fb/(k_tm i_c)
-    fl = np.geomspace(0.1, 200.0, 4000)     # dense: undamped (zeta = 0) resonances are narrow
+    fl = np.geomspace(0.1, 200.0, 3000)     # dense: undamped (zeta = 0) resonances are narrow
     rows, loops, margins = [], {}, {}
     for j, name in enumerate(names):
         mg = loop_break_margins(model, j)
-        p = acts[name]
-        sub = control.ss(ss_ex.A, ss_ex.B[:, [ss_ex.input_labels.index(sig.command(name))]],
-                         _fb_output(ss_ex, name, p)[None, :], np.zeros((1, 1)))
-        T = np.asarray(control.frequency_response(sub, 2 * np.pi * fl).complex).ravel() / p.k_tm
-        Le = T / (1 - T)
         rows.append([name, mg.gain_margin_db, mg.phase_crossover_hz, mg.phase_margin_deg, mg.gain_crossover_hz])
-        if j == 0:
-            loops = {f"MASV {name}": loop_break_response(model, j, fl), f"Exudyn {name}": Le}
+        if j == 0:       # the Nichols overlay: the Exudyn loop of the first actuator (a dense solve per frequency)
+            p = acts[name]
+            sub = control.ss(ss_ex.A, ss_ex.B[:, [ss_ex.input_labels.index(sig.command(name))]],
+                             _fb_output(ss_ex, name, p)[None, :], np.zeros((1, 1)))
+            T = np.asarray(control.frequency_response(sub, 2 * np.pi * fl).complex).ravel() / p.k_tm
+            loops = {f"MASV {name}": loop_break_response(model, j, fl), f"Exudyn {name}": T / (1 - T)}
             margins = {f"MASV {name}": mg}
     res.tables["margins"] = {"columns": ["actuator", "gain margin dB", "at Hz", "phase margin deg", "at Hz"], "rows": rows}
     figs["nichols"] = plots.nichols(loops, f"servo loop break {names[0]} (other loops closed)", margins)
