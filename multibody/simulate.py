@@ -83,7 +83,8 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     ----------
     model : ExudynTVCModel
     commands : dict actuator -> callable(t) -> float
-        Missing actuators get zero command.
+        Command current, A (``multibody.commands``: ``step``, ``sine``, ``chirp``).  Missing
+        actuators get zero command.
     t_end, h : float
         End time and fixed step size, s.
     """

@@ -15,6 +15,7 @@ from fem_models.configs import load_config
 from fem_models.hardware import MaterialParams, engine_mass_properties
 from fem_models.structures import build_structure
 from masv import signals as sig
+from masv.validation import ValidationError
 from multibody.exudyn_model import build_exudyn_model, marker_points
 from multibody.hydraulics import actuator_jacobians, actuator_rhs, equilibrium_state
 from multibody.linearize import (exudyn_ode2_eigenfrequencies_hz, linearize, linearized_parts,
@@ -221,3 +222,50 @@ def test_rbe3_is_softer_than_rigid_fittings_and_clamp_is_dirichlet(hw, model, pa
     k2 = static_load_compliance(model, parts=parts)["K_L"]
     k3 = static_load_compliance(m3)["K_L"]
     assert np.all(k3 < k2) and np.all(k3 > 0.5 * k2)
+
+
+# -- command signals: step, sine, chirp ------------------------------------------------------
+
+def test_command_signals_start_at_t0_and_sweep_between_f0_and_f1():
+    from multibody.commands import chirp, sine, step
+    s = step(2.0, t0=0.1)
+    assert s(0.0999) == 0.0 and s(0.1) == 2.0
+    w = sine(1.0, 5.0, t0=0.2)
+    assert w(0.1) == 0.0 and w(0.2) == 0.0 and w(0.25) == pytest.approx(1.0)     # quarter period
+    laws = {"logarithmic": lambda tau: 2.0 * 10.0 ** (tau / 2.0), "linear": lambda tau: 2.0 + 9.0 * tau}
+    for method, f_inst in laws.items():
+        c = chirp(1.0, 2.0, 20.0, duration=2.0, t0=0.5, method=method)
+        t = np.linspace(0.5, 2.5, 400001)
+        y = np.array([c(x) for x in t])
+        zc = t[1:][np.diff(np.signbit(y)) != 0]        # zero crossings, half a period apart
+        mid, half = 0.5 * (zc[1:] + zc[:-1]) - 0.5, np.diff(zc)
+        np.testing.assert_allclose(0.5 / half, f_inst(mid), rtol=0.01, err_msg=method)
+        assert mid[0] < 0.4 and mid[-1] > 1.95          # the law holds over the whole sweep
+        assert c(0.49) == 0.0 and c(2.51) == 0.0
+    with pytest.raises(ValidationError, match="frequency_hz"):
+        sine(1.0, 0.0)
+    with pytest.raises(ValidationError, match="method"):
+        chirp(1.0, 1.0, 2.0, 1.0, method="cubic")
+    with pytest.raises(ValidationError, match="amplitude"):
+        step(float("nan"))
+
+
+def test_sine_steady_state_amplitude_is_the_linearised_gain(model, hw):
+    """A small 4 Hz sine command: the nonlinear stroke follows the linearisation, and its amplitude
+    over the last period is |H(j omega)| A (the closed-loop gain of the physical model)."""
+    import control
+    from multibody.commands import sine
+    sys_ = linearize(model)
+    a0 = hw.actuator_names[0]
+    A, f = 2e-5, 4.0
+    r = simulate(model, {a0: sine(A, f)}, t_end=2.0, h=5e-4)
+    u = np.zeros((sys_.ninputs, len(r.time)))
+    u[0] = [sine(A, f)(t) for t in r.time]
+    name = sig.actuator_signal("x_a", a0)
+    y = control.forced_response(sys_, T=r.time, U=u).outputs[sys_.output_labels.index(name)]
+    d = r.x_a[a0] - r.x_a[a0][0]
+    assert np.sqrt(np.mean((d - y) ** 2)) < 0.02 * np.abs(y).max()
+    H = control.frequency_response(sys_[sys_.output_labels.index(name), sys_.input_labels.index(sig.command(a0))],
+                                   [2 * np.pi * f])
+    last = r.time >= r.time[-1] - 1.0 / f
+    assert 0.5 * np.ptp(d[last]) == pytest.approx(abs(complex(np.asarray(H.complex).ravel()[0])) * A, rel=0.03)
