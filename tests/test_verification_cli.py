@@ -149,3 +149,23 @@ def test_unstable_simplex_parameters_exit_1(tmp_path, capsys):
     p.write_text("[actuator]\npreset = 'rs25'\nk_v = 60.0\n[load]\nJ_n = 9000.0\nR = 0.75\nK_L = 5.7e7\n")
     assert run_cli(["simplex", "--config", str(p)]) == 1
     assert "UNSTABLE" in capsys.readouterr().out
+
+
+def test_a_case_that_errors_is_reported_and_the_next_still_runs(monkeypatch, tmp_path):
+    import verification.runner as runner
+    original, calls = runner.simplex_model, []
+
+    def first_call_fails(*a, **k):
+        calls.append(1)
+        if len(calls) == 1:
+            raise RuntimeError("injected failure")
+        return original(*a, **k)
+
+    monkeypatch.setattr(runner, "simplex_model", first_call_fails)
+    out = tmp_path / "r.json"
+    assert run_cli(["verify", "--case", "rs25-simplex", "--case", "rs25-simplex",
+                    "--out", str(tmp_path / "rep"), "--json", str(out)]) == 1
+    doc = json.loads(out.read_text())
+    validate_results_json(doc)
+    assert [c["status"] for c in doc["cases"]] == ["error", "pass"]
+    assert "injected failure" in doc["cases"][0]["error"]
