@@ -565,11 +565,12 @@ def _v10(modal, acts, st, f_ref, K_ac, res: CaseResult):
     if not (mono and better):
         fp = pendulum_modes(build_masv(modal, acts, cutoff_hz=None, residual=True), modal.n_rigid).frequencies_hz
         floor = float(np.max(np.abs(fp / f_ref - 1)))
-        res.findings.append(
-            f"V10: the pendulum error with the exact residual does not fall monotonically ({table}); with every computed "
-            f"mode dynamic it is {floor:.2e}: an error floor the cutoff cannot remove. The static set (at least the "
-            "residual) is condensed without gravity and thrust (paper Section 4, SPEC 4.2); a floor that grows with "
-            "the load (hot fire against ambient) points there")
+        cause = ("the quasi-static treatment of the computed modes above the cutoff is the cause (their inertia and, "
+                 "under load, their gravity and thrust terms are neglected: paper Section 4, SPEC 4.2)"
+                 if floor < 0.1 * min(err_r) else
+                 "the error stays even then: the residual flexibility or the reference is the cause")
+        res.findings.append(f"V10: the pendulum error with the exact residual does not fall monotonically ({table}); "
+                            f"with every computed mode dynamic (only the residual static) it is {floor:.2e}: {cause}")
     res.tables["cutoff_convergence"] = {"columns": ["cutoff Hz", "max pendulum error, with residual", "without residual"],
                                         "rows": [[fc, r, t] for fc, r, t in zip(st.cutoffs_hz, err_r, err_t)]}
     from matplotlib.figure import Figure
