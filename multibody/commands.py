@@ -16,47 +16,33 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from masv.validation import ValidationError
-
-
-def _number(field: str, value, *, positive: bool = False, non_negative: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValidationError(field, f"expected a number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise ValidationError(field, f"expected a finite number, got {value!r}")
-    if positive and not v > 0:
-        raise ValidationError(field, f"expected a positive number, got {value!r}")
-    if non_negative and v < 0:
-        raise ValidationError(field, f"expected a number >= 0, got {value!r}")
-    return v
+from masv.validation import ValidationError, finite, non_negative, positive
 
 
 def step(amplitude: float, t0: float = 0.0) -> Callable[[float], float]:
     """Step of ``amplitude`` A at ``t0`` s."""
-    a = _number("amplitude", amplitude)
-    t0 = _number("t0", t0, non_negative=True)
+    a = finite("amplitude", amplitude)
+    t0 = non_negative("t0", t0)
     return lambda t: a if t >= t0 else 0.0
 
 
 def sine(amplitude: float, frequency_hz: float, t0: float = 0.0, phase: float = 0.0) -> Callable[[float], float]:
     """``amplitude sin(2 pi f (t - t0) + phase)`` A from ``t0`` s (phase in rad)."""
-    a = _number("amplitude", amplitude)
-    w = 2 * math.pi * _number("frequency_hz", frequency_hz, positive=True)
-    t0 = _number("t0", t0, non_negative=True)
-    ph = _number("phase", phase)
+    a = finite("amplitude", amplitude)
+    w = 2 * math.pi * positive("frequency_hz", frequency_hz)
+    t0 = non_negative("t0", t0)
+    ph = finite("phase", phase)
     return lambda t: a * math.sin(w * (t - t0) + ph) if t >= t0 else 0.0
 
 
 def chirp(amplitude: float, f0_hz: float, f1_hz: float, duration: float, t0: float = 0.0,
           method: str = "logarithmic") -> Callable[[float], float]:
     """Swept sine ``f0_hz -> f1_hz`` over ``duration`` s from ``t0`` s (zero outside the sweep)."""
-    a = _number("amplitude", amplitude)
-    f0 = _number("f0_hz", f0_hz, positive=True)
-    f1 = _number("f1_hz", f1_hz, positive=True)
-    T = _number("duration", duration, positive=True)
-    t0 = _number("t0", t0, non_negative=True)
+    a = finite("amplitude", amplitude)
+    f0 = positive("f0_hz", f0_hz)
+    f1 = positive("f1_hz", f1_hz)
+    T = positive("duration", duration)
+    t0 = non_negative("t0", t0)
     if method == "linear":
         def phase(tau):
             return 2 * math.pi * (f0 * tau + 0.5 * (f1 - f0) * tau * tau / T)
