@@ -417,9 +417,8 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
         res.checks.append(flag_check("V8", f"every MASV eigenvalue below {st.eig_max_hz} Hz has an Exudyn partner",
                                      False, "MASV", "Exudyn linearised"))
     f = np.geomspace(st.band_hz[0], st.band_hz[1], st.n_freq)
-    pairs = []
-    for act in hw.actuators:
-        pairs.append((sig.command(act.name), sig.actuator_signal("x_a", act.name)))
+    direct_pairs = [(sig.command(a.name), sig.actuator_signal("x_a", a.name)) for a in hw.actuators]
+    pairs = list(direct_pairs)
     first = hw.actuators[0]
     others = [a for a in hw.actuators[1:]]
     for o in others[:3]:
@@ -444,7 +443,7 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
         db, deg, npts = response_differences(Hm[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
         q = f"{o_name}/{i_name}"
         note = f"{npts} of {f.size} frequencies {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz within {tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak"
-        if o_name != sig.actuator_signal("x_a", i_name[len("i_c["):-1]) and o_name.startswith("x_a["):
+        if o_name.startswith("x_a[") and (i_name, o_name) not in direct_pairs:
             note += f"; this coupling peaks {20 * np.log10(peak / direct):.1f} dB relative to the direct stroke response"
         res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised", note=note))
         res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised", note=note))
@@ -479,6 +478,12 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
     return figs
 
 
+def _all_modes_dynamic(model):
+    """The same MASV model with every computed mode dynamic (only the exact residual static): the
+    diagnosis of a failing comparison (is the quasi-static treatment above f_c the cause?)."""
+    return build_masv(model.modal, list(model.actuators), cutoff_hz=None, residual=model.partition.residual)
+
+
 def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult):
     """For each failing V8 response check, say whether the static partition is the cause: the same
     comparison with every computed mode dynamic (only the exact residual static).  The static
@@ -490,8 +495,7 @@ def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult):
                and "/" in c.quantity]
     if not failing:
         return
-    full = build_masv(model.modal, list(model.actuators), cutoff_hz=None, residual=model.partition.residual)
-    Hf = frequency_response(full, f, ins, outs)
+    Hf = frequency_response(_all_modes_dynamic(model), f, ins, outs)
     for c in failing:
         o_name, i_name = c.quantity[: -len(" magnitude")].split("/")
         i, o = ins.index(i_name), outs.index(o_name)
@@ -499,7 +503,7 @@ def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult):
         res.findings.append(
             f"V8 {o_name}/{i_name}: {c.error:.2f} dB with f_c = {model.cutoff_hz:g} Hz; with every computed mode "
             f"dynamic ({model.modal.n_modes} modes, residual static) {db:.2f} dB / {deg:.2f} deg: "
-            + ("the static partition (gravity/thrust neglected on static modes) is the cause"
+            + ("the quasi-static treatment of the modes above f_c (inertia, gravity and thrust neglected) is the cause"
                if db <= tol.V8_MAG_DB else
                "the partition is not the whole cause (see README, Findings)"))
 
@@ -517,10 +521,11 @@ def _v9(model, ex, hw, st, res: CaseResult):
     lin = control.forced_response(sub, T=t - t[0], U=amp * np.ones_like(t))
     y_m = np.atleast_2d(lin.outputs)
     y_e = [np.asarray(sim.x_a[name]), np.asarray(sim.beta_pitch[eng]), np.asarray(sim.f[name])]
+    checks = []
     for k, (label, unit) in enumerate((("x_a", "m"), ("beta_pitch", "rad"), ("f", "N"))):
         ye = y_e[k] - y_e[k][0]            # deviation from the static equilibrium
         e = rms_of_peak(y_m[k], ye)
-        res.checks.append(bound_check("V9", f"step {amp:g} A on {name}: {label} RMS error / peak", "1", e, "ratio",
+        checks.append(bound_check("V9", f"step {amp:g} A on {name}: {label} RMS error / peak", "1", e, "ratio",
                                       tol.V9_RMS_OF_PEAK, "MASV linear", f"Exudyn nonlinear (h {st.step_h:g} s)",
                                       value=float(np.max(np.abs(ye))), reference=float(np.max(np.abs(y_m[k]))),
                                       note=f"peak {np.max(np.abs(y_m[k])):.4g} {unit}; {t.size} samples over {st.step_duration:g} s"))
@@ -530,17 +535,18 @@ def _v9(model, ex, hw, st, res: CaseResult):
         if k == 2:
             res.figures["step_force"] = plots.step({"MASV linear": (t, y_m[k]), "Exudyn nonlinear": (t, ye)},
                                                    f"step {amp:g} A on {name}: actuator force", "f, N")
+    res.checks += checks
     res.settings["exudyn_realtime_factor"] = float(sim.realtime_factor)
-    failing = [k for k, c in enumerate(res.checks[-3:]) if not c.passed]
+    failing = [k for k, c in enumerate(checks) if not c.passed]
     if failing:
         # the static partition's share: the same comparison with every computed mode dynamic
-        full = build_masv(model.modal, list(model.actuators), cutoff_hz=None, residual=model.partition.residual)
+        full = _all_modes_dynamic(model)
         sub = full.ss[[full.ss.output_labels.index(o) for o in outs], full.ss.input_labels.index(sig.command(name))]
         y_f = np.atleast_2d(control.forced_response(sub, T=t - t[0], U=amp * np.ones_like(t)).outputs)
         for k in failing:
             e = rms_of_peak(y_f[k], y_e[k] - y_e[k][0])
             res.findings.append(
-                f"V9 {outs[k]}: {res.checks[-3 + k].error:.4f} of peak with f_c = {model.cutoff_hz:g} Hz; with every "
+                f"V9 {outs[k]}: {checks[k].error:.4f} of peak with f_c = {model.cutoff_hz:g} Hz; with every "
                 f"computed mode dynamic in MASV {e:.4f}: the step excites undamped modes above f_c that MASV "
                 f"treats as static (zeta = 0)" + ("" if e <= tol.V9_RMS_OF_PEAK else "; the partition is not the whole cause"))
 
