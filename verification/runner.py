@@ -9,6 +9,7 @@ Library code: no printing; progress goes to the ``progress`` callback.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from contextlib import contextmanager
@@ -256,7 +257,19 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
             note=f"|C_ex - C_masv|_jk / sqrt(C_jj C_kk), largest at ({names[jk[0]]}, {names[jk[1]]}); "
                  f"largest coupling |C_jk|/sqrt(C_jj C_kk) = {coup.max():.3g}"))
     with step("V8 closed loop"):
-        figs8 = _v8(model, ss_ex, hw, st, res)
+        def unloaded():
+            """MASV and the Exudyn linearisation of the same hardware without gravity and thrust."""
+            hw0 = dataclasses.replace(hw, gravity=np.zeros(3),
+                                      engines=tuple(dataclasses.replace(e, thrust=0.0) for e in hw.engines))
+            md0 = dataclasses.replace(modal, gravity=np.zeros(3),
+                                      engines=tuple(dataclasses.replace(e, thrust=0.0) for e in modal.engines))
+            ex0 = build_exudyn_model(mesh, hw0, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta)
+            p0 = linearized_parts(ex0)
+            A0, B0, C0, D0, names0 = state_matrices(p0)
+            return (build_masv(md0, acts, cutoff_hz=st.cutoff_hz, residual=st.residual),
+                    control.ss(A0, B0, C0, D0, inputs=p0.input_names, outputs=p0.output_names, states=names0))
+
+        figs8 = _v8(model, ss_ex, hw, st, res, unloaded)
     with step("V9 step response"):
         _v9(model, ex, hw, st, res)
     with step("V10 cutoff convergence"):
@@ -403,7 +416,7 @@ def _fb_output(ss_ex, name, params):
     return params.k_fb * xa + params.k_d * (-zd / params.tau_d + f / params.A_p)
 
 
-def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
+def _v8(model, ss_ex, hw, st, res: CaseResult, unloaded=None) -> dict:
     names = hw.actuator_names
     acts = {a.name: a.params for a in hw.actuators}
     ev_m = upper_eigenvalues(np.linalg.eigvals(model.ss.A), st.eig_max_hz)
@@ -430,9 +443,7 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
     ins = sorted({p[0] for p in pairs})
     outs = sorted({p[1] for p in pairs})
     Hm = frequency_response(model, f, ins, outs)
-    resp = control.frequency_response(ss_ex[[ss_ex.output_labels.index(o) for o in outs],
-                                            [ss_ex.input_labels.index(i) for i in ins]], 2 * np.pi * f)
-    He = np.asarray(resp.complex).reshape(len(outs), len(ins), f.size).transpose(2, 0, 1)
+    He = _exudyn_response(ss_ex, f, ins, outs)
     for i_name, o_name in pairs:
         i, o = ins.index(i_name), outs.index(o_name)
         peak = np.abs(Hm[:, o, i]).max()
@@ -447,7 +458,7 @@ def _v8(model, ss_ex, hw, st, res: CaseResult) -> dict:
             note += f"; this coupling peaks {20 * np.log10(peak / direct):.1f} dB relative to the direct stroke response"
         res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised", note=note))
         res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised", note=note))
-    _v8_diagnosis(model, f, ins, outs, He, res)
+    _v8_diagnosis(model, f, ins, outs, He, res, unloaded)
     figs = {}
     j0 = (ins.index(sig.command(first.name)), outs.index(sig.actuator_signal("x_a", first.name)))
     figs["bode_x_a"] = plots.bode(f, {"MASV": Hm[:, j0[1], j0[0]], "Exudyn": He[:, j0[1], j0[0]]},
@@ -484,7 +495,14 @@ def _all_modes_dynamic(model):
     return build_masv(model.modal, list(model.actuators), cutoff_hz=None, residual=model.partition.residual)
 
 
-def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult):
+def _exudyn_response(ss_ex, f, ins, outs):
+    """Exudyn linearised frequency response (n_f, n_out, n_in) by python-control (dense)."""
+    resp = control.frequency_response(ss_ex[[ss_ex.output_labels.index(o) for o in outs],
+                                            [ss_ex.input_labels.index(i) for i in ins]], 2 * np.pi * f)
+    return np.asarray(resp.complex).reshape(len(outs), len(ins), f.size).transpose(2, 0, 1)
+
+
+def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult, unloaded=None):
     """For each failing V8 response check, say whether the static partition is the cause: the same
     comparison with every computed mode dynamic (only the exact residual static).  The static
     condensation neglects gravity and thrust on the static modes (paper Section 4, SPEC 4.2), so a
@@ -496,16 +514,25 @@ def _v8_diagnosis(model, f, ins, outs, He, res: CaseResult):
     if not failing:
         return
     Hf = frequency_response(_all_modes_dynamic(model), f, ins, outs)
+    H0 = None
     for c in failing:
         o_name, i_name = c.quantity[: -len(" magnitude")].split("/")
         i, o = ins.index(i_name), outs.index(o_name)
         db, deg, _ = response_differences(Hf[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
-        res.findings.append(
-            f"V8 {o_name}/{i_name}: {c.error:.2f} dB with f_c = {model.cutoff_hz:g} Hz; with every computed mode "
-            f"dynamic ({model.modal.n_modes} modes, residual static) {db:.2f} dB / {deg:.2f} deg: "
-            + ("the quasi-static treatment of the modes above f_c (inertia, gravity and thrust neglected) is the cause"
-               if db <= tol.V8_MAG_DB else
-               "the partition is not the whole cause (see README, Findings)"))
+        msg = (f"V8 {o_name}/{i_name}: {c.error:.2f} dB with f_c = {model.cutoff_hz:g} Hz; with every computed mode "
+               f"dynamic ({model.modal.n_modes} modes, residual static) {db:.2f} dB / {deg:.2f} deg")
+        if db <= tol.V8_MAG_DB:
+            msg += ": the quasi-static treatment of the modes above f_c (inertia, gravity and thrust neglected) is the cause"
+        elif unloaded is not None:
+            if H0 is None:
+                m0, ex0 = unloaded()
+                H0 = (frequency_response(m0, f, ins, outs), _exudyn_response(ex0, f, ins, outs))
+            db0, deg0, _ = response_differences(H0[0][:, o, i], H0[1][:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+            msg += (f"; with gravity and thrust switched off in both models {db0:.2f} dB / {deg0:.2f} deg"
+                    + (": the loads are the cause (Exudyn linearises about the loaded equilibrium, MASV about the "
+                       "undeformed geometry with only the load terms of SPEC 4.2)" if db0 <= tol.V8_MAG_DB else
+                       ": the cause is elsewhere"))
+        res.findings.append(msg)
 
 
 def _v9(model, ex, hw, st, res: CaseResult):
