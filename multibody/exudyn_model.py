@@ -61,6 +61,7 @@ checks, ~1.7x faster) for production runs; tests run the checked module.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -73,6 +74,7 @@ from exudyn.FEM import FEMinterface, HCBstaticModeSelection, ObjectFFRFreducedOr
 from exudyn.rigidBodyUtilities import RigidBodyInertia
 
 from fem_models.hardware import Hardware, engine_mass_properties
+from fem_models.mesh import load_mesh
 from masv.validation import ValidationError
 
 from .hydraulics import actuator_rhs, zero_command
@@ -217,7 +219,7 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
 
     Parameters
     ----------
-    mesh : fem_models.mesh.StructureMesh or exudyn.FEM.FEMinterface
+    mesh : fem_models.mesh.StructureMesh, path of a saved one (``masv-femesh`` .npz), or exudyn.FEM.FEMinterface
         Structure FE data with node sets ``"clamp"``, ``"gimbal:<engine>"``, ``"attach:<actuator>"``
         (area weights in ``NodeWeights``).  A FEMinterface is modified (its mode basis is set).
     hardware : Hardware
@@ -230,6 +232,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         Modal damping ratio of the reduced structure (SPEC default 0.005).
     """
     say = progress or (lambda s: None)
+    if isinstance(mesh, (str, os.PathLike)):
+        mesh = load_mesh(mesh)            # validated on loading; errors name the file and the field
     if not isinstance(hardware, Hardware):
         raise ValidationError("hardware", "expected fem_models.hardware.Hardware")
     if not isinstance(n_modes, (int, np.integer)) or n_modes < 0:

@@ -109,6 +109,19 @@ def test_marker_points_equal_hardware(model, hw):
         assert np.abs(mp["engines"][e.name]["G"] - e.gimbal).max() < 1e-9
 
 
+def test_model_from_a_saved_mesh_file_is_the_same_model(model, hw, tmp_path):
+    """The exported FE mesh (fem_models' masv-femesh file) builds the same reduced model: same
+    spring-mode eigenfrequencies as the model built from the mesh in memory."""
+    from fem_models.mesh import save_mesh
+    path = save_mesh(build_structure(hw), tmp_path / "structure.npz")
+    from_file = build_exudyn_model(str(path), hw, n_modes=N_MODES)
+    np.testing.assert_allclose(spring_eigenfrequencies_hz(from_file)[:6], spring_eigenfrequencies_hz(model)[:6],
+                               rtol=1e-9)
+    (tmp_path / "bad.npz").write_bytes(b"not a mesh")
+    with pytest.raises(ValidationError, match="bad.npz"):
+        build_exudyn_model(tmp_path / "bad.npz", hw, n_modes=N_MODES)
+
+
 # -- gravity and thrust on a hanging engine ----------------------------------------------------
 
 def test_hanging_engine_gravity_stiffness_and_thrust(hw):
