@@ -169,8 +169,11 @@ def test_ks_convergence(single):
     from fem_models.convergence import ks_convergence, plot_ks_convergence
     _, _, _, md = single
     c = ks_convergence(md)
-    np.testing.assert_allclose(c.K_s_exact[0], c.K_s_limit, rtol=1e-12)
-    assert np.all(np.diff(c.K_s_exact, axis=0) >= -1e-6 * c.K_s_limit)
-    assert np.all(c.K_s_truncated >= c.K_s_exact * (1 - 1e-12))
+    nr = md.n_rigid
+    limit = 1.0 / (np.diag(md.R_res) + (md.gamma[nr:] ** 2 / (md.omega[nr:] ** 2)[:, None]).sum(axis=0))
+    np.testing.assert_allclose(c.K_s_exact, limit, rtol=1e-12)
+    np.testing.assert_allclose(c.K_s_residual[0], limit, rtol=1e-12)
+    assert np.all(np.diff(c.K_s_residual, axis=0) >= -1e-6 * limit)
+    assert np.all(c.K_s >= c.K_s_residual * (1 - 1e-12))
     fig = plot_ks_convergence(c)
     assert fig.axes and fig.axes[0].get_xlabel().startswith("cutoff")
