@@ -39,7 +39,7 @@ def nichols(loops: dict, title: str = "", margins: dict | None = None) -> Figure
     """
     fig = Figure(figsize=(7, 5.5), layout="constrained")
     ax = fig.subplots()
-    lo = -180.0
+    lo = -180.0                       # lowest phase any curve reaches
     for i, (label, L) in enumerate(loops.items()):
         L = np.asarray(L)
         ph = np.degrees(np.unwrap(np.angle(L)))
@@ -50,11 +50,10 @@ def nichols(loops: dict, title: str = "", margins: dict | None = None) -> Figure
             mg = margins[label]
             text = f"{label}: GM {mg.gain_margin_db:.1f} dB, PM {mg.phase_margin_deg:.1f} deg"
         ax.plot(ph, 20 * np.log10(np.abs(L)), _STYLES[i % len(_STYLES)], label=text)
-        lo = min(lo, ph.min()) if i else ph.min()
-    # the critical point -1 at every branch of the unwrapped phase the curves visit
-    k = np.arange(np.floor((lo + 180.0) / 360.0), 1)
-    ax.plot(-180.0 + 360.0 * k[-180.0 + 360.0 * k <= 0], np.zeros(int(np.sum(-180.0 + 360.0 * k <= 0))),
-            "r+", markersize=14, mew=2)
+        lo = min(lo, ph.min())
+    # the critical point -1 on every branch of the unwrapped phase the curves visit: -180, -540, ...
+    crit = -180.0 - 360.0 * np.arange(np.floor((-180.0 - lo) / 360.0) + 1)
+    ax.plot(crit, np.zeros_like(crit), "r+", markersize=14, mew=2)
     ax.axhline(0, color="0.6", lw=0.8)
     ax.set_xlabel("open-loop phase, deg")
     ax.set_ylabel("open-loop gain, dB")

@@ -194,7 +194,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
     from fem_models.system import assemble_system
     from multibody.exudyn_model import build_exudyn_model
     from multibody.kinematics import GimbalKinematics
-    from multibody.linearize import linearized_parts, spring_eigenfrequencies_hz, state_matrices, static_load_compliance
+    from multibody.linearize import spring_eigenfrequencies_hz, static_load_compliance
 
     hw = case.hardware
     acts = {a.name: a.params for a in hw.actuators}
@@ -217,9 +217,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
         ex = build_exudyn_model(mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta, progress=say)
     res.settings["exudyn_cb_modes"] = int(ex.metadata.get("n_cb_modes", st.cb_modes)) if hasattr(ex, "metadata") else st.cb_modes
     with step("Exudyn linearisation"):
-        parts = linearized_parts(ex)
-        A, B, C, D, state_names = state_matrices(parts)
-        ss_ex = control.ss(A, B, C, D, inputs=parts.input_names, outputs=parts.output_names, states=state_names)
+        parts, ss_ex = _linearised(ex)
 
     with step("V3 FEM vs analytic"):
         _v3(case, mesh, res)
@@ -264,10 +262,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
             md0 = dataclasses.replace(modal, gravity=np.zeros(3),
                                       engines=tuple(dataclasses.replace(e, thrust=0.0) for e in modal.engines))
             ex0 = build_exudyn_model(mesh, hw0, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta)
-            p0 = linearized_parts(ex0)
-            A0, B0, C0, D0, names0 = state_matrices(p0)
-            return (build_masv(md0, acts, cutoff_hz=st.cutoff_hz, residual=st.residual),
-                    control.ss(A0, B0, C0, D0, inputs=p0.input_names, outputs=p0.output_names, states=names0))
+            return build_masv(md0, acts, cutoff_hz=st.cutoff_hz, residual=st.residual), _linearised(ex0)[1]
 
         figs8 = _v8(model, ss_ex, hw, st, res, unloaded)
     with step("V9 step response"):
@@ -286,6 +281,15 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
         "columns": ["quantity"] + [f"mode {k + 1}" for k in range(modal.n_rigid)],
         "rows": [["pendulum (MASV), Hz"] + freqs["pendulum_hz"], ["load resonance (MASV), Hz"] + freqs["load_resonance_hz"],
                  ["piston antiresonance per actuator, Hz"] + freqs["antiresonance_hz"]]}
+
+
+def _linearised(ex):
+    """The Exudyn model's full linearisation: its parts and the named ``control.StateSpace``."""
+    from multibody.linearize import linearized_parts, state_matrices
+
+    parts = linearized_parts(ex)
+    A, B, C, D, state_names = state_matrices(parts)
+    return parts, control.ss(A, B, C, D, inputs=parts.input_names, outputs=parts.output_names, states=state_names)
 
 
 def fem_frequencies(model) -> dict:
