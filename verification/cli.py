@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import time
 
@@ -199,19 +200,17 @@ def cmd_frf(args) -> int:
         [sig.beta(e, c) for e in model.engine_names for c in ("pitch", "yaw")]
     f = np.geomspace(args.f_min, args.f_max, args.n)
     H = frequency_response(model, f, [sig.command(inp)], outs)[:, :, 0]
+    # an exactly zero transfer (decoupled by symmetry) is -inf dB: the JSON writes the string "-inf"
+    # and gives the real and imaginary parts too, so nothing is lost
+    with np.errstate(divide="ignore"):
+        mag_db = 20 * np.log10(np.abs(H))
     if args.json:
-        # an exactly zero transfer (decoupled by symmetry) is -inf dB: written as the string "-inf"
-        # by dumps; real and imaginary parts are given too so nothing is lost
-        with np.errstate(divide="ignore"):
-            mag_db = 20 * np.log10(np.abs(H))
         print(dumps({"case": case.name, "input": sig.command(inp), "frequency_hz": f,
                      "responses": {o: {"magnitude_db": mag_db[:, k],
                                        "phase_deg": np.degrees(np.unwrap(np.angle(H[:, k]))),
                                        "real": H[:, k].real, "imag": H[:, k].imag}
                                    for k, o in enumerate(outs)}}))
         return 0
-    with np.errstate(divide="ignore"):
-        mag_db = 20 * np.log10(np.abs(H))
     print(f"{case.name}: closed-loop responses to {sig.command(inp)} (magnitude dB / phase deg)")
     sel = np.unique(np.round(np.linspace(0, f.size - 1, 12)).astype(int))   # f is log-spaced
     print("  f Hz     " + "".join(f"{o[:20]:>22s}" for o in outs))
@@ -226,8 +225,7 @@ def cmd_margins(args) -> int:
     say = _progress(args)
     case, model = _model_for(args, say)
     out = {n: loop_break_margins(model, j).as_dict() for j, n in enumerate(model.actuator_names)}
-    md = model.modal
-    undamped = bool(np.any(md.zeta[md.n_rigid:][: max(model.n_dynamic - md.n_rigid, 0)] == 0)) and model.n_dynamic > md.n_rigid
+    undamped = bool(np.any((model.damping == 0) & (model.omega > 0)))     # a dynamic elastic mode with zeta = 0
     note = ("dynamic elastic modes are undamped (zeta = 0): a gain crossover at a structural resonance gives a "
             "phase margin that means nothing; rerun with --zeta (e.g. 0.01)") if undamped else None
     if args.json:
@@ -442,6 +440,9 @@ def main(argv=None) -> int:
     except ValidationError as exc:
         print(f"masv: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:         # `masv frf | head`: the reader stopped, not an error of ours
+        sys.stderr = open(os.devnull, "w")       # silence Python's flush-at-exit complaint
+        return 0
     except OSError as exc:
         print(f"masv: error: {exc}", file=sys.stderr)
         return 2
