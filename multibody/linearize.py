@@ -320,15 +320,20 @@ def state_matrices(parts: LinearizedParts) -> tuple:
     return A, B, C, Dm, names
 
 
-def linearize(model: ExudynTVCModel, **kwargs):
-    """Linear state-space model (``control.StateSpace``) of the Exudyn model about its static
-    equilibrium: inputs ``i_c[act]``, outputs as :func:`masv.signals.output_names`, states
-    ``x_i|z_d|Q|z_v[act]`` then ``z[k]``, ``z_dot[k]`` (constraint null-space coordinates)."""
+def state_space(parts: LinearizedParts):
+    """The named ``control.StateSpace`` of :func:`state_matrices`: inputs ``i_c[act]``, outputs as
+    :func:`masv.signals.output_names`, states ``x_i|z_d|Q|z_v[act]`` then ``z[k]``, ``z_dot[k]``
+    (constraint null-space coordinates)."""
     import control
-    parts = linearized_parts(model, **kwargs)
     A, B, C, D, names = state_matrices(parts)
     return control.ss(A, B, C, D, inputs=parts.input_names, outputs=parts.output_names, states=names,
                       name="exudyn")
+
+
+def linearize(model: ExudynTVCModel, **kwargs):
+    """Linear state-space model (``control.StateSpace``) of the Exudyn model about its static
+    equilibrium (:func:`state_space` of :func:`linearized_parts`)."""
+    return state_space(linearized_parts(model, **kwargs))
 
 
 def spring_eigenfrequencies_hz(model: ExudynTVCModel, n: int | None = None, parts: LinearizedParts | None = None):

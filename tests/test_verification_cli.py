@@ -152,7 +152,7 @@ def test_unstable_simplex_parameters_exit_1(tmp_path, capsys):
 
 
 def test_a_case_that_errors_is_reported_and_the_next_still_runs(monkeypatch, tmp_path):
-    import verification.runner as runner
+    import verification.suite.simplex as runner     # where the simplex formulations are built
     original, calls = runner.simplex_model, []
 
     def first_call_fails(*a, **k):

@@ -110,32 +110,21 @@ def cmd_cases(args) -> int:
     return 0
 
 
-def _fem_models(case, quick, say, *, exudyn=False, zeta=None):
-    """FEM mesh, system, modal data and MASV model of a FEM case (and the Exudyn model if asked).
-
-    ``zeta`` overrides the case's elastic-mode damping ratio (the cross-verification runs at the
-    case's value, 0 by default: undamped elastic modes make loop-break margins at structural
-    resonances meaningless, so the design commands take ``--zeta``)."""
-    from fem_models.modes import compute_modal_data
-    from fem_models.structures import build_structure
-    from fem_models.system import assemble_system
-    from masv.model import build_masv
-
-    if case.kind != "fem":
-        raise ValidationError("case", f"case {case.name!r} is a {case.kind!r} case; this command needs a FEM case")
+def _settings(case, quick, zeta=None):
+    """The case's settings, with ``--zeta`` overriding the elastic-mode damping for design work
+    (the cross-verification runs at the case's value, 0 by default: undamped elastic modes make
+    loop-break margins at structural resonances meaningless, so the design commands take
+    ``--zeta``)."""
     st = case.settings(quick)
-    if zeta is not None:
-        st = dataclasses.replace(st, zeta=float(zeta))
-    hw = case.hardware
-    mesh = build_structure(hw, maxh=st.maxh, progress=say)
-    system = assemble_system(mesh, hw)
-    modal = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + st.fem_modes, zeta=st.zeta, progress=say)
-    model = build_masv(modal, {a.name: a.params for a in hw.actuators}, cutoff_hz=st.cutoff_hz, residual=st.residual)
-    ex = None
-    if exudyn:
-        from multibody.exudyn_model import build_exudyn_model
-        ex = build_exudyn_model(mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta, progress=say)
-    return st, mesh, system, modal, model, ex
+    return st if zeta is None else dataclasses.replace(st, zeta=float(zeta))
+
+
+def _formulations(case, quick, say, *, zeta=None):
+    """FEM mesh, system, modal data, MASV and kinematics of a FEM case (no Exudyn): the same
+    :func:`verification.formulations.build` the verification runs."""
+    from .formulations import build
+
+    return build(case, _settings(case, quick, zeta), exudyn=False, progress=say)
 
 
 def _model_for(args, say):
@@ -150,7 +139,7 @@ def _model_for(args, say):
     if case.kind == "simplex":
         act, load = case.simplex
         return case, build_masv(simplex_modal_data(load), act)
-    return case, _fem_models(case, args.quick, say, zeta=zeta)[4]
+    return case, _formulations(case, args.quick, say, zeta=zeta).masv
 
 
 def cmd_modes(args) -> int:
@@ -246,8 +235,7 @@ def cmd_convergence(args) -> int:
 
     say = _progress(args)
     case = _cases(args)[0]
-    st, mesh, system, modal, model, _ = _fem_models(case, args.quick, say)
-    conv = load_stiffness_convergence(modal)
+    conv = load_stiffness_convergence(_formulations(case, args.quick, say).modal)
     if args.out:
         from masv import plots
         from masv.files import atomic_path
@@ -275,13 +263,13 @@ def cmd_convergence(args) -> int:
 
 
 def cmd_geometry(args) -> int:
-    from multibody.kinematics import GimbalKinematics
+    from .formulations import kinematics_of
 
     case = _cases(args)[0]
     if case.kind != "fem":
         raise ValidationError("case", "geometry needs a FEM case (hardware with engines and actuators)")
     hw = case.hardware
-    kin = GimbalKinematics(hw)
+    kin = kinematics_of(case)
     q0 = kin.neutral()
     G = kin.stroke_jacobian(q0)
     arms = kin.moment_arms()
@@ -295,7 +283,11 @@ def cmd_geometry(args) -> int:
     if args.json:
         print(dumps({"case": case.name, "actuators": rows, "engines": eng, "stroke_jacobian": G}))
         return 0
-    print(f"{case.name}: actuator geometry at null (Pinocchio)")
+    e_of = [list(hw.engine_names).index(a.engine) for a in hw.actuators]
+    dev = max(abs(G[j, 2 * e_of[j] + k] - arms[j, k]) for j in range(len(rows)) for k in range(2))
+    print(f"{case.name}: actuator geometry at null. Attach points, lengths and lines of action from the hardware "
+          f"description; moment arms by the closed form p . (axis x (b - G)); Pinocchio's stroke Jacobian G(0) "
+          f"agrees with them to {dev:.1e} m")
     print(f"  {'actuator':12s} {'a (m)':>26s} {'b (m)':>26s} {'L m':>7s} {'arm pitch':>10s} {'arm yaw':>9s}")
     for r in rows:
         print(f"  {r['actuator']:12s} {str(np.round(r['a'], 3)):>26s} {str(np.round(r['b'], 3)):>26s} {r['length_m']:7.3f} "
@@ -309,7 +301,8 @@ def cmd_geometry(args) -> int:
 def cmd_baseline(args) -> int:
     from .baseline import baseline_checks, has_baseline, update_baseline
     from .cases import case_names, load_case
-    from .runner import fem_frequencies, simplex_frequencies
+    from .runner import fem_frequencies
+    from .suite.simplex import simplex_frequencies
 
     names = args.case or case_names()
     say = _progress(args)
@@ -320,7 +313,7 @@ def cmd_baseline(args) -> int:
         if case.kind == "simplex":
             vals = simplex_frequencies(*case.simplex)
         else:
-            vals = fem_frequencies(_fem_models(case, args.quick, say)[4])
+            vals = fem_frequencies(_formulations(case, args.quick, say).masv)
         if args.action == "update":
             p = update_baseline(n, args.quick, vals)
             report[n] = {"written": str(p), "values": vals}

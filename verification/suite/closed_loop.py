@@ -1,0 +1,211 @@
+"""V8: the closed loop, MASV against the Exudyn linearisation (SPEC 4.3, 7).
+
+Closed-loop eigenvalues below ``eig_max_hz`` (matched one to one), frequency responses of every
+direct path ``x_a[j]/i_c[j]``, of cross-coupling paths between actuators and of the gimbal angles,
+over ``band_hz`` where each response is within ``V8_DYNAMIC_RANGE_DB`` of its own peak, and the
+servo loop break of every actuator (paper Fig. 5: margins; the Nichols overlay for the first).
+
+A failing response check gets a computed diagnosis: the same comparison with every computed mode
+dynamic in MASV (is the static partition the cause?) and, if that does not explain it, with gravity
+and thrust switched off in both models (is the loaded equilibrium the cause?).
+"""
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from masv import plots
+from masv import signals as sig
+from masv.analysis import loop_break_margins, loop_break_response
+from masv.frequency import frequency_response
+
+from .. import figures
+from .. import tolerances as tol
+from ..checks import CaseResult, bound_check, flag_check, relative_check
+from ..compare import damping_ratio, match_eigenvalues, response_differences, upper_eigenvalues
+from .stability import margin_findings
+
+#: The Exudyn eigenvalues are searched up to this factor above ``eig_max_hz`` so that a MASV
+#: eigenvalue just below the limit finds its partner just above it.
+EIG_SEARCH_MARGIN = 1.2
+#: Cross-coupling paths compared: from the first actuator to this many others.
+N_CROSS_PATHS = 3
+#: A path whose MASV peak is below this fraction of the direct response has no coupling in either
+#: model (decoupled by symmetry): nothing to compare.
+NO_COUPLING = 1e-9
+#: Loop-break grid (Hz, points): dense, because undamped (zeta = 0) resonances are narrow.
+LOOP_BREAK_GRID = (0.1, 200.0, 3000)
+
+
+def exudyn_response(ss_ex, freqs_hz, ins, outs) -> np.ndarray:
+    """Exudyn linearised frequency response (n_f, n_out, n_in) by python-control (dense)."""
+    resp = control.frequency_response(ss_ex[[ss_ex.output_labels.index(o) for o in outs],
+                                            [ss_ex.input_labels.index(i) for i in ins]], 2 * np.pi * np.asarray(freqs_hz))
+    return np.asarray(resp.complex).reshape(len(outs), len(ins), len(freqs_hz)).transpose(2, 0, 1)
+
+
+def feedback_output(ss_ex, name, params) -> np.ndarray:
+    """Row combination of the Exudyn system giving actuator ``name``'s valve feedback torque
+    ``k_fb x_a + k_d z_d'`` (Eq. 14), with ``z_d' = -z_d/tau_d + f/A_p`` (SPEC 4.2)."""
+    out = ss_ex.output_labels
+    xa = ss_ex.C[out.index(sig.actuator_signal("x_a", name))]
+    f = ss_ex.C[out.index(sig.actuator_signal("f", name))]
+    zd = np.zeros(ss_ex.nstates)
+    zd[ss_ex.state_labels.index(sig.actuator_signal("z_d", name))] = 1.0
+    return params.k_fb * xa + params.k_d * (-zd / params.tau_d + f / params.A_p)
+
+
+def exudyn_loop_break(ss_ex, name, params, freqs_hz) -> np.ndarray:
+    """Exudyn loop break of actuator ``name`` from its closed loop: ``L = T/(1 - T)`` with
+    ``T = (k_fb x_a + k_d z_d') / (k_tm i_c)`` (one dense solve per frequency)."""
+    sub = control.ss(ss_ex.A, ss_ex.B[:, [ss_ex.input_labels.index(sig.command(name))]],
+                     feedback_output(ss_ex, name, params)[None, :], np.zeros((1, 1)))
+    T = np.asarray(control.frequency_response(sub, 2 * np.pi * np.asarray(freqs_hz)).complex).ravel() / params.k_tm
+    return T / (1 - T)
+
+
+def response_pairs(hw) -> tuple[list, list]:
+    """``(pairs, direct)``: the (input, output) signal pairs V8 compares, and the direct ones.
+
+    Every direct path ``x_a[j]/i_c[j]``; the first actuator to the strokes of the next
+    :data:`N_CROSS_PATHS` (cross-coupling through the structure and engines); each engine's pitch
+    angle from its first actuator."""
+    direct = [(sig.command(a.name), sig.actuator_signal("x_a", a.name)) for a in hw.actuators]
+    pairs = list(direct)
+    first = hw.actuators[0]
+    for o in hw.actuators[1:1 + N_CROSS_PATHS]:
+        pairs.append((sig.command(first.name), sig.actuator_signal("x_a", o.name)))
+    for e in hw.engines:
+        a_e = [a for a in hw.actuators if a.engine == e.name]
+        if a_e:
+            pairs.append((sig.command(a_e[0].name), sig.beta(e.name, "pitch")))
+    return pairs, direct
+
+
+def _eigenvalues(model, ss_ex, st, res: CaseResult) -> None:
+    ev_m = upper_eigenvalues(np.linalg.eigvals(model.ss.A), st.eig_max_hz)
+    ev_e = upper_eigenvalues(np.linalg.eigvals(ss_ex.A), st.eig_max_hz * EIG_SEARCH_MARGIN)
+    a, b = match_eigenvalues(ev_m, ev_e)
+    for k, (za, zb) in enumerate(zip(a, b)):
+        res.checks.append(relative_check("V8", f"closed-loop eigenvalue {k + 1} |lambda|/2pi (zeta {damping_ratio(za):.3f} / "
+                                         f"{damping_ratio(zb):.3f})", "Hz", abs(za) / 2 / math.pi, "MASV",
+                                         abs(zb) / 2 / math.pi, "Exudyn linearised", tol.V8_FREQ_REL))
+    if a.size < ev_m.size:
+        res.checks.append(flag_check("V8", f"every MASV eigenvalue below {st.eig_max_hz} Hz has an Exudyn partner",
+                                     False, "MASV", "Exudyn linearised"))
+
+
+def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
+    """V8 on the formulations ``f``; ``unloaded()`` returns the load-free formulations for the
+    diagnosis (called only when a check fails and the partition does not explain it)."""
+    say = progress or (lambda s: None)
+    model, ss_ex, hw, st = f.masv, f.linear.ss, f.hardware, f.settings
+    names = hw.actuator_names
+    acts = f.actuator_params
+    say("V8: closed-loop eigenvalues")
+    _eigenvalues(model, ss_ex, st, res)
+    freqs = np.geomspace(st.band_hz[0], st.band_hz[1], st.n_freq)
+    pairs, direct_pairs = response_pairs(hw)
+    first = hw.actuators[0]
+    ins = sorted({p[0] for p in pairs})
+    outs = sorted({p[1] for p in pairs})
+    say(f"V8: frequency responses, {len(ins)} inputs x {len(outs)} outputs at {freqs.size} frequencies")
+    Hm = frequency_response(model, freqs, ins, outs)
+    He = exudyn_response(ss_ex, freqs, ins, outs)
+    i0, o0 = ins.index(sig.command(first.name)), outs.index(sig.actuator_signal("x_a", first.name))
+    direct = np.abs(Hm[:, o0, i0]).max()
+    for i_name, o_name in pairs:
+        i, o = ins.index(i_name), outs.index(o_name)
+        peak = np.abs(Hm[:, o, i]).max()
+        if peak < NO_COUPLING * direct:
+            continue          # no coupling path in either model: nothing to compare
+        db, deg, npts = response_differences(Hm[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+        q = f"{o_name}/{i_name}"
+        note = (f"{npts} of {freqs.size} frequencies {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz within "
+                f"{tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak")
+        if o_name.startswith("x_a[") and (i_name, o_name) not in direct_pairs:
+            note += f"; this coupling peaks {20 * np.log10(peak / direct):.1f} dB relative to the direct stroke response"
+        io = (o_name, i_name)
+        res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised",
+                                      note=note, signals=io))
+        res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised",
+                                      note=note, signals=io))
+    _diagnosis(f, freqs, ins, outs, He, res, unloaded, say)
+    _response_figures(hw, freqs, ins, outs, Hm, He, res)
+    say(f"V8: loop breaks of {len(names)} actuators (Exudyn loop of {names[0]} at {LOOP_BREAK_GRID[2]} frequencies)")
+    fl = np.geomspace(*LOOP_BREAK_GRID)
+    rows, loops, margins = [], {}, {}
+    for j, name in enumerate(names):
+        mg = loop_break_margins(model, j)
+        rows.append([name, mg.gain_margin_db, mg.phase_crossover_hz, mg.phase_margin_deg, mg.gain_crossover_hz])
+        if j == 0:       # the Nichols overlay: the Exudyn loop of the first actuator (a dense solve per frequency)
+            loops = {f"MASV {name}": loop_break_response(model, j, fl),
+                     f"Exudyn {name}": exudyn_loop_break(ss_ex, name, acts[name], fl)}
+            margins = {f"MASV {name}": mg}
+    res.tables["margins"] = {"columns": ["actuator", "gain margin dB", "at Hz", "phase margin deg", "at Hz"], "rows": rows}
+    margin_findings(rows, res)
+    res.add_figure("nichols", plots.nichols(loops, f"servo loop break {names[0]} (other loops closed)", margins), "V8")
+
+
+def _response_figures(hw, freqs, ins, outs, Hm, He, res: CaseResult) -> None:
+    """Overlays (Bode) and differences against frequency (the quantity V8 bounds)."""
+    first = hw.actuators[0]
+    i0 = ins.index(sig.command(first.name))
+    o0 = outs.index(sig.actuator_signal("x_a", first.name))
+    res.add_figure("bode_x_a", plots.bode(freqs, {"MASV": Hm[:, o0, i0], "Exudyn": He[:, o0, i0]},
+                                          f"x_a/i_c [{first.name}]", "m/A"), "V8")
+    err = {f"x_a[{first.name}]/i_c[{first.name}]": (Hm[:, o0, i0], He[:, o0, i0])}
+    eb = sig.beta(first.engine, "pitch")
+    if eb in outs:
+        ob = outs.index(eb)
+        res.add_figure("bode_beta", plots.bode(freqs, {"MASV": Hm[:, ob, i0], "Exudyn": He[:, ob, i0]},
+                                               f"beta_pitch[{first.engine}]/i_c[{first.name}]", "rad/A"), "V8")
+        err[f"{eb}/i_c[{first.name}]"] = (Hm[:, ob, i0], He[:, ob, i0])
+    if len(hw.actuators) > 1:
+        other = hw.actuators[1].name
+        oc = outs.index(sig.actuator_signal("x_a", other))
+        res.add_figure("bode_cross", plots.bode(freqs, {"MASV": Hm[:, oc, i0], "Exudyn": He[:, oc, i0]},
+                                                f"cross-coupling x_a[{other}]/i_c[{first.name}]", "m/A"), "V8")
+        err[f"x_a[{other}]/i_c[{first.name}]"] = (Hm[:, oc, i0], He[:, oc, i0])
+    res.add_figure("v8_errors", figures.response_errors(
+        freqs, err, tol.V8_MAG_DB, tol.V8_PHASE_DEG, tol.V8_DYNAMIC_RANGE_DB,
+        f"V8: Exudyn - MASV where within {tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak"), "V8")
+
+
+def _diagnosis(f, freqs, ins, outs, He, res: CaseResult, unloaded, say) -> None:
+    """For each failing V8 response check, say whether the static partition is the cause: the same
+    comparison with every computed mode dynamic (only the exact residual static).  The static
+    condensation neglects gravity and thrust on the static modes (paper Section 4, SPEC 4.2), so a
+    difference that vanishes here is the partition's, one that stays is elsewhere (e.g. the
+    linearisation point: Exudyn linearises about the loaded equilibrium, MASV about the undeformed
+    geometry)."""
+    from ..formulations import all_modes_dynamic
+
+    failing = [c for c in res.checks if c.id == "V8" and not c.passed and c.unit == "dB" and len(c.signals) == 2]
+    if not failing:
+        return
+    say(f"V8: diagnosing {len(failing)} failing response check(s)")
+    model = f.masv
+    Hf = frequency_response(all_modes_dynamic(f), freqs, ins, outs)
+    H0 = None
+    for c in failing:
+        o_name, i_name = c.signals
+        i, o = ins.index(i_name), outs.index(o_name)
+        db, deg, _ = response_differences(Hf[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+        msg = (f"V8 {o_name}/{i_name}: {c.error:.2f} dB with f_c = {model.cutoff_hz:g} Hz; with every computed mode "
+               f"dynamic ({model.modal.n_modes} modes, residual static) {db:.2f} dB / {deg:.2f} deg")
+        if db <= tol.V8_MAG_DB:
+            msg += ": the quasi-static treatment of the modes above f_c (inertia, gravity and thrust neglected) is the cause"
+        elif unloaded is not None:
+            if H0 is None:
+                say("V8: diagnosis with gravity and thrust switched off (Exudyn rebuilt and linearised)")
+                f0 = unloaded()
+                H0 = (frequency_response(f0.masv, freqs, ins, outs), exudyn_response(f0.linear.ss, freqs, ins, outs))
+            db0, deg0, _ = response_differences(H0[0][:, o, i], H0[1][:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+            msg += (f"; with gravity and thrust switched off in both models {db0:.2f} dB / {deg0:.2f} deg"
+                    + (": the loads are the cause (Exudyn linearises about the loaded equilibrium, MASV about the "
+                       "undeformed geometry with only the load terms of SPEC 4.2)" if db0 <= tol.V8_MAG_DB else
+                       ": the cause is elsewhere"))
+        res.add_finding(msg, "info", "V8")

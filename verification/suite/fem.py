@@ -1,0 +1,112 @@
+"""V3 and V4: the FE side on its own.
+
+V3: the structure's mass from the FE mass matrix against rho x (isoparametric element volume), and
+the yardstick beam: a clamped steel box 2.0 x 0.1 x 0.14 m meshed like the structures, first
+bending in both planes against Euler-Bernoulli, converging under refinement.
+V4: the exact residual flexibility (SPEC 6.4, one factorisation) plus the computed modes against the
+dense sum over ALL elastic modes of a coarse model of the same hardware.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.optimize as sopt
+import scipy.sparse.linalg as spla
+
+from .. import tolerances as tol
+from ..checks import CaseResult, bound_check, flag_check, relative_check
+from ..compare import tet10_volume
+
+#: The yardstick cantilever (m, Pa, kg/m^3): L/h >= 14, so the Timoshenko correction is < 0.3 %.
+BEAM = {"L": 2.0, "b": 0.1, "h": 0.14, "E": 2.0e11, "nu": 0.3, "rho": 7850.0}
+#: Mesh sizes of the beam (m): the check at the first, convergence from the first to the second.
+BEAM_MAXH = (0.1, 0.05)
+#: V4 solves the generalised eigenproblem of the whole FE system densely: models above this many
+#: DoF (about 0.2 GB per dense matrix, a minute of LAPACK) are coarsened first.
+V4_MAX_DENSE_DOFS = 3500
+#: Coarsening factors of the case's mesh size tried for V4, in order.
+V4_COARSENING = (1.5, 2.0, 3.0, 4.0)
+#: The fallback when even the coarsest mesh of the case is too large: the embedded single engine.
+V4_FALLBACK = ("single-engine", 0.3)
+#: Elastic modes computed (beyond the gimbal modes) in the V4 model: the residual covers the rest.
+V4_ELASTIC_MODES = 10
+
+
+def cantilever_root() -> float:
+    """First root of ``cos(x) cosh(x) = -1`` (clamped-free Euler-Bernoulli beam), 1.8751040687..."""
+    return float(sopt.brentq(lambda x: math.cos(x) * math.cosh(x) + 1.0, 1.5, 2.2, xtol=1e-15))
+
+
+def v3(mesh, res: CaseResult):
+    from fem_models.structures import cantilever_box
+
+    rho = mesh.material.rho
+    V = tet10_volume(mesh.nodes, mesh.elements["Tet10"])
+    res.checks.append(relative_check("V3", "structure mass", "kg", rho * V, "rho x isoparametric Tet10 volume",
+                                     mesh.total_mass(), "FE mass matrix e^T M e", tol.V3_MASS_REL))
+    L, b, h, E, nu, rho_b = (BEAM[k] for k in ("L", "b", "h", "E", "nu", "rho"))
+    lam = cantilever_root()
+    errs = []
+    for maxh in BEAM_MAXH:
+        beam = cantilever_box(L, b, h, E, nu, rho_b, maxh)
+        keep = np.ones(beam.n_dofs, bool)
+        keep[(3 * beam.node_set("clamp").nodes[:, None] + np.arange(3)).ravel()] = False
+        Kc, Mc = beam.K[keep][:, keep].tocsc(), beam.M[keep][:, keep].tocsc()
+        v0 = np.ones(Kc.shape[0])           # a fixed start vector: the same digits on every run
+        w2 = spla.eigsh(Kc, k=2, M=Mc, sigma=-1.0, which="LM", return_eigenvectors=False, v0=v0)
+        f = np.sort(np.sqrt(w2)) / (2 * math.pi)
+        fe = [lam**2 * math.sqrt(E * I / (rho_b * b * h * L**4)) / (2 * math.pi) for I in (h * b**3 / 12, b * h**3 / 12)]
+        if maxh == BEAM_MAXH[0]:
+            for k, plane in enumerate(("weak", "strong")):
+                res.checks.append(relative_check("V3", f"cantilever first bending ({plane} axis), maxh {maxh} m", "Hz",
+                                                 fe[k], "Euler-Bernoulli", f[k], "FEM Tet10", tol.V3_BEAM_REL,
+                                                 note="Timoshenko correction < 0.3 % at L/h >= 14"))
+        errs.append(abs(f[0] / fe[0] - 1))
+    res.checks.append(flag_check("V3", f"cantilever converges under refinement ({errs[0]:.2%} at {BEAM_MAXH[0]} m -> "
+                                 f"{errs[1]:.2%} at {BEAM_MAXH[1]} m)", errs[1] < errs[0], "Euler-Bernoulli", "FEM Tet10"))
+
+
+def _v4_model(hw):
+    """The FE system V4 solves densely: the case's structure at the finest coarsening that fits
+    :data:`V4_MAX_DENSE_DOFS`, else the fallback structure.
+
+    Returns ``(hardware, system, why, fallback)``: ``why`` says which model was solved and why,
+    ``fallback`` is true when it is not the case's own structure (a finding, never silent)."""
+    from fem_models.structures import build_structure
+    from fem_models.system import assemble_system
+
+    maxh = hw.structure.maxh
+    for factor in V4_COARSENING:
+        system = assemble_system(build_structure(hw, maxh=maxh * factor), hw)
+        if system.M.shape[0] <= V4_MAX_DENSE_DOFS:
+            return hw, system, f"the case's structure at maxh {maxh * factor:.3g} m ({factor:g} x the case's)", False
+    from fem_models.configs import load_config
+    name, fb_maxh = V4_FALLBACK
+    small = load_config(name)
+    why = (f"the case's structure has {system.M.shape[0]} DoF even at {V4_COARSENING[-1]:g} x its mesh size, above "
+           f"the {V4_MAX_DENSE_DOFS} DoF of a dense all-mode solve: V4 runs on the embedded {name!r} structure "
+           f"(maxh {fb_maxh} m) instead, which tests the same residual code, not this case's structure")
+    return small, assemble_system(build_structure(small, maxh=fb_maxh), small), why, True
+
+
+def v4(hw, res: CaseResult):
+    """Exact residual + computed modes against the dense sum over all modes, on a coarse model."""
+    from fem_models.modes import compute_modal_data
+
+    hw, system, why, fallback = _v4_model(hw)
+    if fallback:
+        res.add_finding(f"V4: {why}", "warning", "V4")
+    n_e = len(hw.engines)
+    md = compute_modal_data(system, hw, n_modes=2 * n_e + V4_ELASTIC_MODES, residual=True)
+    w2, V = sla.eigh(system.K.toarray(), system.M.toarray())
+    nr = md.n_rigid
+    g = V[:, nr:].T @ system.B
+    C_all = g.T @ (g / w2[nr:, None])
+    C = md.R_res + md.gamma[nr:].T @ (md.gamma[nr:] / md.omega[nr:, None] ** 2)
+    err = float(np.abs(C - C_all).max() / np.abs(C_all).max())
+    res.checks.append(bound_check("V4", f"stroke compliance R_res + {md.n_modes - nr} modes vs all {w2.size - nr} modes "
+                                  f"({hw.name}, {system.M.shape[0]} DoF)", "1", err, "relative", tol.V4_REL,
+                                  "dense sum over all elastic modes", "one-factorisation residual (SPEC 6.4)",
+                                  note=f"max entry error / max entry; model: {why}"))

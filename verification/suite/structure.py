@@ -1,0 +1,69 @@
+"""V6 and V7: the structure with the actuators as springs, and its static load stiffness.
+
+V6: the lowest open-loop eigenfrequencies with every actuator a spring ``K_ac`` (``x_i`` frozen):
+MASV's pendulum modes and the Exudyn linearisation against the full FE model (SPEC 4.3).
+V7: the load stiffness ``K_s = 1/C_s`` of paper Eq. 52 (every elastic mode static, exact residual)
+against Exudyn's static compliance, actuator by actuator and as the whole matrix (cross-actuator
+coupling through the backup structure included).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from masv.analysis import pendulum_modes
+from masv.partition import load_stiffness, partition_modes
+
+from .. import tolerances as tol
+from ..checks import CaseResult, bound_check, relative_check
+
+#: A cutoff below every elastic mode (Hz): only the rigid gimbal modes dynamic (Eq. 52's K_s).
+RIGID_ONLY_CUTOFF_HZ = 1e-9
+#: V6 compares the pendulum modes below this fraction of the cutoff (quasi-static modes above
+#: f_c limit MASV's accuracy as a mode approaches it) ...
+V6_CUTOFF_FRACTION = 0.5
+#: ... and at most this many elastic modes beyond the gimbal modes.
+V6_MAX_EXTRA_MODES = 8
+
+
+def v6(f, res: CaseResult) -> np.ndarray:
+    """Spring-mode frequencies, MASV and Exudyn against the full FEM.  Returns the full-FEM
+    frequencies (Hz) of the compared modes (V10's reference)."""
+    from fem_models.modes import full_fem_frequencies_hz
+    from multibody.linearize import spring_eigenfrequencies_hz
+
+    st, modal = f.settings, f.modal
+    n_e = len(f.hardware.engines)
+    fp = pendulum_modes(f.masv).frequencies_hz
+    n6 = int(max(modal.n_rigid, np.sum(fp < V6_CUTOFF_FRACTION * st.cutoff_hz)))
+    n6 = min(n6, 2 * n_e + V6_MAX_EXTRA_MODES)
+    f_fem = full_fem_frequencies_hz(f.system, n6, actuator_stiffness=f.actuator_stiffness, loads=True)
+    f_ex = spring_eigenfrequencies_hz(f.exudyn, n6, parts=f.linear.parts)
+    for k in range(n6):
+        res.checks.append(relative_check("V6", f"spring mode {k + 1} frequency", "Hz", f_fem[k], "full FEM",
+                                         fp[k], f"MASV (f_c {st.cutoff_hz:g} Hz)", tol.V6_REL))
+        res.checks.append(relative_check("V6", f"spring mode {k + 1} frequency", "Hz", f_fem[k], "full FEM",
+                                         f_ex[k], "Exudyn (actuators frozen)", tol.V6_REL))
+    return f_fem
+
+
+def v7(f, res: CaseResult) -> None:
+    from multibody.linearize import static_load_compliance
+
+    names = f.hardware.actuator_names
+    m = len(names)
+    Ks = load_stiffness(f.modal, RIGID_ONLY_CUTOFF_HZ)      # rigid modes dynamic, every elastic mode static
+    sc = static_load_compliance(f.exudyn, f.linear.parts)
+    for j, a in enumerate(names):
+        res.checks.append(relative_check("V7", f"load stiffness K_s[{a}]", "N/m", Ks[j], "MASV Eq. 52 (exact residual)",
+                                         sc["K_L"][j], "Exudyn static compliance", tol.V7_REL,
+                                         note="inertia-relieved elastic compliance, gimbals free", signals=(a,)))
+    Cm = partition_modes(f.modal, RIGID_ONLY_CUTOFF_HZ, residual=True).C_s
+    scale = np.sqrt(np.outer(np.diag(Cm), np.diag(Cm)))
+    err = np.abs(sc["C"] - Cm) / scale
+    jk = np.unravel_index(np.argmax(err), err.shape)
+    coup = np.abs(Cm / scale - np.eye(m))
+    res.checks.append(bound_check(
+        "V7", "static compliance matrix C_s, every entry (cross-actuator coupling included)", "1",
+        float(err.max()), "relative", tol.V7_REL, "MASV Eq. 52 (exact residual)", "Exudyn static compliance",
+        note=f"|C_ex - C_masv|_jk / sqrt(C_jj C_kk), largest at ({names[jk[0]]}, {names[jk[1]]}); "
+             f"largest coupling |C_jk|/sqrt(C_jj C_kk) = {coup.max():.3g}"))
