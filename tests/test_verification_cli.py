@@ -2,10 +2,9 @@
 the errors it exists to catch (a deliberately perturbed model makes the right checks fail)."""
 import json
 
-import numpy as np
 import pytest
 
-from masv.modal_data import EngineModal, ModalData
+from masv.modal_data import ModalData
 from verification import cli
 from verification.cases import load_case
 from verification.report import validate_results_json
