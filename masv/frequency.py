@@ -157,3 +157,26 @@ def dense_frequency_response(A, B, C, D, freqs_hz) -> np.ndarray:
     for i, fi in enumerate(f):
         out[i] = C @ np.linalg.solve(2j * np.pi * fi * np.eye(n) - A, B) + D
     return out
+
+
+def balanced_frequency_response(A, B, C, D, freqs_hz) -> np.ndarray:
+    """``C (sI - A)^-1 B + D`` of a dense, badly scaled model, shape (n_f, n_out, n_in).
+
+    The state matrix is balanced once (``scipy.linalg.matrix_balance``: a diagonal similarity by
+    powers of two, ``A_b = T^-1 A T``, exact in floating point) and the response is
+    ``(C T) (sI - A_b)^-1 (T^-1 B) + D`` by one LU solve per frequency.  This is the project's own
+    solve for models such as the Exudyn linearisation (entries from 1e-7 to 1e10): its result does
+    not depend on which optional packages python-control finds (slycot's unbalanced Hessenberg
+    method loses tens of dB on such models)."""
+    import scipy.linalg as sla
+
+    f = _frequencies(freqs_hz)
+    A, B, C, D = (np.asarray(x, float) for x in (A, B, C, D))
+    Ab, T = sla.matrix_balance(A, permute=False, separate=True)
+    t = T[0]                                         # the diagonal of T (scaling vector)
+    Bb, Cb = B / t[:, None], C * t[None, :]
+    n = A.shape[0]
+    out = np.empty((f.size, C.shape[0], B.shape[1]), complex)
+    for i, fi in enumerate(f):
+        out[i] = Cb @ np.linalg.solve(2j * np.pi * fi * np.eye(n) - Ab, Bb) + D
+    return out

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 
 from masv import plots
 from masv import signals as sig
 from masv.analysis import loop_break_margins, loop_break_response
-from masv.frequency import frequency_response
+from masv.frequency import balanced_frequency_response, frequency_response
 
 from .. import figures
 from .. import tolerances as tol
@@ -40,10 +39,12 @@ LOOP_BREAK_GRID = (0.1, 200.0, 3000)
 
 
 def exudyn_response(ss_ex, freqs_hz, ins, outs) -> np.ndarray:
-    """Exudyn linearised frequency response (n_f, n_out, n_in) by python-control (dense)."""
-    resp = control.frequency_response(ss_ex[[ss_ex.output_labels.index(o) for o in outs],
-                                            [ss_ex.input_labels.index(i) for i in ins]], 2 * np.pi * np.asarray(freqs_hz))
-    return np.asarray(resp.complex).reshape(len(outs), len(ins), len(freqs_hz)).transpose(2, 0, 1)
+    """Exudyn linearised frequency response (n_f, n_out, n_in): the project's own balanced solve
+    (``masv.frequency.balanced_frequency_response``), never python-control's, whose method depends
+    on whether slycot is installed."""
+    rows = [ss_ex.output_labels.index(o) for o in outs]
+    cols = [ss_ex.input_labels.index(i) for i in ins]
+    return balanced_frequency_response(ss_ex.A, ss_ex.B[:, cols], ss_ex.C[rows], ss_ex.D[np.ix_(rows, cols)], freqs_hz)
 
 
 def feedback_output(ss_ex, name, params) -> np.ndarray:
@@ -60,9 +61,9 @@ def feedback_output(ss_ex, name, params) -> np.ndarray:
 def exudyn_loop_break(ss_ex, name, params, freqs_hz) -> np.ndarray:
     """Exudyn loop break of actuator ``name`` from its closed loop: ``L = T/(1 - T)`` with
     ``T = (k_fb x_a + k_d z_d') / (k_tm i_c)`` (one dense solve per frequency)."""
-    sub = control.ss(ss_ex.A, ss_ex.B[:, [ss_ex.input_labels.index(sig.command(name))]],
-                     feedback_output(ss_ex, name, params)[None, :], np.zeros((1, 1)))
-    T = np.asarray(control.frequency_response(sub, 2 * np.pi * np.asarray(freqs_hz)).complex).ravel() / params.k_tm
+    b = ss_ex.B[:, [ss_ex.input_labels.index(sig.command(name))]]
+    c = feedback_output(ss_ex, name, params)[None, :]
+    T = balanced_frequency_response(ss_ex.A, b, c, np.zeros((1, 1)), freqs_hz)[:, 0, 0] / params.k_tm
     return T / (1 - T)
 
 

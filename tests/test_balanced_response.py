@@ -1,0 +1,51 @@
+"""The project's own balanced frequency response (used for the Exudyn linearisation in V8)."""
+import numpy as np
+
+from masv.frequency import balanced_frequency_response
+
+
+def _scaled_oscillators(scales):
+    """Two damped oscillators (known poles and residues) seen through a badly scaled similarity."""
+    rng = np.random.default_rng(7)
+    wn, z = np.array([2 * np.pi * 9.5, 2 * np.pi * 80.0]), np.array([0.02, 0.7])
+    A = np.zeros((4, 4))
+    for k in range(2):
+        A[2 * k, 2 * k + 1] = 1.0
+        A[2 * k + 1, 2 * k] = -wn[k] ** 2
+        A[2 * k + 1, 2 * k + 1] = -2 * z[k] * wn[k]
+    B = rng.standard_normal((4, 2))
+    C = rng.standard_normal((3, 4))
+    T = np.diag(scales)
+    return (A, B, C), (np.linalg.solve(T, A @ T), np.linalg.solve(T, B), C @ T)
+
+
+def _exact(A, B, C, f):
+    # block-diagonal A: invert each 2x2 block in closed form
+    out = np.zeros((f.size, C.shape[0], B.shape[1]), complex)
+    for i, fi in enumerate(f):
+        s = 2j * np.pi * fi
+        X = np.zeros((4, B.shape[1]), complex)
+        for k in range(2):
+            a, b, c, d = s - A[2 * k, 2 * k], -A[2 * k, 2 * k + 1], -A[2 * k + 1, 2 * k], s - A[2 * k + 1, 2 * k + 1]
+            det = a * d - b * c
+            inv = np.array([[d, -b], [-c, a]]) / det
+            X[2 * k:2 * k + 2] = inv @ B[2 * k:2 * k + 2]
+        out[i] = C @ X
+    return out
+
+
+def test_balanced_response_of_a_badly_scaled_model_equals_the_closed_form():
+    f = np.geomspace(0.5, 300.0, 200)
+    (A, B, C), (As, Bs, Cs) = _scaled_oscillators([1e-7, 1e3, 1e10, 1e-2])
+    H = balanced_frequency_response(As, Bs, Cs, np.zeros((3, 2)), f)
+    H0 = _exact(A, B, C, f)
+    assert np.max(np.abs(H - H0) / np.abs(H0).max(axis=0)) < 1e-12
+
+
+def test_balancing_is_a_similarity_so_the_unscaled_model_gives_the_same_response():
+    f = np.geomspace(0.5, 300.0, 50)
+    (A, B, C), (As, Bs, Cs) = _scaled_oscillators([1e-6, 1e6, 1.0, 1e9])
+    D = np.ones((3, 2))
+    H1 = balanced_frequency_response(A, B, C, D, f)
+    H2 = balanced_frequency_response(As, Bs, Cs, D, f)
+    assert np.max(np.abs(H1 - H2) / np.abs(H1).max(axis=0)) < 1e-12
