@@ -190,3 +190,23 @@ def step_response(model: MasvModel, input_name: str, outputs=None, t_end: float 
     r = control.forced_response(sub, T=t, U=amplitude * np.ones_like(t))
     y = np.atleast_2d(r.outputs)
     return t, y, oo
+
+
+def transmission_zeros(A, b, c, d=0.0) -> np.ndarray:
+    """Finite transmission zeros (rad/s) of the SISO system ``(A, b, c, d)``.
+
+    The zeros are the finite generalised eigenvalues of the Rosenbrock pencil
+    ``([A b; c d], [I 0; 0 0])`` (scipy's QZ), computed here rather than by python-control, whose
+    ``zeros`` switches to slycot's algorithm when slycot is installed (the digits then depend on the
+    installation)."""
+    import scipy.linalg as sla
+
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    b = np.asarray(b, float).reshape(n, 1)
+    c = np.asarray(c, float).reshape(1, n)
+    P = np.block([[A, b], [c, np.full((1, 1), float(d))]])
+    E = np.zeros_like(P)
+    E[:n, :n] = np.eye(n)
+    w = sla.eigvals(P, E)
+    return np.sort_complex(w[np.isfinite(w)])

@@ -49,3 +49,16 @@ def test_balancing_is_a_similarity_so_the_unscaled_model_gives_the_same_response
     H1 = balanced_frequency_response(A, B, C, D, f)
     H2 = balanced_frequency_response(As, Bs, Cs, D, f)
     assert np.max(np.abs(H1 - H2) / np.abs(H1).max(axis=0)) < 1e-12
+
+
+def test_transmission_zeros_of_a_mass_spring_chain():
+    """x2/F1 of two unit masses joined by a spring k, the first on a spring k to ground: no finite
+    zero; x1/F1 has zeros at +-j sqrt(k) (the second mass's anchored frequency)."""
+    from masv.analysis import transmission_zeros
+
+    k = 4.0
+    A = np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-2 * k, k, 0, 0], [k, -k, 0, 0]], float)
+    b = np.array([0, 0, 1.0, 0])
+    z1 = transmission_zeros(A, b, np.array([1.0, 0, 0, 0]))
+    assert np.allclose(np.sort(z1.imag), [-2.0, 2.0]) and np.allclose(z1.real, 0, atol=1e-12)
+    assert transmission_zeros(A, b, np.array([0, 1.0, 0, 0])).size == 0

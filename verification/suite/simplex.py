@@ -16,7 +16,7 @@ import numpy as np
 from masv import plots
 from masv import signals as sig
 from masv.analysis import (load_resonance_modes, loop_break_margins, loop_break_response, pendulum_modes,
-                           piston_antiresonance_hz)
+                           piston_antiresonance_hz, transmission_zeros)
 from masv.frequency import dense_frequency_response, frequency_response
 from masv.model import build_masv
 from masv.simplex import load_resonance_frequency_hz, pendulum_frequency_hz, simplex_modal_data, simplex_model
@@ -90,7 +90,7 @@ def v2(s: SimplexFormulations, res: CaseResult):
     res.checks.append(relative_check("V2", "pendulum frequency f_p", "Hz", fp_cf, "closed form Eq. 9",
                                      pendulum_modes(model, 1).frequencies_hz[0], "MASV pendulum mode",
                                      tol.V2_CLOSED_FORM_REL))
-    z = control.zeros(sx[1, 0])
+    z = transmission_zeros(sx.A, sx.B[:, 0], sx.C[1], sx.D[1, 0])
     z = z[np.abs(z.imag) > 0]
     fz = float(np.abs(z[np.argmin(np.abs(np.abs(z) - 2 * math.pi * fl_cf))]) / (2 * math.pi)) if z.size else math.nan
     io = (sig.actuator_signal("x_a", "A1"), sig.command("A1"))
