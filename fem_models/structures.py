@@ -44,7 +44,7 @@ import scipy.sparse as sp
 
 from masv.validation import ValidationError, positive
 
-from .hardware import Hardware, MaterialParams
+from .hardware import GENERATOR_PARAMETERS, Hardware, MaterialParams
 from .mesh import NodeSet, StructureMesh
 
 # netgen Tet10 point order: corners, mid (0,1), (0,2), (0,3), (1,2), (1,3), (2,3);
@@ -287,13 +287,13 @@ def cantilever_box(length: float, width: float, height: float, E: float, nu: flo
                                       "width": f"{width}", "height": f"{height}"})
 
 
-def _cantilever_generator(hardware, maxh, material=None, *, length=2.0, width=0.1, height=0.14, **kw):
+def _cantilever_generator(hardware, maxh, material=None, *, progress=None, **params):
+    p = _check_params("cantilever_box", params, GENERATOR_PARAMETERS["cantilever_box"])
     m = _material(material)
-    return cantilever_box(length, width, height, m.E, m.nu, m.rho, maxh, **kw)
+    return cantilever_box(p["length"], p["width"], p["height"], m.E, m.nu, m.rho, maxh, progress=progress)
 
 
-SINGLE_ENGINE_DEFAULTS = dict(post_half=0.15, post_top=1.0, arm_width=0.14, arm_depth=0.135,
-                              pad_size=0.12, pad_thickness=0.06, grading=0.3)
+SINGLE_ENGINE_DEFAULTS = GENERATOR_PARAMETERS["single_engine"]
 
 
 def single_engine(hardware: Hardware, maxh: float, material=None, *, progress=None, **params) -> StructureMesh:
@@ -319,9 +319,7 @@ def single_engine(hardware: Hardware, maxh: float, material=None, *, progress=No
                                       **{k: f"{v}" for k, v in p.items()}})
 
 
-CORE_STAGE_DEFAULTS = dict(post_half=0.15, post_top=1.2, arm_width=0.14, arm_depth=0.152, pad_size=0.12,
-                           pad_thickness=0.06, beam_width=0.35, beam_depth=0.6, ring_inner=2.45,
-                           ring_width=0.22, ring_height=0.45, ring_overlap=0.25, grading=0.5)
+CORE_STAGE_DEFAULTS = GENERATOR_PARAMETERS["core_stage"]
 
 
 def core_stage(hardware: Hardware, maxh: float, material=None, *, progress=None, **params) -> StructureMesh:

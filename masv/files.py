@@ -11,15 +11,42 @@ from pathlib import Path
 from .validation import ValidationError
 
 
+#: Largest TOML input read (a case or hardware file is a few kB; this stops reading a wrong, huge file).
+MAX_TOML_BYTES = 16 * 2**20
+
+
 def read_toml(path) -> dict:
-    """Parse the TOML file ``path``; unreadable or malformed files raise a ValidationError naming it."""
+    """Parse the TOML file ``path`` (UTF-8, an optional byte-order mark is accepted).
+
+    A file that cannot be read, is larger than ``MAX_TOML_BYTES``, is not UTF-8 (Latin-1, UTF-16,
+    binary) or is not TOML raises a :class:`ValidationError` naming the file and what is wrong.
+    """
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        if path.is_dir():
+            raise ValidationError(str(path), "is a directory, expected a TOML file", path=path)
+        size = path.stat().st_size
+        if size > MAX_TOML_BYTES:
+            raise ValidationError(str(path), f"file of {size} bytes is too large for a TOML input "
+                                             f"(limit {MAX_TOML_BYTES} bytes)", path=path)
+        raw = path.read_bytes()
     except OSError as exc:
-        raise ValidationError(str(path), f"cannot read file ({exc.strerror})") from exc
+        raise ValidationError(str(path), f"cannot read file ({exc.strerror or exc})", path=path) from exc
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ValidationError(str(path), "the file is UTF-16 encoded; save it as UTF-8", path=path)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValidationError(str(path), f"not a UTF-8 text file (invalid byte 0x{raw[exc.start]:02x} at offset "
+                                         f"{exc.start}; save it as UTF-8)", path=path) from exc
+    if "\x00" in text:
+        raise ValidationError(str(path), "not a text file (contains NUL bytes); expected UTF-8 TOML", path=path)
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ValidationError(str(path), f"malformed TOML ({exc})") from exc
+        raise ValidationError(str(path), f"malformed TOML ({exc})", path=path) from exc
 
 
 @contextlib.contextmanager

@@ -6,20 +6,29 @@ turns into a silent wrong answer.
 """
 from __future__ import annotations
 
+import contextlib
+import numbers
+
 import numpy as np
 
 
 class ValidationError(ValueError):
     """Invalid input; ``field`` names the offending field."""
 
-    def __init__(self, field: str, message: str):
+    def __init__(self, field: str, message: str, *, path=None):
         self.field = field
         self.message = message
+        self.path = path
         super().__init__(f"{field}: {message}")
 
     def in_file(self, path) -> "ValidationError":
-        """The same error with the file name in front of the field (``case.toml:analysis.zeta``)."""
-        return ValidationError(f"{path}:{self.field}", self.message)
+        """The same error with the file name in front of the field (``case.toml:analysis.zeta``).
+
+        An error that already names its file (raised while reading a file the first one refers
+        to, e.g. a case's hardware file) is returned unchanged."""
+        if self.path is not None:
+            return self
+        return ValidationError(f"{path}:{self.field}", self.message, path=path)
 
 
 def as_array(field: str, value, shape=None, *, dtype=float) -> np.ndarray:
@@ -103,3 +112,99 @@ def unique_names(field: str, names) -> tuple[str, ...]:
     if dup:
         raise ValidationError(field, f"names must be unique, repeated: {dup}")
     return names
+
+
+def check_keys(where: str, table, allowed, required=()) -> dict:
+    """Raise unless ``table`` is a mapping whose keys lie in ``allowed`` and include ``required``.
+
+    The single home of the "unknown / missing keys" rule of every TOML reader: the message names
+    the table (``where``), the offending keys and the allowed ones.  Returns ``table``.
+    """
+    if not isinstance(table, dict):
+        raise ValidationError(where, f"expected a table, got {_type_name(table)}")
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ValidationError(where, f"unknown keys {unknown}; allowed: {sorted(allowed)}")
+    missing = sorted(set(required) - set(table))
+    if missing:
+        raise ValidationError(where, f"missing keys {missing}")
+    return table
+
+
+def _type_name(value) -> str:
+    return {bool: "a boolean", str: "a string", dict: "a table", list: "an array"}.get(type(value), type(value).__name__)
+
+
+def toml_number(field: str, value) -> float:
+    """A finite TOML number (int or float; not a boolean, not a string): no silent coercion."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValidationError(field, f"expected a number, got {_type_name(value)} {value!r}")
+    return finite(field, value)
+
+
+def toml_integer(field: str, value, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """A TOML integer (not a float, not a boolean) within ``[minimum, maximum]``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValidationError(field, f"expected an integer, got {_type_name(value)} {value!r}")
+    if minimum is not None and value < minimum or maximum is not None and value > maximum:
+        lo = "" if minimum is None else f">= {minimum}"
+        hi = "" if maximum is None else f"<= {maximum}"
+        raise ValidationError(field, f"expected an integer {' and '.join(x for x in (lo, hi) if x)}, got {value}")
+    return int(value)
+
+
+def toml_flag(field: str, value) -> bool:
+    """A TOML boolean (``true``/``false``; not a string such as ``"no"``, not a number)."""
+    if not isinstance(value, bool):
+        raise ValidationError(field, f"expected true or false, got {_type_name(value)} {value!r}")
+    return value
+
+
+def toml_string(field: str, value, *, allowed=None) -> str:
+    """A non-empty TOML string, one of ``allowed`` when given."""
+    if not isinstance(value, str) or not value:
+        raise ValidationError(field, f"expected a non-empty string, got {_type_name(value)} {value!r}")
+    if allowed is not None and value not in allowed:
+        raise ValidationError(field, f"expected one of {sorted(allowed)}, got {value!r}")
+    return value
+
+
+def toml_array(field: str, value, shape) -> np.ndarray:
+    """A nested TOML array of numbers of ``shape`` (e.g. ``(3,)`` or ``(3, 3)``), finite."""
+    def walk(v, depth, path):
+        if depth == len(shape):
+            toml_number(field + path, v)
+            return
+        if not isinstance(v, (list, tuple)):
+            raise ValidationError(field, f"expected an array of shape {tuple(shape)}, got {_type_name(v)} {v!r}")
+        if shape[depth] is not None and len(v) != shape[depth]:
+            raise ValidationError(field, f"expected an array of shape {tuple(shape)}, got {len(v)} entries at depth {depth}")
+        for i, x in enumerate(v):
+            walk(x, depth + 1, f"{path}[{i}]")
+    walk(value, 0, "")
+    return as_array(field, value, shape)
+
+
+@contextlib.contextmanager
+def within(where: str):
+    """Re-raise a :class:`ValidationError` raised inside with ``where.`` in front of its field.
+
+    ``where`` is the full path of the table being built (``hardware.actuators[E1-pitch].overrides``),
+    so an error of a dataclass that knows only its own field name (``K_ac``) names the full path.
+    A field that already starts with ``where`` is left as it is.
+    """
+    try:
+        yield
+    except ValidationError as exc:
+        if exc.field == where or exc.field.startswith(where + ".") or exc.field.startswith(where + "["):
+            raise
+        raise ValidationError(f"{where}.{exc.field}", exc.message) from exc
+
+
+def matrix_3x3_psd(field: str, value) -> np.ndarray:
+    """A finite, symmetric, positive semidefinite 3x3 matrix (gimbal stiffness or damping).
+
+    Symmetry and the eigenvalue bound are relative to the largest entry (``rtol = 1e-9``)."""
+    mat = as_array(field, value, (3, 3))
+    positive_semidefinite(field, mat)
+    return mat

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from fem_models.hardware import NozzleGeometry
-from fem_models.nozzle import nozzle_mass_properties, nozzle_profile, shell_mesh
+from fem_models.hardware.nozzle import nozzle_mass_properties, nozzle_profile, shell_mesh
 
 N = 512
 POLY = 1 - math.sin(2 * math.pi / N) / (2 * math.pi / N)  # faceting error of N sections

@@ -258,7 +258,7 @@ def test_hanging_engine_inertia_closed_form():
 
 
 def test_default_nozzle_inertia_matches_its_trimesh_mass_properties():
-    nozzle = pytest.importorskip("fem_models.nozzle", reason="fem_models.nozzle (trimesh nozzle) not written yet")
+    nozzle = pytest.importorskip("fem_models.hardware.nozzle", reason="fem_models.nozzle (trimesh nozzle) not written yet")
     from fem_models.hardware import NozzleGeometry
     geom = NozzleGeometry()
     hw = single_engine()
@@ -339,7 +339,7 @@ def test_actuator_through_the_gimbal_is_rejected():
 def test_parallel_moment_arms_are_rejected_as_singular():
     p = single_engine().actuators[0]
     twin = Actuator("E1-twin", "E1", p.structure_point + [0.0, 0.0, 0.2], p.engine_point, PARAMS)
-    with pytest.raises(ValidationError, match=r"E1-pitch, E1-twin.*singular stroke Jacobian"):
+    with pytest.raises(ValidationError, match=r"E1-pitch, E1-twin.*(singular stroke Jacobian|stroke Jacobian\) is singular)"):
         GimbalKinematics(_one_engine_with([p, twin]))
 
 

@@ -99,16 +99,21 @@ def test_malformed_configs_exit_2_naming_the_field(tmp_path, capsys, text, field
 
 
 def test_inconsistent_hardware_is_named(tmp_path, capsys):
-    src = (load_case("single-engine").source)
-    text = open(src).read().replace('engine = "E1"', 'engine = "E9"', 1)
+    # the embedded case names its hardware; an edited copy of that hardware is referenced by file
+    from fem_models.configs import config_path
+    case_text = open(load_case("single-engine").source).read()
+    assert 'hardware = "single-engine"' in case_text
     p = tmp_path / "bad.toml"
-    p.write_text(text)
+    p.write_text(case_text.replace('hardware = "single-engine"', 'hardware = { file = "hw.toml" }'))
+    src = config_path("single-engine")
+    text = open(src).read().replace('engine = "E1"', 'engine = "E9"', 1)
+    (tmp_path / "hw.toml").write_text(text)
     assert run_cli(["verify", "--config", str(p)]) == 2
     assert "E9" in capsys.readouterr().err
     text = open(src).read()
     bad = text.replace("engine_point = [0.7500, 0.0000, -0.5500]", "engine_point = [0.7500, 0.0000, 0.4500]")
     assert bad != text
-    p.write_text(bad)
+    (tmp_path / "hw.toml").write_text(bad)
     assert run_cli(["verify", "--config", str(p)]) == 2
     assert "zero-length" in capsys.readouterr().err
 

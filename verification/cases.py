@@ -14,13 +14,20 @@ Layout of a case file::
     [quick]                        # overrides of [analysis] (and maxh) for --quick
     maxh = 0.45
 
-    [hardware]                     # a fem_models.hardware layout (kind = "fem")
-    name = "..."
-    [hardware.structure] ...
-    [[hardware.engines]] ...
-    [[hardware.actuators]] ...
+    hardware = "core-stage-ambient"    # kind = "fem": the hardware, given in one of three ways
 
     [simplex]                      # kind = "simplex": [simplex.actuator], [simplex.load]
+
+The hardware of a ``fem`` case (layout of :mod:`fem_models.hardware.description`) is given once:
+
+* ``hardware = "core-stage-ambient"``: the name of a configuration shipped in
+  ``fem_models/configs`` (the embedded cases do this, so the shipped hardware exists once);
+* ``hardware = { file = "my-stand.toml" }``: a hardware TOML file, relative to the case file's
+  directory (or absolute);
+* a full ``[hardware]`` table embedded in the case file (``[hardware.structure]``,
+  ``[[hardware.engines]]``, ``[[hardware.actuators]]``), for a self-contained user case.
+
+Errors name the field in the file where it is written (``core-stage-ambient.toml:hardware.engines[E2].thrust``).
 """
 from __future__ import annotations
 
@@ -28,7 +35,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fem_models.hardware import Hardware, hardware_from_dict
+from fem_models.configs import config_names, load_config
+from fem_models.hardware import Hardware, hardware_from_dict, load_hardware
 from masv.files import read_toml
 from masv.params import ActuatorParams, RigidLoad
 from masv.validation import ValidationError
@@ -134,7 +142,7 @@ def case_from_dict(data: dict, source: str = "") -> Case:
     if kind == "fem":
         if "hardware" not in data:
             raise ValidationError("hardware", "a 'fem' case needs a [hardware] table")
-        hardware = hardware_from_dict(data["hardware"], where="hardware")
+        hardware = case_hardware(data["hardware"], Path(source).parent if source else Path.cwd())
         if hardware.structure is None:
             raise ValidationError("hardware.structure", "a 'fem' case needs a [hardware.structure] table")
         step = analysis.step_actuator
@@ -144,6 +152,26 @@ def case_from_dict(data: dict, source: str = "") -> Case:
         simplex = simplex_from_dict(data.get("simplex", {}), where="simplex")
     return Case(str(data["name"]), str(data.get("description", "")), kind, analysis, dict(quick), hardware,
                 simplex, source)
+
+
+def case_hardware(value, base_dir: Path) -> Hardware:
+    """The ``hardware`` of a case: a shipped configuration's name, ``{file = "..."}`` (relative to
+    ``base_dir``, the case file's directory) or an embedded table (see the module docstring)."""
+    if isinstance(value, str):
+        if value not in config_names():
+            raise ValidationError("hardware", f"unknown hardware configuration {value!r}; shipped: {config_names()} "
+                                              "(or give {file = \"...\"} or a [hardware] table)")
+        return load_config(value)
+    if isinstance(value, dict) and set(value) == {"file"}:
+        f = value["file"]
+        if not isinstance(f, str) or not f:
+            raise ValidationError("hardware.file", f"expected a file name (string), got {f!r}")
+        path = Path(f) if Path(f).is_absolute() else base_dir / f
+        return load_hardware(path)
+    if isinstance(value, dict):
+        return hardware_from_dict(value, where="hardware")
+    raise ValidationError("hardware", "expected a configuration name (string), {file = \"...\"} or a [hardware] table, "
+                                      f"got {value!r}")
 
 
 def load_case_file(path) -> Case:

@@ -16,6 +16,9 @@ Contours (inner radius ``r(s)``, ``s`` the axial distance from the throat plane,
   nozzle contour for optimum thrust", Jet Propulsion 28, 1958; the parabolic approximation is the
   one used in preliminary design texts, e.g. Sutton & Biblarz, Rocket Propulsion Elements).
 
+The geometry is the frozen :class:`NozzleGeometry` (validated on construction); the engine
+description (:mod:`.description`) resolves its mass properties once, when the engine is built.
+
 The wall has constant thickness measured along the contour normal.  The faceting error of
 ``n`` sections is ``~ 1 - sin(2 pi/n)/(2 pi/n)`` relative (e.g. 2.5e-5 for n = 512).
 """
@@ -25,9 +28,93 @@ import math
 
 import numpy as np
 
-from masv.validation import ValidationError, unit_vector
+from dataclasses import dataclass
 
-from .hardware import MassProperties, NozzleGeometry
+from masv.validation import ValidationError, non_negative, positive, unit_vector
+
+from .mass import MassProperties, combine
+
+#: Bounds of ``NozzleGeometry.sections`` (the upper one stops a runaway allocation: the shell
+#: mesh has ``~240 * sections`` vertices).
+MIN_SECTIONS, MAX_SECTIONS = 16, 4096
+
+
+@dataclass(frozen=True)
+class NozzleGeometry:
+    """Bell (or conical) nozzle shell of revolution plus a lumped powerhead (engine axis downward).
+
+    All lengths in m, measured from the gimbal point along the engine axis ``-z``.
+
+    Parameters
+    ----------
+    shape : {"bell", "cone"}
+        Contour of the nozzle shell between throat and exit.
+    throat_offset : float
+        Distance from gimbal to the throat plane, where the shell starts.
+    length : float
+        Axial length of the shell from throat to exit plane.
+    throat_radius, exit_radius : float
+        Inner radii at throat and exit.
+    wall_thickness : float
+        Shell wall thickness (a closed thick-wall solid of revolution is meshed).
+    density : float
+        Shell material density, kg/m^3.
+    powerhead_mass : float
+        Lumped powerhead (turbopumps, combustion chamber) mass, kg.
+    powerhead_offset : float
+        Distance from gimbal to the powerhead centre of mass.
+    powerhead_radius, powerhead_length : float
+        The powerhead is a solid cylinder of this size for its own inertia.
+    sections : int
+        Number of sections of revolution for the shell mesh (256-1024 keeps the polygon error small);
+        at most ``MAX_SECTIONS`` (4096: ~1e6 vertices, a few seconds and ~100 MB in trimesh).
+    bell_initial_angle_deg, bell_exit_angle_deg : float
+        Wall angles at the throat and at the exit of the parabolic (Rao) bell contour, deg.
+
+    The defaults give an RS-25-like engine (representative, not flight data): 4.3 m from gimbal to
+    exit, 2.3 m exit diameter, 3,412 kg, inertia about a gimbal axis 9.0e3 kg m^2 (SPEC Section 5).
+    The shell density 3300 kg/m^3 over 12 mm is a smeared tube-wall nozzle (coolant tubes, jackets,
+    stiffener hoops); the powerhead (turbopumps, main combustion chamber, ~2,800 kg) is lumped.
+    """
+
+    shape: str = "bell"
+    throat_offset: float = 1.2
+    length: float = 3.1
+    throat_radius: float = 0.14
+    exit_radius: float = 1.15
+    wall_thickness: float = 0.012
+    density: float = 3300.0
+    powerhead_mass: float = 2800.0
+    powerhead_offset: float = 0.85
+    powerhead_radius: float = 0.6
+    powerhead_length: float = 1.2
+    sections: int = 512
+    bell_initial_angle_deg: float = 30.0
+    bell_exit_angle_deg: float = 8.0
+
+    def __post_init__(self):
+        if self.shape not in ("bell", "cone"):
+            raise ValidationError("nozzle.shape", f"expected 'bell' or 'cone', got {self.shape!r}")
+        for name in ("length", "throat_radius", "exit_radius", "wall_thickness", "density",
+                     "powerhead_radius", "powerhead_length"):
+            object.__setattr__(self, name, positive(f"nozzle.{name}", getattr(self, name)))
+        for name in ("throat_offset", "powerhead_mass", "powerhead_offset"):
+            object.__setattr__(self, name, non_negative(f"nozzle.{name}", getattr(self, name)))
+        if self.exit_radius <= self.throat_radius:
+            raise ValidationError("nozzle.exit_radius", "expected exit_radius > throat_radius")
+        for name in ("bell_initial_angle_deg", "bell_exit_angle_deg"):
+            v = positive(f"nozzle.{name}", getattr(self, name))
+            if v >= 90.0:
+                raise ValidationError(f"nozzle.{name}", f"expected an angle below 90 deg, got {v}")
+            object.__setattr__(self, name, v)
+        if self.bell_exit_angle_deg >= self.bell_initial_angle_deg:
+            raise ValidationError("nozzle.bell_exit_angle_deg", "expected the exit angle below the initial wall angle")
+        if (not isinstance(self.sections, int) or isinstance(self.sections, bool)
+                or not MIN_SECTIONS <= self.sections <= MAX_SECTIONS):
+            raise ValidationError("nozzle.sections", f"expected an integer from {MIN_SECTIONS} to {MAX_SECTIONS} "
+                                                     f"(resource bound), got {self.sections!r}")
+
+
 
 
 def nozzle_contour(nozzle: NozzleGeometry, n_points: int = 120) -> np.ndarray:
@@ -90,22 +177,12 @@ def shell_mesh(nozzle: NozzleGeometry):
 
     poly = nozzle_profile(nozzle)
     mesh = trimesh.creation.revolve(poly, sections=nozzle.sections)
+    mesh.density = nozzle.density   # before the volume check: trimesh's integrals are cached per density
     if not mesh.is_watertight:
         raise ValidationError("nozzle", "the revolved nozzle wall is not watertight")
     if mesh.volume <= 0:
         raise ValidationError("nozzle", "the revolved nozzle wall has non-positive volume (profile orientation)")
     return mesh
-
-
-def _combine(parts) -> tuple[float, np.ndarray, np.ndarray]:
-    """Total mass, cg and inertia about the cg of ``(mass, cg, I_cg)`` parts."""
-    m = sum(p[0] for p in parts)
-    cg = sum(p[0] * p[1] for p in parts) / m
-    I = np.zeros((3, 3))
-    for mi, ci, Ii in parts:
-        d = ci - cg
-        I += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
-    return m, cg, I
 
 
 def nozzle_mass_properties(nozzle: NozzleGeometry, axis=(0.0, 0.0, -1.0)) -> MassProperties:
@@ -127,7 +204,6 @@ def nozzle_mass_properties(nozzle: NozzleGeometry, axis=(0.0, 0.0, -1.0)) -> Mas
 
     axis = unit_vector("axis", axis)
     shell = shell_mesh(nozzle)
-    shell.density = nozzle.density
     mp = shell.mass_properties
     parts = [(float(mp.mass), np.asarray(mp.center_mass, float), np.asarray(mp.inertia, float))]
     if nozzle.powerhead_mass > 0:
@@ -139,6 +215,6 @@ def nozzle_mass_properties(nozzle: NozzleGeometry, axis=(0.0, 0.0, -1.0)) -> Mas
         cmp = cyl.mass_properties
         parts.append((nozzle.powerhead_mass, np.array([0.0, 0.0, -nozzle.powerhead_offset]),
                       np.asarray(cmp.inertia, float)))
-    m, cg, I = _combine(parts)
+    m, cg, I = combine(parts)
     R = _rotation_from_minus_z(axis)
     return MassProperties(mass=m, cg=R @ cg, inertia_cg=R @ I @ R.T)
