@@ -1,6 +1,7 @@
 """Modes and exact residual flexibility of the assembled FE system -> ``masv.ModalData`` (SPEC 6.4).
 
-* Lowest modes of ``K phi = omega^2 M phi`` by sparse shift-invert Lanczos (ARPACK ``eigsh``) with
+* Lowest modes of ``K phi = omega^2 M phi`` by sparse shift-invert Lanczos (ARPACK ``eigsh``, from
+  the seeded start vector :func:`arpack_start`, so the modes are bit-identical run to run) with
   the shift below zero (``K - sigma M`` is positive definite although K is singular), mass
   normalised, sorted.  ``K`` has exactly ``2 n_e`` zero eigenvalues (the gimbal angles carry no
   stiffness and the clamped structure is positive definite); the solver must find exactly that
@@ -24,6 +25,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from masv.modal_data import EngineModal, ModalData
+from masv.partition import effective_stiffness
+from masv.physics import modal_load_stiffness
 from masv.validation import ValidationError
 
 from .system import FESystem, assemble_system
@@ -53,6 +56,20 @@ def rigid_basis(system: FESystem) -> np.ndarray:
     return np.hstack(cols)
 
 
+#: Seed of the ARPACK start vectors: every eigensolve starts from the same vector, so two runs
+#: give bit-identical modes (ARPACK's default start is random, from OS entropy).
+ARPACK_SEED = 0
+
+
+def arpack_start(n: int, dtype=float) -> np.ndarray:
+    """Deterministic ARPACK start vector ``v0`` (n,): uniform in [-1, 1] from ``ARPACK_SEED``.
+
+    The same distribution as ARPACK's own random start (a constant vector could be orthogonal to
+    the antisymmetric modes of a symmetric structure and make Lanczos miss them), but seeded."""
+    v0 = np.random.default_rng(ARPACK_SEED).uniform(-1.0, 1.0, size=int(n))
+    return v0.astype(dtype)
+
+
 def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None):
     """The lowest ``n_modes`` eigenpairs ``(omega2 (k,), Phi (nq, k))`` by shift-invert Lanczos."""
     nq = system.n_dofs
@@ -65,7 +82,8 @@ def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, p
     if progress:
         progress(f"eigsh: {n_modes} modes of {nq} DoF (shift {sigma:.3g})")
     t0 = time.perf_counter()
-    w, V = spla.eigsh(system.K.tocsc(), k=n_modes, M=system.M.tocsc(), sigma=sigma, which="LM")
+    w, V = spla.eigsh(system.K.tocsc(), k=n_modes, M=system.M.tocsc(), sigma=sigma, which="LM",
+                      v0=arpack_start(nq))
     order = np.argsort(w)
     w, V = w[order], V[:, order]
     nrm = np.sqrt(np.einsum("ij,ij->j", V, system.M @ V))
@@ -191,15 +209,7 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
 # -- derived frequencies (SPEC 4.3), used for calibration and tests ---------------------------
 
 def _k_tilde(modal: ModalData, idx) -> np.ndarray:
-    g = modal.gravity
-    Kt = np.zeros((len(idx), len(idx)))
-    from .patches import skew
-    for e in modal.engines:
-        pb = e.psi_beta[:, idx]
-        pt = e.psi_tilde[:, idx]
-        Kt += pt.T @ e.K_n @ pt - e.mass * pb.T @ skew(g) @ skew(e.r_cg) @ pb
-        Kt += e.thrust * e.phi_0[:, idx].T @ skew(e.u0) @ pb
-    return Kt
+    return modal_load_stiffness(modal.engines, modal.gravity, idx)
 
 
 def static_compliance(modal: ModalData, n_dynamic: int) -> np.ndarray:
@@ -221,7 +231,8 @@ def rigid_frequencies_hz(modal: ModalData, K_ac) -> tuple[np.ndarray, np.ndarray
     C = static_compliance(modal, n_r)
     G = modal.gamma[:n_r]
     Kt = _k_tilde(modal, idx)
-    K0 = np.linalg.inv(np.diag(1.0 / np.asarray(K_ac, float)) + C)
+    K0 = effective_stiffness(K_ac, C)                      # paper Eq. 58
+
     fp = np.sqrt(np.abs(np.linalg.eigvals(Kt + G @ K0 @ G.T).real)) / 2 / np.pi
     fl = np.sqrt(np.abs(np.linalg.eigvals(Kt + G @ np.linalg.solve(C, G.T)).real)) / 2 / np.pi
     return np.sort(fp), np.sort(fl)
@@ -237,8 +248,10 @@ def full_fem_frequencies_hz(system: FESystem, n: int, *, actuator_stiffness=None
     Kt = system.stiffness(actuator_stiffness=actuator_stiffness, loads=loads)
     sym = abs(Kt - Kt.T).max() <= 1e-12 * abs(Kt).max()
     if sym:
-        w2 = spla.eigsh(Kt.tocsc(), k=n, M=system.M.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False)
+        w2 = spla.eigsh(Kt.tocsc(), k=n, M=system.M.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False,
+                        v0=arpack_start(Kt.shape[0]))
     else:
-        w2 = spla.eigs(Kt.tocsc(), k=n, M=system.M.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False)
+        w2 = spla.eigs(Kt.tocsc(), k=n, M=system.M.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False,
+                       v0=arpack_start(Kt.shape[0]))
         w2 = w2.real
     return np.sort(np.sqrt(np.abs(w2))) / 2 / np.pi

@@ -18,14 +18,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from masv.physics import skew  # noqa: F401 (also imported from here)
 from masv.validation import ValidationError
 
 from .mesh import NodeSet
-
-
-def skew(v) -> np.ndarray:
-    """``[v]x`` with ``[v]x w = v x w``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def patch_offsets(ns: NodeSet, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

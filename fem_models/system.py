@@ -32,11 +32,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from masv.physics import follower_thrust_stiffness, gravity_stiffness, skew
 from masv.validation import ValidationError
 
 from .hardware import Hardware, MassProperties, engine_mass_properties
 from .mesh import StructureMesh
-from .patches import rbe3_rows, rigid_slave_blocks, skew
+from .patches import rbe3_rows, rigid_slave_blocks
 
 
 @dataclass(frozen=True)
@@ -96,9 +97,9 @@ class FESystem:
         for e in self.engines:
             mp = e.mass_properties
             Kg = Kg + e.psi_tilde.T @ sp.csr_matrix(e.K_n) @ e.psi_tilde
-            Kg = Kg - mp.mass * (e.psi_beta.T @ sp.csr_matrix(skew(g) @ skew(mp.cg)) @ e.psi_beta)
+            Kg = Kg + e.psi_beta.T @ sp.csr_matrix(gravity_stiffness(mp.mass, g, mp.cg)) @ e.psi_beta  # Eq. 27
             if e.thrust:
-                Kg = Kg + e.thrust * (e.phi_0.T @ sp.csr_matrix(skew(e.u0)) @ e.psi_beta)
+                Kg = Kg + e.phi_0.T @ sp.csr_matrix(follower_thrust_stiffness(e.thrust, e.u0)) @ e.psi_beta  # Eq. 30
         return Kg.tocsr()
 
     def stiffness(self, *, actuator_stiffness=None, loads: bool = True) -> sp.csr_matrix:

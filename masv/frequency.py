@@ -83,10 +83,12 @@ def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out
     signals (an orthonormal change of basis, exact).  The elastic modes are eliminated through their
     diagonal transfer ``T_e(s)``; the rigid (gimbal) modes, whose ``1/s^2`` would make that
     elimination lose digits at low frequency, stay explicit unknowns of a small bordered system per
-    frequency with the port states ``x`` and the slopes ``w`` (``v = C_v x + D_vw w + D_vu u``)::
+    frequency with the port states ``x`` and the slopes ``w`` (``v = C_v x + D_vw w + D_vu u``), with
+    ``s_r(s) = diag(s^2 + 2 zeta_k omega_k s + omega_k^2)`` (``s^2`` for exact zero-frequency modes).
+    The rigid modes are those of :attr:`masv.modal_data.ModalData.n_rigid` (below ``rigid_tol_hz``)::
 
         (sI - A) x                    - B_w w                = B_u u
-        -E_r C_v x   + s^2 eta_r      - E_r D_vw w           = E_r D_vu u
+        -E_r C_v x   + s_r(s) eta_r   - E_r D_vw w           = E_r D_vu u
         -T_e C_v x   - S_r(s) eta_r   + (I - T_e D_vw) w     = T_e D_vu u
     """
     nw, nv, nwp = port.n_w, port.n_v, port.n_w_pos
@@ -107,8 +109,11 @@ def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out
     E_in = model.E_in @ Lv                                            # (J, r_v)
     Bw, Dyw = Bw @ R.T, Dyw @ R.T
     Cv, Dvw, Dvu = Lv.T @ Cv, Lv.T @ Dvw @ R.T, Lv.T @ Dvu
-    rigid = (model.omega == 0) & (model.damping == 0)
+    # the rigid (gimbal) modes as ModalData defines them (below rigid_tol_hz, the leading modes of
+    # the dynamic set): a user modal file with 1e-6 rad/s "rigid" modes keeps them explicit too
+    rigid = np.arange(model.omega.size) < model.modal.n_rigid
     ela = ~rigid
+    w2_r, d_r = model.omega[rigid] ** 2, model.damping[rigid]
     r_w, n_r, n_x, n_in = E_out.shape[0], int(rigid.sum()), port.A.shape[0], len(in_idx)
     Pm = (E_out[:, ela, None] * E_in[None, ela, :]).transpose(1, 0, 2).reshape(int(ela.sum()), r_w * r_v)
     Er_out, Er_in = E_out[:, rigid], E_in[rigid]
@@ -135,7 +140,7 @@ def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out
         TC = T @ CvDv                                                 # (nb, r_w, n_x + r_w + n_in)
         Mb = np.broadcast_to(base, (nb, N, N)).copy()
         Mb[:, ox:orr, ox:orr] += sb[:, None, None] * eye_x
-        Mb[:, orr:ow, orr:ow] = (sb**2)[:, None, None] * eye_r
+        Mb[:, orr:ow, orr:ow] = (sb[:, None] ** 2 + d_r * sb[:, None] + w2_r)[:, :, None] * eye_r
         Sr = np.broadcast_to(Er_out, (nb, r_w, n_r)).astype(complex)
         Sr[:, is_vel, :] *= sb[:, None, None]
         Mb[:, ow:, orr:ow] = -Sr

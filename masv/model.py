@@ -36,13 +36,8 @@ from . import signals
 from .modal_data import ModalData
 from .params import ActuatorParams
 from .partition import Partition, effective_stiffness, partition_modes
+from .physics import follower_thrust_stiffness, gravity_stiffness, modal_load_stiffness, skew  # noqa: F401 (skew re-exported)
 from .validation import ValidationError
-
-
-def skew(v) -> np.ndarray:
-    """``[v]x`` with ``[v]x w = v x w``."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -132,17 +127,7 @@ class MasvModel:
 
     def stiffness_tilde(self) -> np.ndarray:
         """``K_tilde`` of SPEC 4.2 over the dynamic set (J x J): gimbal springs, gravity, follower thrust."""
-        dyn = self.partition.dynamic
-        J = dyn.size
-        Kt = np.zeros((J, J))
-        g = self.modal.gravity
-        for e in self.modal.engines:
-            pt = e.psi_tilde[:, dyn]
-            pb = e.psi_beta[:, dyn]
-            Kt += pt.T @ e.K_n @ pt
-            Kt -= e.mass * pb.T @ skew(g) @ skew(e.r_cg) @ pb
-            Kt += e.thrust * e.phi_0[:, dyn].T @ skew(e.u0) @ pb
-        return Kt
+        return modal_load_stiffness(self.modal.engines, self.modal.gravity, self.partition.dynamic)
 
     def damping_effective(self) -> np.ndarray:
         """``D_eff = diag(2 zeta omega) + sum_e psi_tilde^T D_n psi_tilde`` (J x J)."""
@@ -237,8 +222,8 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
         W_abs = W_eng[6 * i + 3:6 * i + 6]
         W_rv = W_vel[3 * i:3 * i + 3]
         v_rows.append(-e.K_n @ W_rel - e.D_n @ W_rv)
-        v_rows.append(e.mass * skew(g) @ skew(e.r_cg) @ W_abs + TAU[3 * i:3 * i + 3])
-        v_rows.append(-e.thrust * skew(e.u0) @ W_abs)
+        v_rows.append(-gravity_stiffness(e.mass, g, e.r_cg) @ W_abs + TAU[3 * i:3 * i + 3])   # Eq. 27
+        v_rows.append(-follower_thrust_stiffness(e.thrust, e.u0) @ W_abs)                     # Eq. 30
         beta_xyz = W_rel + part.S[i] @ F
         beta_rows += [beta_xyz, np.linalg.pinv(e.axes) @ beta_xyz]
     y_rows = [X_a, F, F / A_p[:, None], X_i] + beta_rows

@@ -61,12 +61,14 @@ checks, ~1.7x faster) for production runs; tests run the checked module.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 import scipy.sparse as sps
+import scipy.sparse.linalg as spla
 
 import exudyn as exu
 import exudyn.itemInterface as eii
@@ -75,9 +77,10 @@ from exudyn.rigidBodyUtilities import RigidBodyInertia
 
 from fem_models.hardware import Hardware, engine_mass_properties
 from fem_models.mesh import load_mesh
+from fem_models.modes import arpack_start
 from masv.validation import ValidationError
 
-from .hydraulics import actuator_rhs, zero_command
+from .hydraulics import actuator_force, actuator_rhs, zero_command
 
 STATIC_MODES = ("RBE2", "RBE3")
 
@@ -173,11 +176,43 @@ def _interleaved(nodes: np.ndarray) -> np.ndarray:
     return (3 * nodes[:, None] + np.arange(3)[None, :]).ravel()
 
 
+@contextlib.contextmanager
+def _seeded_arpack():
+    """Make Exudyn's ``eigsh`` calls deterministic while inside.
+
+    ``FEMinterface.ComputeHurtyCraigBamptonModes`` calls ``scipy.sparse.linalg.eigsh`` (imported
+    inside the function) without a start vector, so ARPACK starts from a random vector drawn from
+    OS entropy and the Craig-Bampton modes differ run to run at the 1e-10 level.  Seeding numpy's
+    global RNG would not help (scipy draws from a fresh ``default_rng()``), so for the duration of
+    the call ``scipy.sparse.linalg.eigsh`` is replaced by a wrapper that passes the seeded start
+    vector of :func:`fem_models.modes.arpack_start` when none is given; the original is restored
+    on exit (also on error).
+    """
+    original = spla.eigsh
+
+    def eigsh(A, k=6, M=None, sigma=None, which="LM", v0=None, *args, **kwargs):
+        if v0 is None:
+            v0 = arpack_start(A.shape[0], np.result_type(A.dtype, float))
+        return original(A, k, M, sigma, which, v0, *args, **kwargs)
+
+    spla.eigsh = eigsh
+    try:
+        yield
+    finally:
+        spla.eigsh = original
+
+
 def compute_static_modes(fem: FEMinterface, clamp, interfaces, weights, n_modes: int, static_modes: str) -> None:
     """Set ``fem.modeBasis`` / ``fem.eigenValues`` to the Craig-Bampton basis (module docstring).
 
     ``clamp`` is a node array; ``interfaces``/``weights`` lists for the gimbal and actuator patches.
+    The eigensolves start from a seeded vector (:func:`_seeded_arpack`): bit-identical run to run.
     """
+    with _seeded_arpack():
+        _compute_static_modes(fem, clamp, interfaces, weights, n_modes, static_modes)
+
+
+def _compute_static_modes(fem, clamp, interfaces, weights, n_modes: int, static_modes: str) -> None:
     clamp_w = np.full(len(clamp), 1.0 / len(clamp))
     if static_modes == "RBE2":
         fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[clamp] + list(interfaces), nEigenModes=n_modes,
@@ -322,9 +357,9 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
                                                numberOfODE1Coordinates=4))
 
         def spring_force(mbs_, t, itemNumber, deltaL, deltaL_t, stiffness, damping, force,
-                         _n=nOde, _K=a.params.K_ac):
+                         _n=nOde, _p=a.params):
             x_i = mbs_.GetNodeOutput(_n, exu.OutputVariableType.Coordinates)[0]
-            return _K * (deltaL - x_i)
+            return -actuator_force(_p, x_i, deltaL)     # Exudyn's spring force is positive in tension
 
         oSD = mbs.AddObject(eii.ObjectConnectorSpringDamper(markerNumbers=[mS, mE], referenceLength=L0,
                                                             stiffness=a.params.K_ac, damping=0.0,

@@ -28,14 +28,16 @@ from typing import Callable
 
 import numpy as np
 
+from masv import physics
 from masv.params import ActuatorParams
 
 STATE_NAMES = ("x_i", "z_d", "Q", "z_v")
 
 
 def actuator_force(params: ActuatorParams, x_i: float, x_a: float) -> float:
-    """Actuator force ``f = K_ac (x_i - x_a)``, N, positive pushing the attach points apart."""
-    return params.K_ac * (x_i - x_a)
+    """Actuator force ``f = K_ac (x_i - x_a)``, N, positive pushing the attach points apart
+    (paper Eq. 38, :func:`masv.physics.actuator_force` with this actuator's ``K_ac``)."""
+    return physics.actuator_force(params.K_ac, x_i, x_a)
 
 
 def actuator_rhs(params: ActuatorParams, state, x_a: float, i_c: float) -> np.ndarray:

@@ -39,6 +39,7 @@ import exudyn as exu
 from masv import signals as sig
 
 from .exudyn_model import ExudynTVCModel
+from .hydraulics import actuator_force
 
 _CUR = exu.ConfigurationType.Current
 
@@ -105,7 +106,7 @@ def static_equilibrium(model: ExudynTVCModel, tolerance: float = 1e-10, max_iter
     ev.set(q=q, lam=lam)
     for name, it_ in model.actuators.items():
         x_a = mbs.GetObjectOutput(it_.connector, exu.OutputVariableType.Distance) - it_.reference_length
-        f0 = -it_.params.K_ac * x_a
+        f0 = actuator_force(it_.params, 0.0, x_a)      # x_i = 0: the frozen actuator is a spring
         i0 = mbs.GetNodeODE1Index(it_.ode1_node)
         y[i0 + 1] = it_.params.tau_d * f0 / it_.params.A_p
     for cfg in (exu.ConfigurationType.Initial, _CUR):
@@ -209,7 +210,7 @@ def _outputs(model: ExudynTVCModel) -> tuple[list, np.ndarray]:
     for q in sig.ACTUATOR_OUTPUTS:
         for n in acts:
             p = model.actuators[n].params
-            f = p.K_ac * (xi[n] - xa[n])
+            f = actuator_force(p, xi[n], xa[n])
             names.append(sig.actuator_signal(q, n))
             vals.append({"x_a": xa[n], "f": f, "dP": f / p.A_p, "x_i": xi[n]}[q])
     for e, it in model.engines.items():

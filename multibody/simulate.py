@@ -37,6 +37,7 @@ import exudyn as exu
 from masv.validation import ValidationError
 
 from .exudyn_model import ExudynTVCModel
+from .hydraulics import actuator_force
 from .linearize import _Quiet, static_equilibrium
 
 
@@ -157,7 +158,7 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     time = next(iter(data.values()))[0]
     xa = {k: v[1] for k, v in data.items()}
     xi = {k: v[2] for k, v in data.items()}
-    f = {k: model.actuators[k].params.K_ac * (xi[k] - xa[k]) for k in data}
+    f = {k: actuator_force(model.actuators[k].params, xi[k], xa[k]) for k in data}
     dP = {k: f[k] / model.actuators[k].params.A_p for k in data}
     bp, by = {}, {}
     for name, it in model.engines.items():

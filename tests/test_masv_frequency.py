@@ -114,3 +114,30 @@ def test_bad_frequency_and_signal_names():
         frequency_response(m, [1.0], inputs=["i_c[nope]"])
     with pytest.raises(ValueError, match="actuator"):
         loop_break_margins(m, "nope")
+
+
+def test_rigid_modes_below_tolerance_keep_their_digits_at_low_frequency():
+    """Rigid modes are ModalData's (below rigid_tol_hz), not "omega == 0": a modal file whose
+    gimbal modes sit at 1e-6 rad/s must answer like exact zero-frequency modes, up to the physical
+    difference of their stiffness, ``(omega / 2 pi f)^2`` of the rigid-mode term (bound x10).
+    Eliminated as elastic modes through ``1/(s^2 + omega^2)`` they lost up to 1e-4 at 0.1 mHz
+    (4000x that bound; 100x at 1 mHz)."""
+    import dataclasses
+    rng = np.random.default_rng(3)
+    md = random_modal(rng, n_engines=1, n_elastic=8, gravity=False, thrust=False, gimbal=False)
+    n_r = md.n_rigid
+    zeta = md.zeta.copy()
+    zeta[:n_r] = 0.0          # as the FEM writes them: the gimbal modes carry no modal damping
+    md = dataclasses.replace(md, zeta=zeta)
+    omega = md.omega.copy()
+    omega[:n_r] = 1e-6
+    md_eps = dataclasses.replace(md, omega=omega)
+    assert md_eps.n_rigid == n_r
+    a, _ = rs25_reference()
+    f = np.geomspace(1e-4, 1.0, 9)
+    H0 = frequency_response(build_masv(md, a), f)
+    He = frequency_response(build_masv(md_eps, a), f)
+    scale = np.maximum(np.abs(H0), np.abs(H0).max(axis=0, keepdims=True) * 1e-6)
+    err = np.max(np.abs(He - H0) / scale, axis=(1, 2))
+    bound = 10 * (1e-6 / (2 * np.pi * f)) ** 2 + 1e-11
+    assert np.all(err <= bound), (err, bound)
