@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from masv.files import atomic_path
+from masv.files import atomic_path, read_npz
 from masv.validation import ValidationError
 
 from .hardware import MaterialParams
@@ -246,23 +246,10 @@ def save_mesh(mesh: StructureMesh, path) -> Path:
 def load_mesh(path) -> StructureMesh:
     """Read and validate a ``masv-femesh`` file; errors name the file and the field."""
     path = Path(path)
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise ValidationError(str(path), f"not a readable .npz file ({exc})") from exc
-    with data:
-        d = {k: data[k] for k in data.files}
-    if "format_name" not in d or str(d["format_name"]) != FORMAT_NAME:
-        raise ValidationError(f"{path}:format_name", f"expected {FORMAT_NAME!r}")
-    version = int(d.get("format_version", -1))
-    if version != FORMAT_VERSION:
-        raise ValidationError(f"{path}:format_version", f"expected {FORMAT_VERSION}, got {version}")
     required = ["nodes", "M_data", "M_indices", "M_indptr", "K_data", "K_indices", "K_indptr",
                 "element_types", "surface_trigs", "set_names", "set_offsets", "set_nodes",
                 "set_weights", "material", "provenance"]
-    for key in required:
-        if key not in d:
-            raise ValidationError(f"{path}:{key}", "missing from the file")
+    d = read_npz(path, FORMAT_NAME, FORMAT_VERSION, required)
     try:
         nodes = d["nodes"]
         if nodes.ndim != 2 or nodes.shape[1] != 3:
@@ -295,6 +282,8 @@ def load_mesh(path) -> StructureMesh:
                              provenance=json.loads(str(d["provenance"])))
     except ValidationError as exc:
         raise exc.in_file(path) from exc
+    except (ValueError, TypeError, IndexError, KeyError) as exc:
+        raise ValidationError(str(path), f"inconsistent mesh data ({type(exc).__name__}: {exc})", path=path) from exc
 
 
 # -- Exudyn ------------------------------------------------------------------------------------

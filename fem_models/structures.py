@@ -42,7 +42,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from masv.validation import ValidationError, positive
+from masv.validation import ValidationError, check_keys, positive
 
 from .hardware import GENERATOR_PARAMETERS, Hardware, MaterialParams
 from .mesh import NodeSet, StructureMesh
@@ -250,9 +250,7 @@ def _material(material) -> MaterialParams:
 
 
 def _check_params(name: str, params: dict, defaults: dict) -> dict:
-    unknown = sorted(set(params) - set(defaults))
-    if unknown:
-        raise ValidationError("structure.params", f"unknown {name} parameters {unknown}; known: {sorted(defaults)}")
+    check_keys(f"structure.params ({name})", params, defaults)
     out = dict(defaults, **params)
     for k, v in out.items():
         out[k] = positive(f"structure.params.{k}", v)

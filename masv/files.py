@@ -1,5 +1,5 @@
 """Files: atomic writing (a result file is either the complete new one or the old one, never
-half) and reading TOML input with errors that name the file."""
+half) and reading TOML and ``.npz`` input with errors that name the file."""
 from __future__ import annotations
 
 import contextlib
@@ -7,6 +7,8 @@ import os
 import tempfile
 import tomllib
 from pathlib import Path
+
+import numpy as np
 
 from .validation import ValidationError
 
@@ -47,6 +49,45 @@ def read_toml(path) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValidationError(str(path), f"malformed TOML ({exc})", path=path) from exc
+
+
+def read_npz(path, format_name: str, format_version: int, required) -> dict:
+    """All arrays of the ``.npz`` file ``path`` after checking its format fields and required arrays.
+
+    A missing, truncated or corrupt file, one that is not an ``.npz`` archive, a wrong
+    ``format_name``/``format_version`` or a missing array raises a :class:`ValidationError` naming
+    the file (and the field) and what is wrong; never a traceback.  Pickled objects are refused.
+    """
+    path = Path(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except FileNotFoundError as exc:
+        raise ValidationError(str(path), "file not found", path=path) from exc
+    except IsADirectoryError as exc:
+        raise ValidationError(str(path), "is a directory, expected an .npz file", path=path) from exc
+    except OSError as exc:
+        raise ValidationError(str(path), f"cannot read file ({exc.strerror or exc})", path=path) from exc
+    except Exception as exc:    # numpy raises ValueError, EOFError, zipfile.BadZipFile, pickle errors...
+        raise ValidationError(str(path), f"not a readable .npz file ({type(exc).__name__}: {exc})", path=path) from exc
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise ValidationError(str(path), "not an .npz archive (a single .npy array or other data)", path=path)
+    try:
+        with data:
+            d = {k: data[k] for k in data.files}
+    except Exception as exc:    # truncated member, CRC error, zlib error, object arrays
+        raise ValidationError(str(path), f"corrupt or truncated .npz file ({type(exc).__name__}: {exc})", path=path) from exc
+    if "format_name" not in d:
+        raise ValidationError(f"{path}:format_name", f"missing: expected {format_name!r} (not a {format_name} file)", path=path)
+    if d["format_name"].shape != () or str(d["format_name"]) != format_name:
+        raise ValidationError(f"{path}:format_name", f"expected {format_name!r}, got {str(d['format_name'])[:60]!r}", path=path)
+    v = d.get("format_version")
+    if v is None or v.shape != () or not np.issubdtype(v.dtype, np.integer) or int(v) != format_version:
+        got = "nothing" if v is None else str(v)[:40]
+        raise ValidationError(f"{path}:format_version", f"expected {format_version}, got {got}", path=path)
+    for key in required:
+        if key not in d:
+            raise ValidationError(f"{path}:{key}", "missing from the file", path=path)
+    return d
 
 
 @contextlib.contextmanager

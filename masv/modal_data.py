@@ -23,11 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_path
+from .files import atomic_path, read_npz
 from .validation import (
     ValidationError,
     as_array,
     non_negative,
+    matrix_3x3_psd,
     positive_semidefinite,
     unique_names,
     unit_vector,
@@ -77,7 +78,8 @@ class EngineModal:
     axes : array (3, 2)
         The two gimbal axes (pitch, yaw) as unit columns.
     K_n, D_n : array (3, 3)
-        Gimbal angular stiffness (N m/rad) and damping (N m s/rad) on the relative rotation.
+        Gimbal angular stiffness (N m/rad) and damping (N m s/rad) on the relative rotation: finite,
+        symmetric, positive semidefinite (relative tolerance 1e-9).
     """
 
     name: str
@@ -112,10 +114,8 @@ class EngineModal:
         if abs(np.linalg.det(np.column_stack([axes, np.cross(axes[:, 0], axes[:, 1])]))) < 1e-6:
             raise ValidationError(f"{where}.axes", "the two gimbal axes are parallel")
         object.__setattr__(self, "axes", axes)
-        object.__setattr__(self, "K_n", as_array(f"{where}.K_n", self.K_n, (3, 3)))
-        D_n = as_array(f"{where}.D_n", self.D_n, (3, 3))
-        positive_semidefinite(f"{where}.D_n", D_n)
-        object.__setattr__(self, "D_n", D_n)
+        object.__setattr__(self, "K_n", matrix_3x3_psd(f"{where}.K_n", self.K_n))
+        object.__setattr__(self, "D_n", matrix_3x3_psd(f"{where}.D_n", self.D_n))
 
     @property
     def psi_tilde(self) -> np.ndarray:
@@ -310,27 +310,23 @@ def save_modal_data(modal: ModalData, path) -> Path:
 def load_modal_data(path) -> ModalData:
     """Read and validate a ``masv-modal`` file; errors name the file and the field."""
     path = Path(path)
+    required = ["omega", "zeta", "gamma", "actuator_names", "actuator_engine", "engine_names",
+                "psi_beta", "psi_0", "phi_0", "mass", "r_cg", "thrust", "u0", "axes", "K_n", "D_n",
+                "gravity", "rigid_tol_hz", "provenance"]
+    d = read_npz(path, FORMAT_NAME, FORMAT_VERSION, required)
     try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise ValidationError(str(path), f"not a readable .npz file ({exc})") from exc
-    with data:
-        if "format_name" not in data or str(data["format_name"]) != FORMAT_NAME:
-            raise ValidationError(f"{path}:format_name", f"expected {FORMAT_NAME!r}")
-        version = int(data["format_version"])
-        if version != FORMAT_VERSION:
-            raise ValidationError(f"{path}:format_version", f"expected {FORMAT_VERSION}, got {version}")
-        required = ["omega", "zeta", "gamma", "actuator_names", "actuator_engine", "engine_names",
-                    "psi_beta", "psi_0", "phi_0", "mass", "r_cg", "thrust", "u0", "axes", "K_n", "D_n",
-                    "gravity", "rigid_tol_hz", "provenance"]
-        for key in required:
-            if key not in data:
-                raise ValidationError(f"{path}:{key}", "missing from the file")
-        d = {k: data[k] for k in data.files}
+        return _modal_from_arrays(d)
+    except ValidationError as exc:
+        raise exc.in_file(path) from exc
+    except (ValueError, TypeError, IndexError, KeyError) as exc:
+        raise ValidationError(str(path), f"inconsistent modal data ({type(exc).__name__}: {exc})", path=path) from exc
+
+
+def _modal_from_arrays(d: dict) -> ModalData:
     n_e = len(d["engine_names"])
     for key in ("psi_beta", "psi_0", "phi_0", "mass", "r_cg", "thrust", "u0", "axes", "K_n", "D_n"):
         if d[key].shape[:1] != (n_e,):
-            raise ValidationError(f"{path}:{key}", f"expected {n_e} engine entries, got shape {d[key].shape}")
+            raise ValidationError(key, f"expected {n_e} engine entries, got shape {d[key].shape}")
     engines = tuple(
         EngineModal(str(d["engine_names"][i]), d["psi_beta"][i], d["psi_0"][i], d["phi_0"][i],
                     float(d["mass"][i]), d["r_cg"][i], float(d["thrust"][i]), d["u0"][i], d["axes"][i],

@@ -225,6 +225,11 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
         v_rows.append(-gravity_stiffness(e.mass, g, e.r_cg) @ W_abs + TAU[3 * i:3 * i + 3])   # Eq. 27
         v_rows.append(-follower_thrust_stiffness(e.thrust, e.u0) @ W_abs)                     # Eq. 30
         beta_xyz = W_rel + part.S[i] @ F
+        # gimbal-axis components: pinv(axes) = (A^T A)^-1 A^T is a left inverse of A = [a_pitch a_yaw],
+        # so for a rotation in span(axes) (the roll about the third Cardan direction is locked, as in the
+        # FE and multibody models) it gives the exact Cardan coordinates even for non-orthogonal axes; a
+        # component outside the span is dropped by orthogonal projection.  For orthonormal axes (every
+        # fem_models.hardware Engine) pinv(axes) = axes^T, the plain projection.
         beta_rows += [beta_xyz, np.linalg.pinv(e.axes) @ beta_xyz]
     y_rows = [X_a, F, F / A_p[:, None], X_i] + beta_rows
     if loop_signals:

@@ -16,7 +16,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from .validation import ValidationError, finite, non_negative, positive
+from .validation import ValidationError, check_keys, finite, non_negative, positive
 
 
 @dataclass(frozen=True)
@@ -84,12 +84,7 @@ class ActuatorParams:
     def from_dict(cls, data: dict, *, where: str = "actuator") -> "ActuatorParams":
         """Build from a mapping with exactly the dataclass fields, naming unknown or missing keys."""
         names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValidationError(where, f"unknown actuator parameters {unknown}; expected {sorted(names)}")
-        missing = sorted(names - set(data))
-        if missing:
-            raise ValidationError(where, f"missing actuator parameters {missing}")
+        check_keys(where, data, names, names)
         return cls(**data)
 
 
@@ -186,9 +181,6 @@ def actuator_preset(name: str, **overrides) -> ActuatorParams:
         raise ValidationError("preset", f"unknown actuator preset {name!r}; known: {sorted(PRESETS)}")
     base = PRESETS[name]()
     if overrides:
-        names = {f.name for f in dataclasses.fields(ActuatorParams)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValidationError("overrides", f"unknown actuator parameters {unknown}; expected {sorted(names)}")
+        check_keys("overrides", overrides, {f.name for f in dataclasses.fields(ActuatorParams)})
         base = base.replace(**overrides)
     return base

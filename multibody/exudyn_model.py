@@ -386,6 +386,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
                                                    else " (clamp nodes removed before RBE3 modes)"),
         "patch_kinematics": "rigid (RBE2)" if static_modes == "RBE2" else "weighted average (RBE3)",
         "n_eigenmodes": int(n_modes),
+        "n_cb_modes": int(np.asarray(fem.eigenValues).size),   # fixed-interface modes built (what the basis holds)
+        "n_static_modes": int(nb - np.asarray(fem.eigenValues).size),
         "n_modes_total": int(nb),
         "n_fe_nodes": int(len(P)),
         "fixed_interface_frequencies_hz": (np.sqrt(np.abs(np.asarray(fem.eigenValues))) / (2 * np.pi)).tolist(),

@@ -39,7 +39,7 @@ from fem_models.configs import config_names, load_config
 from fem_models.hardware import Hardware, hardware_from_dict, load_hardware
 from masv.files import read_toml
 from masv.params import ActuatorParams, RigidLoad
-from masv.validation import ValidationError
+from masv.validation import ValidationError, check_keys
 
 from .simplex_case import simplex_from_dict
 
@@ -109,12 +109,7 @@ class Case:
 
 
 def _analysis(where: str, data: dict) -> Analysis:
-    names = {f.name for f in dataclasses.fields(Analysis)}
-    if not isinstance(data, dict):
-        raise ValidationError(where, "expected a table")
-    bad = sorted(set(data) - names)
-    if bad:
-        raise ValidationError(where, f"unknown keys {bad}; allowed: {sorted(names)}")
+    check_keys(where, data, {f.name for f in dataclasses.fields(Analysis)})
     try:
         return Analysis(**data)
     except ValidationError as exc:
@@ -123,12 +118,7 @@ def _analysis(where: str, data: dict) -> Analysis:
 
 def case_from_dict(data: dict, source: str = "") -> Case:
     """Build and validate a :class:`Case` (errors name the field)."""
-    if not isinstance(data, dict):
-        raise ValidationError("case", "expected a table")
-    allowed = {"name", "description", "kind", "analysis", "quick", "hardware", "simplex"}
-    bad = sorted(set(data) - allowed)
-    if bad:
-        raise ValidationError("case", f"unknown keys {bad}; allowed: {sorted(allowed)}")
+    check_keys("case", data, {"name", "description", "kind", "analysis", "quick", "hardware", "simplex"})
     for key in ("name", "kind"):
         if key not in data:
             raise ValidationError(key, "missing")

@@ -1,6 +1,7 @@
 """The simplex actuator case: configuration file and summary (paper Section 2)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -12,7 +13,7 @@ from masv.params import ActuatorParams, RigidLoad, actuator_preset, rs25_referen
 from masv.simplex import (load_resonance_frequency_hz, pendulum_frequency_hz, simplex_modal_data,
                           simplex_model)
 from masv.files import read_toml
-from masv.validation import ValidationError
+from masv.validation import ValidationError, check_keys, toml_number, toml_string, within
 
 #: A load mode with less damping than this is reported as barely damped.
 MIN_LOAD_MODE_DAMPING = 0.05
@@ -20,27 +21,30 @@ MIN_LOAD_MODE_DAMPING = 0.05
 
 def simplex_from_dict(data: dict, where: str = "simplex") -> tuple[ActuatorParams, RigidLoad]:
     """``{"actuator": {preset = "rs25", ...overrides} | {all fields}, "load": {J_n, R, K_L, K_n, D_n}}``."""
-    if not isinstance(data, dict):
-        raise ValidationError(where, "expected a table")
-    unknown = sorted(set(data) - {"actuator", "load", "name", "description"})
-    if unknown:
-        raise ValidationError(where, f"unknown keys {unknown}; allowed: actuator, load, name, description")
+    check_keys(where, data, {"actuator", "load", "name", "description"})
     act_ref, load_ref = rs25_reference()
-    a = dict(data.get("actuator", {"preset": "rs25"}))
+    w = f"{where}.actuator"
+    a = data.get("actuator", {"preset": "rs25"})
+    check_keys(w, a, {"preset"} | _fields(ActuatorParams))
+    a = {k: (v if k == "preset" else toml_number(f"{w}.{k}", v)) for k, v in a.items()}
     if "preset" in a:
-        preset = a.pop("preset")
-        actuator = actuator_preset(preset, **a) if a else actuator_preset(preset)
+        preset = toml_string(f"{w}.preset", a.pop("preset"))
+        with within(w):
+            actuator = actuator_preset(preset, **a) if a else actuator_preset(preset)
     else:
-        actuator = ActuatorParams.from_dict(a, where=f"{where}.actuator")
+        with within(w):
+            actuator = ActuatorParams.from_dict(a, where=w)
+    w = f"{where}.load"
     ld = data.get("load", {})
-    if not isinstance(ld, dict):
-        raise ValidationError(f"{where}.load", "expected a table")
-    fields = {"J_n", "R", "K_L", "K_n", "D_n"}
-    bad = sorted(set(ld) - fields)
-    if bad:
-        raise ValidationError(f"{where}.load", f"unknown keys {bad}; allowed: {sorted(fields)}")
-    load = load_ref.replace(**ld) if ld else load_ref
+    check_keys(w, ld, _fields(RigidLoad))
+    ld = {k: toml_number(f"{w}.{k}", v) for k, v in ld.items()}
+    with within(w):
+        load = load_ref.replace(**ld) if ld else load_ref
     return actuator, load
+
+
+def _fields(cls) -> set:
+    return {f.name for f in dataclasses.fields(cls)}
 
 
 def load_simplex_config(path) -> tuple[ActuatorParams, RigidLoad]:
