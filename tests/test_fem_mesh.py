@@ -188,3 +188,31 @@ def test_actuator_point_off_the_generator(single):
     hw2 = dataclasses.replace(hw, actuators=(bad,) + hw.actuators[1:])
     with pytest.raises(ValidationError, match="off the structure"):
         build_structure(hw2)
+
+
+def test_corrupt_and_incomplete_mesh_files_name_the_file(tmp_path):
+    import io
+    import zipfile
+    from fem_models.mesh import load_mesh, save_mesh
+    from fem_models.structures import cantilever_box
+    p = save_mesh(cantilever_box(1.0, 0.1, 0.1, 2e11, 0.3, 7850.0, maxh=0.1), tmp_path / "beam.npz")
+    good = p.read_bytes()
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+
+    def without(drop):
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as z:
+            for n, data in members.items():
+                if n != drop:
+                    z.writestr(n, data)
+        return buf.getvalue()
+
+    for name, data, words in [("trunc.npz", good[:1000], "npz"), ("junk.npz", b"\x00" * 64, "npz"),
+                              ("nodes.npz", without("nodes.npy"), "nodes"),
+                              ("version.npz", without("format_version.npy"), "format_version")]:
+        q = tmp_path / name
+        q.write_bytes(data)
+        with pytest.raises(ValidationError) as exc:
+            load_mesh(q)
+        assert str(q) in str(exc.value) and words in str(exc.value), str(exc.value)

@@ -177,3 +177,16 @@ def test_ks_convergence(single):
     assert np.all(c.K_s >= c.K_s_residual * (1 - 1e-12))
     fig = plot_ks_convergence(c)
     assert fig.axes and fig.axes[0].get_xlabel().startswith("cutoff")
+
+
+def test_modal_data_is_bit_identical_run_to_run(small):
+    """Seeded ARPACK start (fem_models.modes.arpack_start): two computations give the same bits."""
+    _, _, out = small
+    system, md = out["rigid"]
+    again = compute_modal_data(system, n_modes=14)
+    for name in ("omega", "zeta", "gamma", "R_res"):
+        assert np.array_equal(getattr(md, name), getattr(again, name)), name
+    for e, f in zip(md.engines, again.engines):
+        assert np.array_equal(e.psi_beta, f.psi_beta) and np.array_equal(e.phi_0, f.phi_0)
+    f1 = full_fem_frequencies_hz(system, 6)
+    assert np.array_equal(f1, full_fem_frequencies_hz(system, 6))

@@ -115,3 +115,62 @@ def test_actuator_list_mismatch():
         build_masv(md, {"E1-pitch": a})
     with pytest.raises(ValidationError, match="cutoff_hz"):
         build_masv(md, a, cutoff_hz=-1.0)
+
+
+def _npz_variants(good: bytes, tmp_path):
+    import io
+    import zipfile
+    yield "truncated.npz", good[: len(good) // 2], "npz"
+    yield "empty.npz", b"", "npz"
+    yield "latin1.npz", "données".encode("latin-1"), "npz"
+    flipped = bytearray(good)
+    flipped[len(flipped) // 3] ^= 0xFF                     # a corrupt member (CRC / zlib error)
+    yield "flipped.npz", bytes(flipped), "npz"
+    buf = io.BytesIO()
+    np.save(buf, np.zeros(3))
+    yield "plain.npy.npz", buf.getvalue(), "not an .npz archive"
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    for drop, words in (("omega.npy", "omega"), ("format_name.npy", "format_name"), ("format_version.npy", "format_version")):
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as z:
+            for n, data in members.items():
+                if n != drop:
+                    z.writestr(n, data)
+        yield f"no-{drop}.npz", buf.getvalue(), words
+
+
+def test_corrupt_truncated_and_incomplete_modal_files_name_the_file(tmp_path):
+    p = save_modal_data(base(), tmp_path / "m.npz")
+    good = p.read_bytes()
+    for name, data, words in _npz_variants(good, tmp_path):
+        q = tmp_path / name
+        q.write_bytes(data)
+        with pytest.raises(ValidationError) as exc:
+            load_modal_data(q)
+        assert str(q) in str(exc.value) and words in str(exc.value), (name, str(exc.value))
+    with pytest.raises(ValidationError, match="not found"):
+        load_modal_data(tmp_path / "absent.npz")
+    d = dict(np.load(p))
+    d["format_version"] = np.array("1")                    # a string is not a version number
+    np.savez(tmp_path / "s.npz", **d)
+    with pytest.raises(ValidationError, match="format_version"):
+        load_modal_data(tmp_path / "s.npz")
+    d = dict(np.load(p))
+    d["provenance"] = np.array("{not json")
+    np.savez(tmp_path / "j.npz", **d)
+    with pytest.raises(ValidationError, match="j.npz"):
+        load_modal_data(tmp_path / "j.npz")
+
+
+@pytest.mark.parametrize("key,mat", [
+    ("K_n", np.diag([1.0, -1.0, 0.0])),                     # indefinite
+    ("D_n", np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])),   # not symmetric
+    ("K_n", np.full((3, 3), np.inf)),                       # not finite
+    ("D_n", np.eye(2)),                                     # not 3x3
+])
+def test_gimbal_stiffness_and_damping_are_validated(key, mat):
+    e = base().engines[0]
+    with pytest.raises(ValidationError) as exc:
+        EngineModal(e.name, e.psi_beta, e.psi_0, e.phi_0, e.mass, e.r_cg, **{key: mat})
+    assert exc.value.field == f"engines[{e.name}].{key}"

@@ -282,3 +282,32 @@ def test_sine_steady_state_amplitude_is_the_linearised_gain(model, hw):
                                    [2 * np.pi * f])
     last = r.time >= r.time[-1] - 1.0 / f
     assert 0.5 * np.ptp(d[last]) == pytest.approx(abs(complex(np.asarray(H.complex).ravel()[0])) * A, rel=0.03)
+
+
+def test_metadata_records_the_cb_modes_built(model, hw):
+    md = model.metadata
+    assert md["n_cb_modes"] == N_MODES == len(md["fixed_interface_frequencies_hz"])
+    # RBE2: 6 static modes per interface patch (gimbal + actuators) on top of the eigenmodes
+    assert md["n_static_modes"] == 6 * (len(hw.engines) + len(hw.actuators))
+    assert md["n_modes_total"] == md["n_static_modes"] + md["n_cb_modes"]
+
+
+@pytest.mark.parametrize("static_modes", ["RBE2", "RBE3"])
+def test_craig_bampton_basis_is_bit_identical_run_to_run(hw, static_modes):
+    """Exudyn's eigsh has no start vector (ARPACK would start from OS entropy): with the seeded
+    start the whole basis is bit-identical, and scipy's eigsh is restored afterwards."""
+    import scipy.sparse.linalg as spla
+    from fem_models.mesh import to_exudyn_fem
+    from multibody.exudyn_model import compute_static_modes
+    original = spla.eigsh
+    mesh = build_structure(hw, maxh=0.3)
+    bases = []
+    for _ in range(2):
+        fem = to_exudyn_fem(mesh)
+        ns = {s["Name"]: s for s in fem.nodeSets}
+        names = [f"gimbal:{e.name}" for e in hw.engines] + [f"attach:{a.name}" for a in hw.actuators]
+        compute_static_modes(fem, np.asarray(ns["clamp"]["NodeNumbers"]), [ns[n]["NodeNumbers"] for n in names],
+                             [ns[n]["NodeWeights"] for n in names], 6, static_modes)
+        bases.append((np.array(fem.modeBasis["matrix"]), np.array(fem.eigenValues)))
+    assert spla.eigsh is original
+    assert np.array_equal(bases[0][0], bases[1][0]) and np.array_equal(bases[0][1], bases[1][1])
