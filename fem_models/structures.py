@@ -37,6 +37,7 @@ ambient load resonance lies near 9.5 Hz (see STATUS / the config files).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 import time
 
 import numpy as np
@@ -382,3 +383,92 @@ def build_structure(hardware: Hardware, *, maxh: float | None = None, progress=N
         raise ValidationError("structure.generator", f"unknown generator {spec.generator!r}; known: {sorted(GENERATORS)}")
     return GENERATORS[spec.generator](hardware, spec.maxh if maxh is None else maxh, spec.material,
                                       progress=progress, **spec.params)
+
+
+# -- cheap size estimate (preflight) ---------------------------------------------------------
+
+class MeshEstimate(NamedTuple):
+    """Estimated size of a structure mesh: nodes, FE DoFs (3 per node) and bytes (see :func:`estimate_mesh`)."""
+
+    n_nodes: int
+    n_dofs: int
+    bytes: int
+
+
+#: Calibration of :func:`estimate_mesh` (least squares on the relative error over the embedded
+#: meshes single-engine maxh 0.1/0.2/0.07 m and core-stage 0.3/0.45 m, netgen 6.2 Tet10).
+ESTIMATE_PER_VOLUME = 7.18      # nodes per (h_eff^3) of part volume
+ESTIMATE_PER_AREA = 1.66        # nodes per (h_eff^2) of part surface
+ESTIMATE_PER_PART = 55.9        # nodes per geometric part (box, pad, ring)
+ESTIMATE_NNZ_PER_DOF = 70.0     # stiffness-matrix nonzeros per DoF (Tet10, measured 65-72)
+
+
+def _box_part(a: float, b: float, c: float) -> tuple[float, float, float]:
+    return a * b * c, 2.0 * (a * b + b * c + a * c), min(a, b, c)
+
+
+def structure_parts(hardware: Hardware) -> list[tuple[float, float, float]]:
+    """The generator's geometric parts as ``(volume m^3, surface m^2, smallest dimension m)``,
+    computed from the generator parameters and the hardware points without building any geometry
+    (overlaps of fused parts are ignored: a few percent of the volume)."""
+    spec = hardware.structure
+    if spec is None:
+        raise ValidationError("structure", f"hardware {hardware.name!r} has no [structure] table")
+    p = spec.generator_params()
+    if spec.generator == "cantilever_box":
+        return [_box_part(p["length"], p["width"], p["height"])]
+    out = []
+    by_engine, _ = _hardware_points(hardware)
+
+    def mount(G, acts, post_height):
+        out.append(_box_part(2 * p["post_half"], 2 * p["post_half"], post_height))
+        for _, a in acts:
+            reach = float(np.max(np.abs((np.asarray(a) - G)[:2]))) + 0.5 * p["pad_size"] + 0.02
+            out.append(_box_part(reach, p["arm_width"], p["arm_depth"]))
+            out.append(_box_part(p["pad_size"], p["pad_size"], p["pad_thickness"]))
+
+    if spec.generator == "single_engine":
+        e = hardware.engines[0]
+        mount(e.gimbal, by_engine[e.name], p["post_top"])
+        return out
+    R_in, R_out = p["ring_inner"], p["ring_inner"] + p["ring_width"]
+    R_mid = 0.5 * (R_in + R_out)
+    for y in sorted({round(float(e.gimbal[1]), 9) for e in hardware.engines}):
+        out.append(_box_part(2 * math.sqrt(max(R_mid**2 - y**2, 0.0)), p["beam_width"], p["beam_depth"]))
+    for e in hardware.engines:
+        mount(e.gimbal, by_engine[e.name], p["post_top"] + 0.5 * p["beam_depth"])
+    h = p["ring_height"]
+    out.append((math.pi * (R_out**2 - R_in**2) * h,
+                2 * math.pi * (R_out**2 - R_in**2) + 2 * math.pi * (R_out + R_in) * h, min(p["ring_width"], h)))
+    return out
+
+
+def estimate_mesh(hardware: Hardware, maxh: float | None = None) -> MeshEstimate:
+    """Cheap estimate of the Tet10 mesh size for ``maxh`` (default the structure's), no meshing.
+
+    Each part of the generator (:func:`structure_parts`) is meshed by netgen with elements of
+    about ``h = min(maxh, smallest dimension)``; the node count is modelled as
+    ``n = ESTIMATE_PER_VOLUME sum V/h^3 + ESTIMATE_PER_AREA sum A/h^2 + ESTIMATE_PER_PART n_parts``.
+    Calibration: fitted to the five meshes named at ``ESTIMATE_PER_VOLUME`` (relative errors
+    -5 % to +8 %); on held-out single-engine meshes the error is -4 % (maxh 0.15 m) and -28 %
+    (0.3 m, where netgen's count is not monotone in maxh).  Take it as good to a factor 1.5.
+
+    ``bytes`` counts K and M in CSR (12 bytes per nonzero, ``ESTIMATE_NNZ_PER_DOF`` per DoF) and
+    the sparse LU of the shift-invert eigensolve, whose fill over ``nnz(K)`` was measured 3.7 at
+    2.7k DoF and 9.2 at 11.8k DoF (single-engine) and is modelled as ``3.7 (n_dofs / 2700)^0.62``
+    (at least 3.7).  It leaves out the eigenvector storage (``8 n_dofs n_modes`` bytes).
+    """
+    spec = hardware.structure
+    if spec is None:
+        raise ValidationError("structure", f"hardware {hardware.name!r} has no [structure] table")
+    maxh = positive("maxh", spec.maxh if maxh is None else maxh)
+    parts = structure_parts(hardware)
+    n = ESTIMATE_PER_PART * len(parts)
+    for V, A, t in parts:
+        h = min(maxh, t)
+        n += ESTIMATE_PER_VOLUME * V / h**3 + ESTIMATE_PER_AREA * A / h**2
+    n_nodes = int(math.ceil(n))
+    n_dofs = 3 * n_nodes
+    nnz = ESTIMATE_NNZ_PER_DOF * n_dofs
+    fill = max(3.7, 3.7 * (n_dofs / 2700.0) ** 0.62)
+    return MeshEstimate(n_nodes, n_dofs, int(12 * nnz * (2 + fill)))

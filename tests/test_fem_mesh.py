@@ -216,3 +216,27 @@ def test_corrupt_and_incomplete_mesh_files_name_the_file(tmp_path):
         with pytest.raises(ValidationError) as exc:
             load_mesh(q)
         assert str(q) in str(exc.value) and words in str(exc.value), str(exc.value)
+
+
+@pytest.mark.parametrize("maxh", [0.15, 0.3])
+def test_mesh_estimate_is_within_a_factor_1_5_of_real_meshes(maxh):
+    """estimate_mesh (no meshing) against netgen on single-engine meshes NOT used in its calibration."""
+    from fem_models.structures import estimate_mesh
+    hw = load_config("single-engine")
+    est = estimate_mesh(hw, maxh)
+    mesh = build_structure(hw, maxh=maxh)
+    n = mesh.nodes.shape[0]
+    assert 1 / 1.5 <= est.n_nodes / n <= 1.5
+    assert est.n_dofs == 3 * est.n_nodes
+    # bytes cover at least K and M in CSR
+    assert est.bytes >= 2 * 12 * mesh.K.nnz / 1.5
+
+
+def test_mesh_estimate_scales_as_maxh_cubed_when_fine():
+    from fem_models.structures import estimate_mesh
+    hw = load_config("single-engine")
+    a, b = estimate_mesh(hw, 0.004), estimate_mesh(hw, 0.002)
+    assert b.n_nodes / a.n_nodes == pytest.approx(8.0, rel=0.05)
+    assert estimate_mesh(hw).n_nodes == estimate_mesh(hw, hw.structure.maxh).n_nodes
+    with pytest.raises(ValidationError, match="maxh"):
+        estimate_mesh(hw, float("inf"))
