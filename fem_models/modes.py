@@ -20,7 +20,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 

@@ -376,7 +376,6 @@ def static_load_compliance(model: ExudynTVCModel, parts: LinearizedParts | None 
     """
     parts = parts or linearized_parts(model)
     acts = list(model.actuators)
-    m = len(acts)
     idx = [parts.output_names.index(sig.actuator_signal("x_a", a)) for a in acts]
     g = parts.C_z[idx].T                   # (nz, m): dx_a/dz
     Kac = np.array([model.actuators[a].params.K_ac for a in acts])

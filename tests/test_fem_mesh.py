@@ -11,7 +11,7 @@ import scipy.sparse.linalg as spla
 from masv.validation import ValidationError
 from fem_models.configs import load_config
 from fem_models.hardware import MaterialParams
-from fem_models.mesh import NodeSet, StructureMesh, load_mesh, save_mesh, to_exudyn_fem
+from fem_models.mesh import NodeSet, load_mesh, save_mesh, to_exudyn_fem
 from fem_models.structures import build_structure, cantilever_box, check_node_sets
 
 E, NU, RHO = 2.0e11, 0.3, 7850.0

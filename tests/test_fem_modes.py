@@ -8,7 +8,7 @@ import scipy.linalg as la
 from masv.validation import ValidationError
 from fem_models.configs import load_config
 from fem_models.modes import compute_modal_data, rigid_frequencies_hz, full_fem_frequencies_hz
-from fem_models.patches import rbe3_rows, rigid_slave_blocks, skew
+from fem_models.patches import rbe3_rows, rigid_slave_blocks
 from fem_models.structures import build_structure
 from fem_models.system import assemble_system
 

@@ -11,7 +11,7 @@ from masv.frequency import dense_frequency_response, frequency_response
 from masv.margins import loop_margins
 from masv.model import build_masv
 from masv.params import rs25_reference
-from masv.simplex import load_resonance_frequency_hz, simplex_modal_data, simplex_model
+from masv.simplex import load_resonance_frequency_hz, simplex_modal_data
 from tests.modal_factory import random_modal
 
 
@@ -81,7 +81,6 @@ def test_loop_closed_again_gives_the_closed_loop():
     m = build_masv(simplex_modal_data(load), a)
     f = np.geomspace(0.1, 50, 25)
     L = loop_break_response(m, 0, f)
-    sx = simplex_model(a, load)
     # with the loop closed, 1 + L must not vanish and the sensitivity magnitude stays bounded
     S = 1 / (1 + L)
     assert np.all(np.isfinite(S))

@@ -9,10 +9,9 @@ import dataclasses
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 
 from fem_models.configs import load_config
-from fem_models.hardware import MaterialParams, engine_mass_properties
+from fem_models.hardware import engine_mass_properties
 from fem_models.structures import build_structure
 from masv import signals as sig
 from masv.validation import ValidationError

@@ -38,7 +38,6 @@ from pathlib import Path
 from fem_models.configs import config_names, load_config
 from fem_models.hardware import Hardware, hardware_from_dict, load_hardware
 from masv.files import read_toml
-from masv.params import ActuatorParams, RigidLoad
 from masv.validation import ValidationError, check_keys
 
 from .simplex_case import simplex_from_dict
