@@ -11,7 +11,7 @@ import scipy.sparse.linalg as spla
 from masv.validation import ValidationError
 from fem_models.configs import load_config
 from fem_models.hardware import MaterialParams
-from fem_models.mesh import NodeSet, StructureMesh, load_mesh, save_mesh, to_exudyn_fem
+from fem_models.mesh import NodeSet, load_mesh, save_mesh, to_exudyn_fem
 from fem_models.structures import build_structure, cantilever_box, check_node_sets
 
 E, NU, RHO = 2.0e11, 0.3, 7850.0
@@ -188,3 +188,55 @@ def test_actuator_point_off_the_generator(single):
     hw2 = dataclasses.replace(hw, actuators=(bad,) + hw.actuators[1:])
     with pytest.raises(ValidationError, match="off the structure"):
         build_structure(hw2)
+
+
+def test_corrupt_and_incomplete_mesh_files_name_the_file(tmp_path):
+    import io
+    import zipfile
+    from fem_models.mesh import load_mesh, save_mesh
+    from fem_models.structures import cantilever_box
+    p = save_mesh(cantilever_box(1.0, 0.1, 0.1, 2e11, 0.3, 7850.0, maxh=0.1), tmp_path / "beam.npz")
+    good = p.read_bytes()
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+
+    def without(drop):
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as z:
+            for n, data in members.items():
+                if n != drop:
+                    z.writestr(n, data)
+        return buf.getvalue()
+
+    for name, data, words in [("trunc.npz", good[:1000], "npz"), ("junk.npz", b"\x00" * 64, "npz"),
+                              ("nodes.npz", without("nodes.npy"), "nodes"),
+                              ("version.npz", without("format_version.npy"), "format_version")]:
+        q = tmp_path / name
+        q.write_bytes(data)
+        with pytest.raises(ValidationError) as exc:
+            load_mesh(q)
+        assert str(q) in str(exc.value) and words in str(exc.value), str(exc.value)
+
+
+@pytest.mark.parametrize("maxh", [0.15, 0.3])
+def test_mesh_estimate_is_within_a_factor_1_5_of_real_meshes(maxh):
+    """estimate_mesh (no meshing) against netgen on single-engine meshes NOT used in its calibration."""
+    from fem_models.structures import estimate_mesh
+    hw = load_config("single-engine")
+    est = estimate_mesh(hw, maxh)
+    mesh = build_structure(hw, maxh=maxh)
+    n = mesh.nodes.shape[0]
+    assert 1 / 1.5 <= est.n_nodes / n <= 1.5
+    assert est.n_dofs == 3 * est.n_nodes
+    # bytes cover at least K and M in CSR
+    assert est.bytes >= 2 * 12 * mesh.K.nnz / 1.5
+
+
+def test_mesh_estimate_scales_as_maxh_cubed_when_fine():
+    from fem_models.structures import estimate_mesh
+    hw = load_config("single-engine")
+    a, b = estimate_mesh(hw, 0.004), estimate_mesh(hw, 0.002)
+    assert b.n_nodes / a.n_nodes == pytest.approx(8.0, rel=0.05)
+    assert estimate_mesh(hw).n_nodes == estimate_mesh(hw, hw.structure.maxh).n_nodes
+    with pytest.raises(ValidationError, match="maxh"):
+        estimate_mesh(hw, float("inf"))
