@@ -25,6 +25,7 @@ Layout of a case file::
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,28 +61,66 @@ class Analysis:
     maxh: float | None = None           # mesh size override (m); None: the hardware's
 
     def __post_init__(self):
+        # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
+        # a flag a TOML boolean, never a string or a bool read as something else
         for name in ("fem_modes", "cb_modes", "n_freq"):
             v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise ValidationError(f"analysis.{name}", f"expected a non-negative integer, got {v!r}")
+            if not _is_int(v):
+                raise ValidationError(f"analysis.{name}", f"expected an integer, got {_shown(v)}")
+        if self.fem_modes < 1:
+            raise ValidationError("analysis.fem_modes", f"expected at least 1 elastic mode, got {self.fem_modes}")
+        if self.cb_modes < 0:
+            raise ValidationError("analysis.cb_modes", f"expected a non-negative integer, got {self.cb_modes}")
+        if self.n_freq < 2:
+            raise ValidationError("analysis.n_freq", f"expected at least 2 frequencies, got {self.n_freq}")
         for name in ("cutoff_hz", "eig_max_hz", "step_amplitude", "step_duration", "step_h"):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
-                raise ValidationError(f"analysis.{name}", f"expected a positive number, got {v!r}")
-        if self.static_modes not in ("RBE2", "RBE3"):
-            raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {self.static_modes!r}")
-        if not (isinstance(self.zeta, (int, float)) and self.zeta >= 0):
-            raise ValidationError("analysis.zeta", f"expected a damping ratio >= 0, got {self.zeta!r}")
-        b = tuple(self.band_hz)
-        if len(b) != 2 or not 0 < b[0] < b[1]:
-            raise ValidationError("analysis.band_hz", f"expected [f_low, f_high] with 0 < f_low < f_high, got {self.band_hz!r}")
-        object.__setattr__(self, "band_hz", b)
-        c = tuple(float(x) for x in self.cutoffs_hz)
-        if len(c) < 2 or any(x <= 0 for x in c) or list(c) != sorted(c):
-            raise ValidationError("analysis.cutoffs_hz", f"expected at least two increasing positive cutoffs, got {self.cutoffs_hz!r}")
-        object.__setattr__(self, "cutoffs_hz", c)
-        if self.maxh is not None and not self.maxh > 0:
-            raise ValidationError("analysis.maxh", f"expected a positive mesh size, got {self.maxh!r}")
+            if not _is_number(v) or not math.isfinite(v) or not v > 0:
+                raise ValidationError(f"analysis.{name}", f"expected a finite positive number, got {_shown(v)}")
+        if not isinstance(self.residual, bool):
+            raise ValidationError("analysis.residual", f"expected true or false, got {_shown(self.residual)}")
+        if not isinstance(self.static_modes, str) or self.static_modes not in ("RBE2", "RBE3"):
+            raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {_shown(self.static_modes)}")
+        if not isinstance(self.step_actuator, str):
+            raise ValidationError("analysis.step_actuator", f"expected an actuator name (a string), got {_shown(self.step_actuator)}")
+        check_zeta("analysis.zeta", self.zeta)
+        b = self.band_hz
+        if (not isinstance(b, (list, tuple)) or len(b) != 2 or not all(_is_number(x) and math.isfinite(x) for x in b)
+                or not 0 < b[0] < b[1]):
+            raise ValidationError("analysis.band_hz", f"expected [f_low, f_high] in Hz, finite, 0 < f_low < f_high, got {_shown(b)}")
+        object.__setattr__(self, "band_hz", tuple(float(x) for x in b))
+        c = self.cutoffs_hz
+        if (not isinstance(c, (list, tuple)) or len(c) < 2 or not all(_is_number(x) and math.isfinite(x) and x > 0 for x in c)
+                or any(y <= x for x, y in zip(c, c[1:]))):
+            raise ValidationError("analysis.cutoffs_hz",
+                                  f"expected at least two strictly increasing finite positive cutoffs in Hz, got {_shown(c)}")
+        object.__setattr__(self, "cutoffs_hz", tuple(float(x) for x in c))
+        if self.maxh is not None and (not _is_number(self.maxh) or not math.isfinite(self.maxh) or not self.maxh > 0):
+            raise ValidationError("analysis.maxh", f"expected a finite positive mesh size in m, got {_shown(self.maxh)}")
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _shown(v) -> str:
+    """A value as the user wrote it, with its TOML type when that is the problem."""
+    kind = {bool: "a boolean", str: "a string", list: "an array", dict: "a table", int: "an integer",
+            float: "a float", tuple: "an array"}.get(type(v), type(v).__name__)
+    return f"{v!r} ({kind})"
+
+
+def check_zeta(field: str, value) -> float:
+    """A modal damping ratio: a number (not a string or a boolean), finite, in [0, 1).
+
+    The same rule for ``[analysis].zeta`` in the TOML and ``--zeta`` on the command line."""
+    if not _is_number(value) or not math.isfinite(value) or not 0 <= value < 1:
+        raise ValidationError(field, f"expected a modal damping ratio, a finite number in [0, 1), got {_shown(value)}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -101,9 +140,10 @@ class Case:
 
 
 def _analysis(where: str, data: dict) -> Analysis:
+    """``where`` is the table as the user writes it: ``[analysis]`` or ``[quick]``."""
     names = {f.name for f in dataclasses.fields(Analysis)}
     if not isinstance(data, dict):
-        raise ValidationError(where, "expected a table")
+        raise ValidationError(where, f"expected a table, got {_shown(data)}")
     bad = sorted(set(data) - names)
     if bad:
         raise ValidationError(where, f"unknown keys {bad}; allowed: {sorted(names)}")
@@ -124,12 +164,19 @@ def case_from_dict(data: dict, source: str = "") -> Case:
     for key in ("name", "kind"):
         if key not in data:
             raise ValidationError(key, "missing")
+    for key in ("name", "description", "kind"):
+        if key in data and not isinstance(data[key], str):
+            raise ValidationError(key, f"expected a string, got {_shown(data[key])}")
+    if not data["name"]:
+        raise ValidationError("name", "expected a non-empty case name")
     kind = data["kind"]
     if kind not in ("fem", "simplex"):
         raise ValidationError("kind", f"expected 'fem' or 'simplex', got {kind!r}")
-    analysis = _analysis("analysis", data.get("analysis", {}))
+    analysis = _analysis("[analysis]", data.get("analysis", {}))
     quick = data.get("quick", {})
-    _analysis("quick", {**dataclasses.asdict(analysis), **quick})     # validate the overrides
+    if not isinstance(quick, dict):
+        raise ValidationError("[quick]", f"expected a table, got {_shown(quick)}")
+    _analysis("[quick]", {**dataclasses.asdict(analysis), **quick})     # validate the overrides
     hardware = simplex = None
     if kind == "fem":
         if "hardware" not in data:
@@ -137,12 +184,13 @@ def case_from_dict(data: dict, source: str = "") -> Case:
         hardware = hardware_from_dict(data["hardware"], where="hardware")
         if hardware.structure is None:
             raise ValidationError("hardware.structure", "a 'fem' case needs a [hardware.structure] table")
-        step = analysis.step_actuator
-        if step and step not in hardware.actuator_names:
-            raise ValidationError("analysis.step_actuator", f"unknown actuator {step!r}; actuators: {list(hardware.actuator_names)}")
+        for where, step in (("[analysis]", analysis.step_actuator), ("[quick]", quick.get("step_actuator", ""))):
+            if step and step not in hardware.actuator_names:
+                raise ValidationError(f"{where}.step_actuator",
+                                      f"unknown actuator {step!r}; actuators: {list(hardware.actuator_names)}")
     else:
         simplex = simplex_from_dict(data.get("simplex", {}), where="simplex")
-    return Case(str(data["name"]), str(data.get("description", "")), kind, analysis, dict(quick), hardware,
+    return Case(data["name"], data.get("description", ""), kind, analysis, dict(quick), hardware,
                 simplex, source)
 
 

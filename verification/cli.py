@@ -53,12 +53,18 @@ def _progress(args):
 
 
 def _cases(args):
-    """The cases selected by --case/--config (default: the default case)."""
-    from .cases import DEFAULT_CASE, load_case, load_case_file
+    """The cases selected by --case/--config (default: the default case), loaded and checked by
+    ``main`` before the command runs (:func:`_load_cases`)."""
+    loaded = getattr(args, "loaded_cases", None)
+    return list(loaded) if loaded is not None else _load_cases(args)
+
+
+def _load_cases(args, default_all: bool = False):
+    from .cases import DEFAULT_CASE, case_names, load_case, load_case_file
 
     if getattr(args, "config", None):
         return [load_case_file(args.config)]
-    names = getattr(args, "case", None) or [DEFAULT_CASE]
+    names = getattr(args, "case", None) or (case_names() if default_all else [DEFAULT_CASE])
     if isinstance(names, str):
         names = [names]
     return [load_case(n) for n in names]
@@ -75,7 +81,7 @@ def cmd_verify(args) -> int:
     results = []
     for case in cases:
         say(f"== case {case.name} ({'quick' if args.quick else 'default'} settings)")
-        results.append(run_case(case, quick=args.quick, progress=say))
+        results.append(run_case(case, quick=args.quick, progress=say, baselines=args.baselines or ()))
     command = "masv " + " ".join(sys.argv[1:]) if args.argv is None else "masv " + " ".join(args.argv)
     settings = {"quick": args.quick, "cases": [c.name for c in cases]}
     print(format_table(results))
@@ -307,36 +313,43 @@ def cmd_geometry(args) -> int:
 
 
 def cmd_baseline(args) -> int:
-    from .baseline import baseline_checks, has_baseline, update_baseline
-    from .cases import case_names, load_case
+    from .baseline import find_baseline, baseline_checks, rekey, store_baseline
     from .runner import fem_frequencies, simplex_frequencies
 
-    names = args.case or case_names()
+    cases = _cases(args)
+    if args.action == "rekey":
+        written = rekey(cases, args.into)
+        print(dumps({"written": [str(p) for p in written]}) if args.json else
+              "\n".join(f"re-keyed: {p}" for p in written) or "nothing to re-key")
+        return 0
     say = _progress(args)
     failed = False
     report = {}
-    for n in names:
-        case = load_case(n)
+    for case in cases:
+        n = case.name
         if case.kind == "simplex":
             vals = simplex_frequencies(*case.simplex)
         else:
             vals = fem_frequencies(_fem_models(case, args.quick, say)[4])
         if args.action == "update":
-            p = update_baseline(n, args.quick, vals)
+            p = store_baseline(case, args.quick, vals, args.into)
             report[n] = {"written": str(p), "values": vals}
             if not args.json:
                 print(f"{n}: baseline written to {p}")
         else:
-            if not has_baseline(n, args.quick):
+            found = find_baseline(case, args.quick, [args.into] if args.into else ())
+            if found is None:
                 report[n] = {"status": "missing"}
                 failed = True
                 if not args.json:
-                    print(f"{n}: no stored baseline ({'quick' if args.quick else 'default'} settings)")
+                    print(f"{n}: no stored baseline for this hardware and these settings "
+                          f"({'quick' if args.quick else 'default'})")
                 continue
-            checks = baseline_checks(n, args.quick, vals)
+            data, path = found
+            checks = baseline_checks(data["values"], vals, data.get("created", "?"))
             ok = all(c.passed for c in checks)
             failed |= not ok
-            report[n] = {"status": "pass" if ok else "fail", "checks": [c.as_dict() for c in checks]}
+            report[n] = {"status": "pass" if ok else "fail", "file": str(path), "checks": [c.as_dict() for c in checks]}
             if not args.json:
                 print(f"{n}: {'PASS' if ok else 'FAIL'} ({sum(c.passed for c in checks)}/{len(checks)} within 0.1 %)")
                 for c in checks:
@@ -365,7 +378,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     def case_args(s, many=False):
         g = s.add_mutually_exclusive_group()
-        g.add_argument("--case", action="append" if many else None, nargs=None if many else None,
+        # always "append", so that a repeated --case is seen and refused by the one-case commands
+        # (preflight.single_case) instead of silently keeping the last
+        g.add_argument("--case", action="append",
                        help="embedded case name (see `masv cases`)" + ("; repeat for several" if many else ""))
         g.add_argument("--config", help="a case TOML file (copy an embedded one and edit it)")
         s.add_argument("--quick", action="store_true", help="coarse meshes and fewer modes (the case's [quick] table)")
@@ -381,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output directory for report.html, results.json, report.txt and plots (default: ./masv-report; "
                         "an existing directory is replaced only once the new report is complete)")
     s.add_argument("--json", help="also write results.json to this file")
+    s.add_argument("--baselines", action="append", metavar="DIR",
+                   help="a directory of V11 baselines (from `masv baseline update --into DIR`), searched before the "
+                        "embedded ones; repeatable")
     s.set_defaults(func=cmd_verify)
 
     s = sub.add_parser("cases", help="list the embedded cases")
@@ -414,9 +432,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_convergence)
 
-    s = sub.add_parser("baseline", help="check or update the stored V11 baselines")
-    s.add_argument("action", choices=["check", "update"])
-    s.add_argument("--case", action="append", help="case name (repeatable; default: every embedded case)")
+    s = sub.add_parser("baseline", help="check or update the stored V11 baselines (found by content, not by name)")
+    s.add_argument("action", choices=["check", "update", "rekey"],
+                   help="check: compare with the stored baseline; update: store one; rekey: rewrite the stored "
+                        "baselines of the cases under the current key definition, values unchanged")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--case", action="append", help="case name (repeatable; default: every embedded case)")
+    g.add_argument("--config", help="a case TOML file")
+    s.add_argument("--into", metavar="DIR",
+                   help="directory of the baselines (default: the package's verification/baselines); "
+                        "check looks there first, then in the package")
     s.add_argument("--quick", action="store_true")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_baseline)
@@ -428,14 +453,66 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks remove their temporaries."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _preflight(args) -> None:
+    """The one validation pass before any computation (verification.preflight): options, then
+    every case the command will run, with the settings of the run."""
+    from . import preflight
+
+    preflight.check_args(args)
+    if args.command in ("cases", "simplex"):
+        return
+    cases = _load_cases(args, default_all=args.command == "baseline")
+    for case in cases:
+        if args.command != "geometry":            # geometry meshes nothing and runs nothing
+            preflight.check_case(case, args.quick)
+        if args.command == "frf":
+            preflight.check_frf_signals(case, args)
+    args.loaded_cases = cases
+
+
+def _internal_error(exc: BaseException) -> int:
+    """Exit 3: a fault of this program, never a failed check.  The traceback goes to a log file."""
+    import tempfile
+    import traceback
+
+    text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    try:
+        fd, path = tempfile.mkstemp(prefix="masv-internal-error-", suffix=".log")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(f"masv {' '.join(sys.argv[1:])}\n{text}")
+        where = f"traceback written to {path}"
+    except OSError:
+        where = "the traceback could not be written to a log file"
+    print(f"masv: internal error ({type(exc).__name__}: {exc}); {where}; please report it", file=sys.stderr)
+    return 3
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
+    """Exit codes: 0 success, 1 a check failed / a case errored / unstable, 2 bad input (before any
+    work: the message names the field), 3 internal error (traceback in a log file), 130 SIGINT,
+    143 SIGTERM.  No input gives a traceback."""
+    import signal
+    import threading
+
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:       # argparse exits 2 on bad usage already
-        return int(exc.code or 0)
-    args.argv = argv
-    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:       # argparse exits 2 on bad usage, 0 for --help
+            return exc.code if isinstance(exc.code, int) else 2
+        args.argv = argv
+        _preflight(args)
         return args.func(args)
     except ValidationError as exc:
         print(f"masv: error: {exc}", file=sys.stderr)
@@ -443,9 +520,20 @@ def main(argv=None) -> int:
     except BrokenPipeError:         # `masv frf | head`: the reader stopped, not an error of ours
         sys.stderr = open(os.devnull, "w")       # silence Python's flush-at-exit complaint
         return 0
-    except OSError as exc:
+    except OSError as exc:          # a path of the user's: unreadable input, unwritable output
         print(f"masv: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("masv: interrupted", file=sys.stderr)
+        return 130
+    except Terminated:
+        print("masv: terminated", file=sys.stderr)
+        return 143
+    except Exception as exc:        # noqa: BLE001 - anything else is ours: exit 3, never a traceback
+        return _internal_error(exc)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -26,9 +26,10 @@ from masv.partition import load_stiffness, load_stiffness_convergence, partition
 from masv.simplex import (load_resonance_frequency_hz, pendulum_frequency_hz, simplex_modal_data,
                           simplex_model)
 from masv import plots
+from masv.validation import ValidationError
 
 from . import tolerances as tol
-from .baseline import baseline_checks, has_baseline
+from .baseline import v11
 from .cases import Case
 from .checks import CaseResult, absolute_check, bound_check, flag_check, relative_check
 from .compare import (damping_ratio, match_eigenvalues, response_differences, rms_of_peak, tet10_volume,
@@ -52,8 +53,10 @@ class _Timer:
         self.say(f"[{self.result.name}] {step}: {dt:.1f} s")
 
 
-def run_case(case: Case, *, quick: bool = False, progress=None) -> CaseResult:
-    """Run every check that applies to ``case``; a failure inside is reported, never raised."""
+def run_case(case: Case, *, quick: bool = False, progress=None, baselines=()) -> CaseResult:
+    """Run every check that applies to ``case``; a failure inside is reported, never raised,
+    except bad input found late (a ``ValidationError``), which ends the run (exit 2, no report).
+    ``baselines``: directories searched for V11 baselines before the package's own."""
     say = progress or (lambda s: None)
     res = CaseResult(case.name, case.description)
     settings = case.settings(quick)
@@ -62,9 +65,11 @@ def run_case(case: Case, *, quick: bool = False, progress=None) -> CaseResult:
     t0 = time.perf_counter()
     try:
         if case.kind == "simplex":
-            _run_simplex(case, res, _Timer(res, say))
+            _run_simplex(case, res, _Timer(res, say), baselines)
         else:
-            _run_fem(case, settings, quick, res, _Timer(res, say), say)
+            _run_fem(case, settings, quick, res, _Timer(res, say), say, baselines)
+    except ValidationError:
+        raise
     except Exception as exc:  # a failing case is a finding, the others still run
         import traceback
         res.error = f"{type(exc).__name__}: {exc}"
@@ -81,7 +86,7 @@ def simplex_frequencies(actuator, load) -> dict:
             "load_resonance_hz": [load_resonance_frequency_hz(load)]}
 
 
-def _run_simplex(case: Case, res: CaseResult, step):
+def _run_simplex(case: Case, res: CaseResult, step, baselines=()):
     act, load = case.simplex
     with step("models"):
         sx = simplex_model(act, load)
@@ -119,7 +124,7 @@ def _run_simplex(case: Case, res: CaseResult, step):
         f_ar = piston_antiresonance_hz(model, 0, band_hz=(0.2 * fl_cf, 4 * fl_cf))
         res.checks.append(relative_check("V2", "piston antiresonance |x_a/i_c| notch", "Hz", fl_cf, "closed form Eq. 10",
                                          f_ar, "MASV frequency response", tol.V2_ANTIRESONANCE_REL))
-    _baseline(case.name, False, simplex_frequencies(act, load), res)
+    _baseline(case, False, simplex_frequencies(act, load), res, baselines)
     with step("plots"):
         res.figures["bode_x_a"] = plots.bode(f, {"simplex": Hs[:, 1, 0], "MASV": Hm[:, 1, 0]}, "x_a / i_c", "m/A")
         res.figures["bode_beta"] = plots.bode(f, {"simplex": Hs[:, 0, 0], "MASV": Hm[:, 0, 0]}, "beta / i_c", "rad/A")
@@ -136,15 +141,14 @@ def _run_simplex(case: Case, res: CaseResult, step):
     _stability_findings(model, res)
 
 
-def _baseline(name: str, quick: bool, values: dict, res: CaseResult):
+def _baseline(case: Case, quick: bool, values: dict, res: CaseResult, baselines=()):
     res.tables["baseline_values"] = {"columns": ["quantity", "values, Hz"],
                                      "rows": [[k, v] for k, v in values.items()]}
     res.settings["baseline_values"] = values
-    if has_baseline(name, quick):
-        res.checks += baseline_checks(name, quick, values)
-    else:
-        res.findings.append(f"no stored baseline for case {name!r} ({'quick' if quick else 'default'} settings): "
-                            "V11 not checked; `masv baseline update` stores one")
+    checks, missing = v11(case, quick, values, baselines)     # found by content, not by name
+    res.checks += checks
+    if missing:
+        res.add_finding(missing, "info", "V11")
 
 
 PAPER_MODAL_DAMPING = 0.005     # the paper's default modal damping ratio (SPEC 4.1)
@@ -188,7 +192,7 @@ def _stability_findings(model, res: CaseResult, ss_ex=None):
 
 # -- FEM cases ----------------------------------------------------------------------------------
 
-def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
+def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=()):
     from fem_models.modes import compute_modal_data, full_fem_frequencies_hz
     from fem_models.structures import build_structure
     from fem_models.system import assemble_system
@@ -271,7 +275,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
         _v10(modal, acts, st, f_fem[: modal.n_rigid], K_ac, res)
     with step("V11 baseline"):
         freqs = fem_frequencies(model)
-        _baseline(case.name, quick, freqs, res)
+        _baseline(case, quick, freqs, res, baselines)
     with step("plots"):
         res.figures.update(figs8)
         conv = load_stiffness_convergence(modal)

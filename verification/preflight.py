@@ -1,0 +1,334 @@
+"""One validation pass before any computation (issue 9).
+
+Every command of the ``masv`` command line calls :func:`check_args` on its options and
+:func:`check_case` on each case it will run, before the first mesh, eigen-solution or time step.
+Both raise :class:`masv.validation.ValidationError` naming the field as the user writes it
+(``[analysis].step_h``, ``[quick].maxh``, ``hardware.structure.params.arm_depth``, ``--f-min``) and
+what was expected; the command line turns that into exit 2.
+
+What is checked here, beyond the per-field rules of the loaders (``Analysis``, the hardware
+dataclasses):
+
+- bounds that depend on other fields: ``step_h`` below ``step_duration``, the cutoff above the V8
+  band, the V8 eigenvalue limit not above the cutoff, the requested modes below the number of
+  degrees of freedom of the mesh, the V9 step actuator;
+- resources, refused with the estimate in the message: the FE mesh from ``maxh``
+  (:func:`estimate_mesh`, calibrated on the embedded meshes), the number of V9 time steps, the
+  number of frequencies;
+- the structure generator and its parameters (a misspelt name is found now, not after minutes);
+- command-line options with the same rules as the TOML fields they stand for (``--zeta``).
+
+:func:`suspicious` returns the physically suspicious but valid inputs as warning findings for the
+report (thrust pointing away from the structure, an overdamped servovalve, an engine lighter than
+1 kg, attach points far from the structure).
+
+Library code: no printing.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from masv.validation import ValidationError
+
+from .cases import Case, check_zeta
+from .checks import Finding
+
+# -- resource limits (stated, with the measurements behind them) ------------------------------
+
+#: Largest FE model accepted.  Measured on the 2-core project machine: 121,776 DoF (core_stage,
+#: maxh 0.1 m) take 14 s and 1.1 GB to mesh and assemble alone; the eigen-solution, the exact
+#: residual's factorisation and the Exudyn Craig-Bampton reduction grow faster than the DoF count.
+MAX_FE_DOFS = 150_000
+#: Largest number of V9 time steps (Exudyn): ~250 steps/s measured on core-stage-ambient at
+#: h = 1e-4 s, so 100,000 steps are about 7 minutes of the run.
+MAX_TIME_STEPS = 100_000
+#: Largest frequency grid (V8 ``n_freq``, ``masv frf -n``).
+MAX_FREQUENCIES = 100_000
+#: Largest number of FEM or Craig-Bampton modes (shift-invert Lanczos: 200 modes of a 25,671-DoF
+#: mesh took 22.6 s; the cost grows with the square of the number of modes).
+MAX_MODES = 2_000
+#: Peak memory of the FEM stage, MB, measured: 417 MB at 16,884 DoF, 811 MB at 25,671 DoF
+#: (``benchmarks/fem.py``, eigen-solution + exact residual); the estimate is the power law
+#: through these two points (exponent 1.59).
+_MEM_REF = ((16_884, 417.0), (25_671, 811.0))
+
+#: Measured FE DoF of the embedded generators at their default parameters against ``maxh`` (m).
+#: ``single_engine`` from single-engine, ``core_stage`` from core-stage-ambient (this machine,
+#: netgen Tet10, the generators' default grading).
+MESH_CALIBRATION = {
+    "single_engine": ((0.2, 2_154), (0.1, 4_578), (0.07, 11_805), (0.05, 23_076)),
+    "core_stage": ((0.45, 15_063), (0.3, 16_884), (0.2, 25_671), (0.15, 40_959), (0.1, 121_776)),
+}
+#: Tet10 DoF per unit volume per maxh^-3 for a generator without a calibration (regular
+#: tetrahedra of edge maxh: 8.5 per maxh^3, 1.4 P2 nodes per tetrahedron, 3 DoF per node).
+_DOF_PER_VOLUME = 3 * 1.4 * 8.5
+
+#: An attach point this far (m) from its engine's gimbal is reported as suspicious when no mesh
+#: is at hand (an RS-25 TVC actuator attaches within about 1 m of the gimbal).
+ATTACH_FAR_FROM_GIMBAL_M = 3.0
+#: With a mesh: an attach point this far (m) outside the bounding box of the mesh nodes.
+ATTACH_OFF_MESH_M = 0.05
+#: An engine lighter than this (kg) is reported as suspicious.
+MIN_ENGINE_MASS_KG = 1.0
+
+
+@dataclass(frozen=True)
+class MeshEstimate:
+    """Estimated size of the FE model of a structure: DoF, peak memory (MB) of the FEM stage,
+    and how the estimate was obtained."""
+
+    n_dofs: int
+    memory_mb: float
+    basis: str
+
+
+def _memory_mb(n_dofs: float) -> float:
+    (n0, m0), (n1, m1) = _MEM_REF
+    p = math.log(m1 / m0) / math.log(n1 / n0)
+    return m0 * (max(n_dofs, 1.0) / n0) ** p
+
+
+def estimate_mesh(hardware, maxh: float) -> MeshEstimate:
+    """Estimated DoF and memory of the Tet10 mesh of ``hardware.structure`` at ``maxh`` (m).
+
+    Calibrated generators: log-log interpolation in :data:`MESH_CALIBRATION`; below the finest
+    calibrated ``maxh`` the DoF grow as ``maxh^-3`` (a volume-filling mesh, an upper trend: the
+    measured slope approaches 3 from below), above the coarsest they stay at its value (feature
+    sizes limit the coarsening).  The calibration holds for the generators' default parameters;
+    sections several times larger or smaller scale the count with their volume.
+    Other generators: ``_DOF_PER_VOLUME * V / maxh^3`` with the box volume of their parameters.
+    """
+    spec = hardware.structure
+    table = MESH_CALIBRATION.get(spec.generator)
+    if table is not None:
+        hs = np.log([h for h, _ in table])[::-1]
+        ns = np.log([n for _, n in table])[::-1]
+        x = math.log(maxh)
+        if x < hs[0]:
+            n = math.exp(ns[0]) * (math.exp(hs[0]) / maxh) ** 3
+        elif x > hs[-1]:
+            n = math.exp(ns[-1])
+        else:
+            n = math.exp(float(np.interp(x, hs, ns)))
+        basis = f"calibrated on the embedded {spec.generator} meshes (default parameters)"
+    else:
+        p = spec.params
+        vol = float(p.get("length", 2.0)) * float(p.get("width", 0.1)) * float(p.get("height", 0.14))
+        n = max(_DOF_PER_VOLUME * vol / maxh**3, 300.0)
+        basis = f"volume estimate {vol:.3g} m^3 of the {spec.generator} box"
+    return MeshEstimate(int(round(n)), _memory_mb(n), basis)
+
+
+# -- the case ----------------------------------------------------------------------------------
+
+def _generator_params(generator: str) -> dict | None:
+    """Known parameters of a structure generator (None: unknown generator)."""
+    from fem_models import structures as st
+    known = {"single_engine": st.SINGLE_ENGINE_DEFAULTS, "core_stage": st.CORE_STAGE_DEFAULTS,
+             "cantilever_box": {"length": 2.0, "width": 0.1, "height": 0.14}}
+    return known.get(generator)
+
+
+def _check_structure(hw) -> None:
+    from fem_models.structures import GENERATORS
+    spec = hw.structure
+    where = "hardware.structure"
+    if spec.generator not in GENERATORS:
+        raise ValidationError(f"{where}.generator", f"unknown structure generator {spec.generator!r}; known: {sorted(GENERATORS)}")
+    if spec.generator == "cantilever_box":
+        raise ValidationError(f"{where}.generator", "'cantilever_box' builds no gimbal or actuator patches; "
+                                                    "a case with engines needs 'single_engine' or 'core_stage'")
+    known = _generator_params(spec.generator)
+    unknown = sorted(set(spec.params) - set(known))
+    if unknown:
+        raise ValidationError(f"{where}.params", f"unknown {spec.generator} parameters {unknown}; known: {sorted(known)}")
+    for k, v in spec.params.items():
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or not v > 0:
+            raise ValidationError(f"{where}.params.{k}", f"expected a finite positive number (m), got {v!r}")
+    g = spec.params.get("grading")
+    if g is not None and g > 1:
+        raise ValidationError(f"{where}.params.grading", f"expected a netgen mesh grading in (0, 1], got {g!r}")
+
+
+def check_case(case: Case, quick: bool) -> None:
+    """Every bound of ``case`` with the settings of the run (``quick``) that depends on more than
+    one field, and the resources it will need; raises :class:`ValidationError`.
+
+    The table named in the message is the one the value comes from: ``[quick]`` when the quick
+    settings override it."""
+    st = case.settings(quick)
+    src = lambda name: "[quick]" if quick and name in case.quick else "[analysis]"   # noqa: E731
+    if case.kind == "simplex":
+        return                          # the simplex case uses no mesh, modes or time steps
+    hw = case.hardware
+    if not st.step_h < st.step_duration:
+        raise ValidationError(f"{src('step_h')}.step_h",
+                              f"expected a time step below {src('step_duration')}.step_duration = {st.step_duration:g} s, "
+                              f"got {st.step_h:g} s")
+    n_steps = st.step_duration / st.step_h
+    if n_steps > MAX_TIME_STEPS:
+        raise ValidationError(f"{src('step_h')}.step_h",
+                              f"{st.step_duration:g} s in steps of {st.step_h:g} s is {n_steps:,.0f} Exudyn time steps "
+                              f"(about {n_steps / 250 / 60:,.0f} min at the measured 250 steps/s); the limit is "
+                              f"{MAX_TIME_STEPS:,}: expected step_h >= {st.step_duration / MAX_TIME_STEPS:.3g} s")
+    if st.n_freq > MAX_FREQUENCIES:
+        raise ValidationError(f"{src('n_freq')}.n_freq", f"expected at most {MAX_FREQUENCIES:,} frequencies, got {st.n_freq:,}")
+    if st.cutoff_hz < st.band_hz[1]:
+        raise ValidationError(f"{src('cutoff_hz')}.cutoff_hz",
+                              f"expected a cutoff at or above the V8 band's upper edge {src('band_hz')}.band_hz = "
+                              f"{list(st.band_hz)} Hz (modes inside the compared band must be dynamic), got {st.cutoff_hz:g} Hz")
+    if st.eig_max_hz > st.cutoff_hz:
+        raise ValidationError(f"{src('eig_max_hz')}.eig_max_hz",
+                              f"expected at most the cutoff {src('cutoff_hz')}.cutoff_hz = {st.cutoff_hz:g} Hz "
+                              f"(closed-loop eigenvalues above it are quasi-static in MASV), got {st.eig_max_hz:g} Hz")
+    for name in ("fem_modes", "cb_modes"):
+        v = getattr(st, name)
+        if v > MAX_MODES:
+            raise ValidationError(f"{src(name)}.{name}", f"expected at most {MAX_MODES:,} modes, got {v:,}")
+    _check_structure(hw)
+    maxh = st.maxh if st.maxh is not None else hw.structure.maxh
+    where_h = f"{src('maxh')}.maxh" if st.maxh is not None else "hardware.structure.maxh"
+    est = estimate_mesh(hw, maxh)
+    if est.n_dofs > MAX_FE_DOFS:
+        raise ValidationError(where_h, f"a mesh size of {maxh:g} m gives about {est.n_dofs:,} FE degrees of freedom "
+                                       f"and {est.memory_mb / 1024:,.1f} GB for the FEM stage ({est.basis}); the limit is "
+                                       f"{MAX_FE_DOFS:,} DoF: expected a larger maxh")
+    n_rigid = 2 * len(hw.engines)
+    for name in ("fem_modes", "cb_modes"):
+        v = getattr(st, name)
+        if v + n_rigid > est.n_dofs // 4:
+            raise ValidationError(f"{src(name)}.{name}",
+                                  f"{v} modes (plus {n_rigid} gimbal modes) are too many for a mesh of about "
+                                  f"{est.n_dofs:,} DoF at maxh = {maxh:g} m: expected at most {max(est.n_dofs // 4 - n_rigid, 0)}")
+
+
+# -- command-line options ----------------------------------------------------------------------
+
+def _finite_option(name: str, v) -> float:
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        raise ValidationError(name, f"expected a finite number, got {v!r}")
+    return float(v)
+
+
+def single_case(args) -> None:
+    """Commands that analyse one case refuse several ``--case`` options (never silently the last)."""
+    names = getattr(args, "case", None)
+    if isinstance(names, list) and len(names) > 1:
+        raise ValidationError("--case", f"this command takes one case, got {len(names)}: {', '.join(names)}")
+
+
+def check_args(args) -> None:
+    """The options of a parsed command line, before any case is loaded or built."""
+    cmd = args.command
+    if cmd in ("modes", "frf", "margins", "convergence", "geometry"):
+        single_case(args)
+    zeta = getattr(args, "zeta", None)
+    if zeta is not None:
+        check_zeta("--zeta", zeta)
+    if cmd == "frf":
+        f_min = _finite_option("--f-min", args.f_min)
+        f_max = _finite_option("--f-max", args.f_max)
+        if not f_min > 0:
+            raise ValidationError("--f-min", f"expected a frequency above 0 Hz (the grid is logarithmic), got {f_min:g}")
+        if not f_max > f_min:
+            raise ValidationError("--f-max", f"expected a frequency above --f-min = {f_min:g} Hz, got {f_max:g}")
+        if not 2 <= args.n <= MAX_FREQUENCIES:
+            raise ValidationError("-n", f"expected a number of frequencies from 2 to {MAX_FREQUENCIES:,}, got {args.n:,}")
+    for name in ("out", "json", "into", "baselines"):
+        v = getattr(args, name, None)
+        if isinstance(v, str) and not v.strip():
+            raise ValidationError(f"--{name}", "expected a path, got an empty string")
+    into = getattr(args, "into", None)
+    if into and os.path.exists(into) and not os.path.isdir(into):
+        raise ValidationError("--into", f"expected a directory, {into!r} is a file")
+    for d in getattr(args, "baselines", None) or ():
+        if not os.path.isdir(d):
+            raise ValidationError("--baselines", f"expected a directory of stored baselines, {d!r} is not one")
+
+
+def check_frf_signals(case: Case, args) -> None:
+    """``masv frf --input/--output``: actuator and signal names of the case, before the model is built."""
+    from masv import signals as sig
+    if case.kind == "simplex":
+        actuators, engines = ("A1",), ("E1",)
+    else:
+        actuators, engines = case.hardware.actuator_names, case.hardware.engine_names
+    if args.input is not None and args.input not in actuators:
+        raise ValidationError("--input", f"unknown actuator {args.input!r}; actuators: {list(actuators)}")
+    known = sig.output_names(actuators, engines)
+    for o in args.output or ():
+        if o not in known:
+            raise ValidationError("--output", f"unknown output signal {o!r}; known: {known}")
+
+
+# -- physically suspicious but valid input -----------------------------------------------------
+
+def suspicious(case: Case, quick: bool = False, mesh=None) -> list[Finding]:
+    """Warnings about inputs that are valid but unlikely to be meant (severity "warning").
+
+    - **Thrust pointing away from the structure.** The thrust on the vehicle points from the engine
+      toward the vehicle: along ``u0`` the gimbal lies above the engine's centre of mass
+      (``u0 . (G - cg) > 0``), and the structure-side attach points lie above the gimbal
+      (``u0 . (a_j - G) > 0``, averaged over the engine's actuators).  A negative value of either
+      means the engine hangs on the structure's side or the thrust pushes the engine away from
+      the vehicle.  (For an engine given by its nozzle the cg is placed along ``-u0`` by
+      construction, so only the attach-point test can fire.)
+    - **An overdamped servovalve** (``zeta_v >= 1``): allowed, but the reference valve has 0.7.
+    - **An engine lighter than 1 kg.**
+    - **Attach points far from the structure**: with ``mesh`` (a ``StructureMesh``), farther than
+      :data:`ATTACH_OFF_MESH_M` outside its nodes' bounding box; without, farther than
+      :data:`ATTACH_FAR_FROM_GIMBAL_M` from the engine's gimbal.
+    """
+    out = []
+    if case.kind == "simplex":
+        act, _ = case.simplex
+        if act.zeta_v >= 1:
+            out.append(Finding(f"simplex.actuator.zeta_v = {act.zeta_v:g}: an overdamped servovalve (>= 1); "
+                               "the reference valve has 0.7", "warning"))
+        return out
+    from fem_models.hardware import engine_mass_properties
+    hw = case.hardware
+    for e in hw.engines:
+        u0 = np.asarray(e.thrust_direction)
+        acts = [a for a in hw.actuators if a.engine == e.name]
+        if e.mass_properties is not None:
+            up = float(u0 @ (-np.asarray(e.mass_properties.cg)))
+            if up < 0:
+                out.append(Finding(f"engines[{e.name}]: thrust_direction {list(u0)} points from the gimbal toward the "
+                                   f"engine's centre of mass (u0 . (G - cg) = {up:.3g} m < 0): the thrust would pull the "
+                                   "engine away from the vehicle", "warning"))
+            mass = e.mass_properties.mass
+        else:
+            mass = engine_mass_properties(e).mass
+        if acts:
+            side = float(np.mean([u0 @ (np.asarray(a.structure_point) - e.gimbal) for a in acts]))
+            if side < 0:
+                out.append(Finding(f"engines[{e.name}]: thrust_direction {list(u0)} points away from the structure: its "
+                                   f"actuators' structure points lie on the engine's side of the gimbal (mean u0 . (a - G) = "
+                                   f"{side:.3g} m < 0)", "warning"))
+        if mass < MIN_ENGINE_MASS_KG:
+            out.append(Finding(f"engines[{e.name}]: mass {mass:.3g} kg is below {MIN_ENGINE_MASS_KG:g} kg", "warning"))
+    lo = hi = None
+    if mesh is not None:
+        lo, hi = np.min(mesh.nodes, axis=0), np.max(mesh.nodes, axis=0)
+    for a in hw.actuators:
+        if a.params.zeta_v >= 1:
+            out.append(Finding(f"hardware.actuators[{a.name}]: zeta_v = {a.params.zeta_v:g}, an overdamped servovalve "
+                               "(>= 1); the reference valve has 0.7", "warning"))
+        p = np.asarray(a.structure_point)
+        if lo is not None:
+            d = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - p, p - hi))))
+            if d > ATTACH_OFF_MESH_M:
+                out.append(Finding(f"hardware.actuators[{a.name}].structure_point is {d:.3g} m outside the structure's "
+                                   f"bounding box (more than {ATTACH_OFF_MESH_M:g} m)", "warning"))
+        else:
+            d = float(np.linalg.norm(p - hw.engine(a.engine).gimbal))
+            if d > ATTACH_FAR_FROM_GIMBAL_M:
+                out.append(Finding(f"hardware.actuators[{a.name}].structure_point is {d:.3g} m from the gimbal of "
+                                   f"{a.engine} (more than {ATTACH_FAR_FROM_GIMBAL_M:g} m): far off the thrust structure?",
+                                   "warning"))
+    return out
