@@ -56,11 +56,14 @@ MAX_MODES = 2_000
 #: through these two points (exponent 1.59).
 _MEM_REF = ((16_884, 417.0), (25_671, 811.0))
 
+#: The interpreter with NGSolve, Exudyn and Pinocchio loaded (measured RSS ~250 MB).
+_MEM_FLOOR_MB = 250.0
+
 #: Measured FE DoF of the embedded generators at their default parameters against ``maxh`` (m).
 #: ``single_engine`` from single-engine, ``core_stage`` from core-stage-ambient (this machine,
 #: netgen Tet10, the generators' default grading).
 MESH_CALIBRATION = {
-    "single_engine": ((0.2, 2_154), (0.1, 4_578), (0.07, 11_805), (0.05, 23_076)),
+    "single_engine": ((0.2, 2_154), (0.1, 4_578), (0.07, 11_805), (0.05, 23_076), (0.035, 70_722)),
     "core_stage": ((0.45, 15_063), (0.3, 16_884), (0.2, 25_671), (0.15, 40_959), (0.1, 121_776)),
 }
 #: Tet10 DoF per unit volume per maxh^-3 for a generator without a calibration (regular
@@ -89,7 +92,7 @@ class MeshEstimate:
 def _memory_mb(n_dofs: float) -> float:
     (n0, m0), (n1, m1) = _MEM_REF
     p = math.log(m1 / m0) / math.log(n1 / n0)
-    return m0 * (max(n_dofs, 1.0) / n0) ** p
+    return max(_MEM_FLOOR_MB, m0 * (max(n_dofs, 1.0) / n0) ** p)
 
 
 def estimate_mesh(hardware, maxh: float) -> MeshEstimate:
