@@ -121,3 +121,9 @@ def test_attach_point_outside_a_given_mesh_is_a_warning():
     fs = preflight.suspicious(case, mesh=small)
     assert {f.text.split(".structure_point")[0] for f in fs} == {"hardware.actuators[E1-pitch]", "hardware.actuators[E1-yaw]"}
     assert "0.55 m outside" in fs[0].text
+
+
+def test_a_nozzle_engine_lighter_than_1_kg_is_a_warning():
+    light = {"powerhead_mass": 0.0, "density": 1.0, "wall_thickness": 0.001, "sections": 64}
+    w = _warnings(_case((E0 + ("nozzle",), light)))
+    assert "engines[E1]: mass" in w and "below 1 kg" in w

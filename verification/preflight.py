@@ -305,6 +305,8 @@ def suspicious(case: Case, quick: bool = False, mesh=None) -> list[Finding]:
                                    f"engine's centre of mass (u0 . (G - cg) = {up:.3g} m < 0): the thrust would pull the "
                                    "engine away from the vehicle", "warning"))
             mass = e.mass_properties.mass
+        elif e.nozzle.powerhead_mass >= MIN_ENGINE_MASS_KG:
+            mass = e.nozzle.powerhead_mass          # a lower bound: the shell adds to it (no trimesh needed)
         else:
             mass = engine_mass_properties(e).mass
         if acts:

@@ -1,0 +1,115 @@
+"""V11 baselines keyed by content (issue 9): the key follows the physics and the settings that
+determine the baseline values, not the case name."""
+from __future__ import annotations
+
+import json
+import tomllib
+
+import pytest
+
+from verification import cli
+from verification.baseline import BASELINE_DIR, baseline_key, find_baseline, key_document, v11
+from verification.cases import CASE_DIR, case_from_dict, case_names, load_case
+
+from tests.toml_text import dumps, mutate
+
+DOCS = {n: tomllib.loads((CASE_DIR / f"{n}.toml").read_text(encoding="utf-8")) for n in case_names()}
+A0, A1, E0 = ("hardware", "actuators", 0), ("hardware", "actuators", 1), ("hardware", "engines", 0)
+
+
+def _case(name, *muts):
+    doc = DOCS[name]
+    for p, v in muts:
+        doc = mutate(doc, p, v)
+    return case_from_dict(doc)
+
+
+def test_each_embedded_file_is_found_by_its_case_and_only_by_it():
+    keys = {(n, q): baseline_key(load_case(n), q) for n in case_names() for q in (False, True)}
+    # default and quick differ (mesh and modes), simplex quick = default (no setting enters)
+    assert keys[("rs25-simplex", False)] == keys[("rs25-simplex", True)]
+    fem = [k for (n, q), k in keys.items() if n != "rs25-simplex"]
+    assert len(set(fem)) == len(fem) == 6
+    files = sorted(BASELINE_DIR.glob("*.json"))
+    assert len(files) == 7
+    for (n, q), k in keys.items():
+        data, p = find_baseline(load_case(n), q)
+        assert data["key"] == k and data["case"] == n
+
+
+def test_an_edited_copy_that_keeps_its_name_gets_no_baseline():
+    case = _case("single-engine", (A0 + ("overrides",), {"K_ac": 1.0e8}))
+    assert case.name == "single-engine"
+    assert find_baseline(case, False) is None and find_baseline(case, True) is None
+    checks, missing = v11(case, False, {"pendulum_hz": [7.8, 7.8]})
+    assert checks == [] and "no baseline for case 'single-engine'" in missing
+
+
+def test_an_unchanged_copy_under_another_name_finds_the_embedded_baseline():
+    case = _case("single-engine", (("name",), "my-copy"), (("description",), "mine"), (("hardware", "name"), "x"),
+                 (("hardware", "description"), "y"))
+    for quick in (False, True):
+        data, p = find_baseline(case, quick)
+        assert data["case"] == "single-engine" and p.parent == BASELINE_DIR
+    stored = find_baseline(load_case("single-engine"), False)[0]["values"]
+    checks, missing = v11(case, False, stored)
+    assert missing is None and checks and all(c.passed for c in checks)
+
+
+def test_swapping_two_actuators_names_changes_the_key():
+    hw = DOCS["single-engine"]["hardware"]["actuators"]
+    swapped = _case("single-engine", (A0 + ("name",), hw[1]["name"]), (A1 + ("name",), hw[0]["name"]))
+    assert baseline_key(swapped, False) != baseline_key(load_case("single-engine"), False)
+    assert find_baseline(swapped, False) is None
+
+
+@pytest.mark.parametrize("path,value", [
+    (("analysis", "fem_modes"), 30), (("analysis", "cutoff_hz"), 80.0), (("analysis", "residual"), False),
+    (("analysis", "zeta"), 0.01), (("analysis", "maxh"), 0.12), (E0 + ("thrust",), 1.0e6),
+    (("hardware", "gravity"), [0.0, 0.0, -9.81]), (("hardware", "structure", "params", "arm_depth"), 0.14),
+    (("hardware", "structure", "material", "E"), 2.1e11), (E0 + ("nozzle", "sections"), 256),
+    (A0 + ("engine_point",), [0.75, 0.0, -0.56]),
+])
+def test_what_determines_the_values_changes_the_key(path, value):
+    assert baseline_key(_case("single-engine", (path, value)), False) != baseline_key(load_case("single-engine"), False)
+
+
+@pytest.mark.parametrize("path,value", [
+    (("analysis", "cb_modes"), 30), (("analysis", "static_modes"), "RBE3"), (("analysis", "step_h"), 1e-4),
+    (("analysis", "band_hz"), [1.0, 20.0]), (("analysis", "n_freq"), 100), (("analysis", "cutoffs_hz"), [60.0, 100.0]),
+    (("analysis", "eig_max_hz"), 30.0), (("analysis", "step_actuator"), "E1-yaw"),
+    (("analysis", "maxh"), 0.1),                      # the structure's own maxh, written as an override
+    (A0 + ("overrides",), {"K_ac": 1.2e8}),           # the preset's own value, written out
+    (E0 + ("thrust",), 0),                            # 0 as a TOML integer
+    (E0 + ("gimbal",), [-0.0, 0.0, 0.0]),             # -0.0
+])
+def test_what_does_not_determine_the_values_keeps_the_key(path, value):
+    assert baseline_key(_case("single-engine", (path, value)), False) == baseline_key(load_case("single-engine"), False)
+
+
+def test_the_key_document_names_the_settings_it_includes():
+    doc = key_document(load_case("single-engine"), True)
+    assert doc["settings"] == {"maxh": 0.2, "fem_modes": 24.0, "cutoff_hz": 100.0, "residual": True, "zeta": 0.0}
+    assert "name" not in doc["hardware"] and "description" not in doc["hardware"]
+
+
+def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
+    """An edited simplex case: no baseline at first (a finding), then stored outside the package
+    with `masv baseline update --config F --into DIR`, found by `masv verify --baselines DIR`."""
+    doc = mutate(DOCS["rs25-simplex"], ("simplex", "load", "K_L"), 6.0e7)
+    cfg = tmp_path / "edited.toml"
+    cfg.write_text(dumps(doc), encoding="utf-8")
+    j1 = tmp_path / "r1.json"
+    assert cli.main(["verify", "--config", str(cfg), "--out", str(tmp_path / "r1"), "--json", str(j1)]) == 0
+    case = json.loads(j1.read_text())["cases"][0]
+    assert not [c for c in case["checks"] if c["id"] == "V11"]
+    assert any("no baseline" in (f["text"] if isinstance(f, dict) else f) for f in case["findings"])
+    store = tmp_path / "baselines"
+    assert cli.main(["baseline", "update", "--config", str(cfg), "--into", str(store)]) == 0
+    assert cli.main(["baseline", "check", "--config", str(cfg), "--into", str(store)]) == 0
+    assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 7
+    j2 = tmp_path / "r2.json"
+    assert cli.main(["verify", "--config", str(cfg), "--out", str(tmp_path / "r2"), "--json", str(j2),
+                     "--baselines", str(store)]) == 0
+    v11_checks = [c for c in json.loads(j2.read_text())["cases"][0]["checks"] if c["id"] == "V11"]
+    assert len(v11_checks) == 2 and all(c["passed"] for c in v11_checks)
