@@ -201,8 +201,8 @@ def load_case_file(path) -> Case:
         return case_from_dict(data, source=str(path))
     except ValidationError as exc:
         raise exc.in_file(path) from exc
-    except TypeError as exc:
-        raise ValidationError(str(path), f"invalid case ({exc})") from exc
+    except (TypeError, ValueError) as exc:      # a malformed table the field checks did not name
+        raise ValidationError(str(path), f"invalid case ({type(exc).__name__}: {exc})") from exc
 
 
 def case_names() -> list[str]:

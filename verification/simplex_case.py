@@ -26,7 +26,10 @@ def simplex_from_dict(data: dict, where: str = "simplex") -> tuple[ActuatorParam
     if unknown:
         raise ValidationError(where, f"unknown keys {unknown}; allowed: actuator, load, name, description")
     act_ref, load_ref = rs25_reference()
-    a = dict(data.get("actuator", {"preset": "rs25"}))
+    a = data.get("actuator", {"preset": "rs25"})
+    if not isinstance(a, dict):
+        raise ValidationError(f"{where}.actuator", f"expected a table, got {a!r}")
+    a = dict(a)
     if "preset" in a:
         preset = a.pop("preset")
         actuator = actuator_preset(preset, **a) if a else actuator_preset(preset)
@@ -52,6 +55,8 @@ def load_simplex_config(path) -> tuple[ActuatorParams, RigidLoad]:
         return simplex_from_dict(data)
     except ValidationError as exc:
         raise exc.in_file(path) from exc
+    except (TypeError, ValueError) as exc:      # a malformed table the field checks did not name
+        raise ValidationError(str(path), f"invalid simplex configuration ({type(exc).__name__}: {exc})") from exc
 
 
 def simplex_summary(actuator: ActuatorParams, load: RigidLoad) -> dict:
