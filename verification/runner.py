@@ -19,9 +19,10 @@ from pathlib import Path
 from masv.analysis import load_resonance_modes, pendulum_modes, piston_antiresonance_hz
 from masv.validation import ValidationError
 
-from .baseline import baseline_checks, has_baseline
+from .baseline import v11
 from .cases import Case
 from .checks import CaseResult
+from .preflight import suspicious
 from .suite import closed_loop, cutoff, fem, geometry, simplex, stability, structure, time_response
 
 #: The steps of a FEM case and their typical share of the run (seconds measured on the default
@@ -73,24 +74,27 @@ def config_sha256(case: Case) -> str:
     return ""
 
 
-def run_case(case: Case, *, quick: bool = False, progress=None) -> CaseResult:
+def run_case(case: Case, *, quick: bool = False, progress=None, baselines=()) -> CaseResult:
     """Run every check that applies to ``case``.
 
     A failure of the models inside is reported as the case's error, never raised; a
     ``ValidationError`` (bad input found late) is raised, so the command line can refuse the run
-    with exit 2 before writing a report."""
+    with exit 2 before writing a report.  ``baselines``: directories searched for V11 baselines
+    before the package's own."""
     say = progress or (lambda s: None)
     res = CaseResult(case.name, case.description)
     settings = case.settings(quick)
     res.settings = {"quick": quick, "kind": case.kind, **{k: (list(v) if isinstance(v, tuple) else v)
                                                            for k, v in settings.__dict__.items()}}
     res.provenance["config_sha256"] = config_sha256(case)
+    if case.kind == "simplex":
+        res.findings += suspicious(case, quick)
     t0 = time.perf_counter()
     try:
         if case.kind == "simplex":
-            _run_simplex(case, res, _Steps(res, say, SIMPLEX_STEPS))
+            _run_simplex(case, res, _Steps(res, say, SIMPLEX_STEPS), baselines)
         else:
-            _run_fem(case, settings, quick, res, _Steps(res, say, FEM_STEPS), say)
+            _run_fem(case, settings, quick, res, _Steps(res, say, FEM_STEPS), say, baselines)
     except ValidationError:
         raise
     except Exception as exc:  # a failing case is a finding, the others still run
@@ -100,18 +104,17 @@ def run_case(case: Case, *, quick: bool = False, progress=None) -> CaseResult:
     return res
 
 
-def _baseline(name: str, quick: bool, values: dict, res: CaseResult):
+def _baseline(case: Case, quick: bool, values: dict, res: CaseResult, baselines=()):
     res.tables["baseline_values"] = {"columns": ["quantity", "values, Hz"],
                                      "rows": [[k, v] for k, v in values.items()]}
     res.settings["baseline_values"] = values
-    if has_baseline(name, quick):
-        res.checks += baseline_checks(name, quick, values)
-    else:
-        res.add_finding(f"no stored baseline for case {name!r} ({'quick' if quick else 'default'} settings): "
-                        "V11 not checked; `masv baseline update` stores one", "info", "V11")
+    checks, missing = v11(case, quick, values, baselines)     # found by content, not by name
+    res.checks += checks
+    if missing:
+        res.add_finding(missing, "info", "V11")
 
 
-def _run_simplex(case: Case, res: CaseResult, step):
+def _run_simplex(case: Case, res: CaseResult, step, baselines=()):
     act, load = case.simplex
     with step("models"):
         s = simplex.build_simplex(act, load)
@@ -120,7 +123,7 @@ def _run_simplex(case: Case, res: CaseResult, step):
     with step("V2 closed forms"):
         simplex.v2(s, res)
     with step("V11 baseline"):
-        _baseline(case.name, False, simplex.simplex_frequencies(act, load), res)
+        _baseline(case, False, simplex.simplex_frequencies(act, load), res, baselines)
     with step("plots"):
         rows = simplex.loop_break_and_step(s, res)
     stability.margin_findings(rows, res)
@@ -138,10 +141,11 @@ def fem_frequencies(model) -> dict:
             "actuators": list(model.actuator_names)}
 
 
-def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
+def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=()):
     from .formulations import build, mesh_sha256, unloaded
 
     f = build(case, st, progress=say, step=step)
+    res.findings += suspicious(case, quick, f.mesh)        # physically suspicious but valid input
     res.provenance["mesh_sha256"] = mesh_sha256(f.mesh)
     res.settings["fe_dofs"] = int(f.mesh.n_dofs)
     res.settings["system_dofs"] = int(f.system.M.shape[0])
@@ -168,7 +172,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say):
         cutoff.v10(f, f_fem[: f.modal.n_rigid], res)
     with step("V11 baseline"):
         freqs = fem_frequencies(f.masv)
-        _baseline(case.name, quick, freqs, res)
+        _baseline(case, quick, freqs, res, baselines)
     with step("plots"):
         cutoff.ks_figure(f, res)
     stability.stability_findings(f.masv, res, f.linear.ss)

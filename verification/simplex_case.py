@@ -56,6 +56,8 @@ def load_simplex_config(path) -> tuple[ActuatorParams, RigidLoad]:
         return simplex_from_dict(data)
     except ValidationError as exc:
         raise exc.in_file(path) from exc
+    except (TypeError, ValueError) as exc:      # a malformed table the field checks did not name
+        raise ValidationError(str(path), f"invalid simplex configuration ({type(exc).__name__}: {exc})") from exc
 
 
 def simplex_summary(actuator: ActuatorParams, load: RigidLoad) -> dict:
