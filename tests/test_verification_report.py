@@ -1,4 +1,4 @@
-"""Reports: terminal table, masv-verify JSON (strict, validated), HTML/PNG directory written atomically."""
+"""Reports: terminal table, masv-verify JSON v2 (strict, schema-validated), HTML/PNG directory written atomically."""
 from __future__ import annotations
 
 import copy
@@ -6,9 +6,11 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from masv.validation import ValidationError
 from verification.checks import CaseResult, absolute_check, bound_check, flag_check, relative_check
 from verification.report import (figure_files, format_table, results_to_json, validate_results_json,
                                  write_report)
@@ -94,10 +96,16 @@ def test_json_round_trip_is_strict_and_valid():
     text = json.dumps(doc, allow_nan=False)       # would raise on NaN/inf floats
     back = json.loads(text)
     validate_results_json(back)
-    assert back["schema"] == "masv-verify" and back["version"] == 1
+    assert back["schema"] == "masv-verify" and back["version"] == 2
     assert back["created"].endswith("Z")
     assert back["summary"] == {"checks": 5, "passed": 3, "failed": 2, "cases": 3, "cases_passed": 1,
-                               "cases_failed": 1, "cases_error": 1, "all_passed": False}
+                               "cases_failed": 1, "cases_error": 1, "all_passed": False, "critical_findings": 0}
+    # v2: findings are objects, checks carry their signals, cases and the run carry provenance
+    assert back["cases"][1]["findings"] == [{"text": "closed loop unstable for gain x2", "severity": "info",
+                                             "check_id": ""}]
+    assert all(c["signals"] == [] for case in back["cases"] for c in case["checks"])
+    assert back["cases"][0]["provenance"] == {}
+    assert back["provenance"]["packages"]["numpy"] == np.__version__
     assert [c["status"] for c in back["cases"]] == ["pass", "fail", "error"]
     assert back["cases"][2]["error"].startswith("Exudyn solver diverged")
     assert back["cases"][0]["figures"] == ["V6_open-loop/bode.png"]
@@ -189,19 +197,16 @@ def test_write_report_creates_files(tmp_path):
     html = (out / "report.html").read_text()
     assert html.startswith("<!DOCTYPE html>")
     assert "&lt;html&gt; &amp; co" in html and "<html> & co" not in html      # escaped
-    assert 'src="V6_open-loop/bode.png"' in html
+    assert 'src="data:image/png;base64,' in html                            # figures embedded
     assert "http://" not in html and "https://" not in html                  # self-contained
     assert 'class="failrow"' in html and "geometry" in html and "Exudyn solver diverged" in html
     assert "PASS" in (out / "report.txt").read_text()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["elsewhere", "rep"]  # no temp dirs
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "elsewhere", "rep"]  # no temp dirs
 
 
 def test_failure_midway_leaves_existing_report_untouched(tmp_path):
     out = tmp_path / "rep"
-    out.mkdir()
-    (out / "results.json").write_text('{"old": true}')
-    (out / "sub").mkdir()
-    (out / "sub" / "keep.png").write_bytes(b"\x00\x01old")
+    write_report(_results()[1:2], out, command="old", settings={})      # a report this tool wrote
     before = _snapshot(out)
     json_path = tmp_path / "run.json"
     json_path.write_text("old json")
@@ -209,45 +214,77 @@ def test_failure_midway_leaves_existing_report_untouched(tmp_path):
         write_report(_results(broken=True), out, command="c", settings={}, json_path=json_path)
     assert _snapshot(out) == before
     assert json_path.read_text() == "old json"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep", "run.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "rep", "run.json"]
 
 
-def test_failing_json_path_undoes_the_swap(tmp_path):
+def test_json_path_that_is_a_directory_is_refused_before_writing(tmp_path):
     out = tmp_path / "rep"
-    out.mkdir()
-    (out / "results.json").write_text('{"old": true}')
+    write_report(_results()[1:2], out, command="old", settings={})
     before = _snapshot(out)
     json_path = tmp_path / "is_a_dir"
-    (json_path / "x").mkdir(parents=True)               # os.replace onto a non-empty directory fails
-    with pytest.raises(OSError):
+    (json_path / "x").mkdir(parents=True)
+    with pytest.raises(ValidationError, match=r"^--json: .*is a directory"):
         write_report(_results()[:1], out, command="c", settings={}, json_path=json_path)
     assert _snapshot(out) == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["is_a_dir", "rep"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "is_a_dir", "rep"]
     assert [p.name for p in json_path.iterdir()] == ["x"]
+
+
+def test_failing_json_write_keeps_the_finished_report(tmp_path, monkeypatch):
+    """The JSON fails after publication (here: its folder disappears): the new report stays."""
+    import verification.report.publish as publish
+
+    out = tmp_path / "rep"
+    write_report(_results()[1:2], out, command="old", settings={})
+    real = publish.atomic_write_text
+
+    def failing(path, text):
+        if Path(path).name == "run.json":
+            raise PermissionError(13, "Permission denied")
+        return real(path, text)
+
+    monkeypatch.setattr(publish, "atomic_write_text", failing)
+    with pytest.raises(ValidationError, match=r"^--json: cannot write .*run.json.*report in .* is complete"):
+        write_report(_results()[:1], out, command="new", settings={}, json_path=tmp_path / "run.json")
+    doc = json.loads((out / "results.json").read_text())
+    validate_results_json(doc)
+    assert doc["command"] == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "rep"]
 
 
 def test_failure_without_existing_dir_leaves_nothing(tmp_path):
     with pytest.raises(RuntimeError):
         write_report(_results(broken=True), tmp_path / "rep", command="c", settings={})
-    assert list(tmp_path.iterdir()) == []
+    assert list(tmp_path.iterdir()) == []                    # rendering fails before anything is written
 
 
 def test_success_replaces_existing_dir_completely(tmp_path):
     out = tmp_path / "rep"
+    write_report(_results()[1:2], out, command="old", settings={})    # V10_convergence/convergence.png
+    assert (out / "V10_convergence" / "convergence.png").is_file()
+    write_report(_results()[:1], out, command="c", settings={})
+    assert not (out / "V10_convergence").exists()
+    names = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
+    assert names == [".masv-report", "V6_open-loop", "V6_open-loop/bode.png", "report.html", "report.txt",
+                     "results.json"]
+    validate_results_json(json.loads((out / "results.json").read_text()))
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "rep"]
+
+
+def test_previous_version_report_without_marker_is_replaced(tmp_path):
+    """A report directory written before the marker existed is recognised and replaced."""
+    out = tmp_path / "rep"
     (out / "stale_case").mkdir(parents=True)
     (out / "stale_case" / "old.png").write_bytes(b"old")
-    (out / "results.json").write_text("{}")
+    (out / "results.json").write_text('{"schema": "masv-verify", "version": 1}')
+    (out / "report.html").write_text("<!DOCTYPE html>")
     write_report(_results()[:1], out, command="c", settings={})
-    assert not (out / "stale_case").exists()
-    names = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
-    assert names == ["V6_open-loop", "V6_open-loop/bode.png", "report.html", "report.txt", "results.json"]
-    validate_results_json(json.loads((out / "results.json").read_text()))
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+    assert not (out / "stale_case").exists() and (out / "V6_open-loop" / "bode.png").is_file()
 
 
 def test_out_dir_that_is_a_file_is_refused(tmp_path):
     f = tmp_path / "rep"
     f.write_text("not a dir")
-    with pytest.raises(NotADirectoryError, match="out_dir"):
+    with pytest.raises(ValidationError, match=r"^--out: .*not a directory"):
         write_report(_results()[:1], f, command="c", settings={})
     assert f.read_text() == "not a dir"

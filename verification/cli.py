@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
-import math
 import os
 import sys
 import time
@@ -21,30 +19,7 @@ import numpy as np
 
 from masv.validation import ValidationError
 
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, complex):
-        return {"real": o.real, "imag": o.imag}
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def _clean(o):
-    if isinstance(o, float) and (math.isnan(o) or math.isinf(o)):
-        return str(o)
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    return o
-
-
-def dumps(obj) -> str:
-    """JSON text; NaN/inf become strings so the output is always valid JSON."""
-    return json.dumps(_clean(json.loads(json.dumps(obj, default=_json_default))), indent=2)
+from .report.results_json import dumps   # the one JSON sanitiser (NaN/inf -> strings)
 
 
 def _progress(args):
@@ -67,10 +42,11 @@ def _cases(args):
 # -- verify ---------------------------------------------------------------------------------------
 
 def cmd_verify(args) -> int:
-    from .report import format_table, write_report
+    from .report import format_table, preflight, write_report
     from .runner import run_case
 
     cases = _cases(args)
+    preflight(args.out, args.json, args.force)      # every output path, before the first expensive step
     say = _progress(args)
     results = []
     for case in cases:
@@ -80,12 +56,13 @@ def cmd_verify(args) -> int:
     settings = {"quick": args.quick, "cases": [c.name for c in cases]}
     print(format_table(results))
     if args.out:
-        path = write_report(results, args.out, command=command, settings=settings, json_path=args.json)
+        path = write_report(results, args.out, command=command, settings=settings, json_path=args.json,
+                            force=args.force, progress=say)
         print(f"report: {path / 'report.html'}")
     elif args.json:
         from masv.files import atomic_write_text
-        from .report import results_to_json
-        atomic_write_text(args.json, json.dumps(results_to_json(results, command=command, settings=settings), indent=2) + "\n")
+        from .report import document_text, results_to_json
+        atomic_write_text(args.json, document_text(results_to_json(results, command=command, settings=settings)))
     if args.json:
         print(f"json: {args.json}")
     return 0 if all(r.passed for r in results) else 1
@@ -357,6 +334,14 @@ def cmd_simplex(args) -> int:
     return 0 if s["stable"] else 1
 
 
+def cmd_diff(args) -> int:
+    from .results_diff import diff_files, format_diff
+
+    d = diff_files(args.a, args.b, rel_tol=args.rel_tol)
+    print(dumps(d) if args.json else format_diff(d), end="" if not args.json else "\n")
+    return 1 if d["changed"] else 0
+
+
 # -- parser ---------------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -379,9 +364,22 @@ def build_parser() -> argparse.ArgumentParser:
     case_args(s, many=True)
     s.add_argument("--out", default="masv-report",
                    help="output directory for report.html, results.json, report.txt and plots (default: ./masv-report; "
-                        "an existing directory is replaced only once the new report is complete)")
+                        "an existing directory is replaced only once the new report is complete, and only when "
+                        "masv wrote it)")
     s.add_argument("--json", help="also write results.json to this file")
+    s.add_argument("--force", action="store_true",
+                   help="write into an --out directory that masv did not write: the report's files are added "
+                        "(each replaced atomically), no other file is touched or removed")
     s.set_defaults(func=cmd_verify)
+
+    s = sub.add_parser("diff", help="what changed between two results.json files (regression review)")
+    s.add_argument("a", metavar="A", help="the earlier results.json")
+    s.add_argument("b", metavar="B", help="the later results.json")
+    s.add_argument("--rel-tol", type=float, default=0.1, metavar="FRACTION",
+                   help="report values and errors that moved by more than this fraction of their check's "
+                        "tolerance (default 0.1)")
+    s.add_argument("--json", action="store_true", help="print the differences as JSON")
+    s.set_defaults(func=cmd_diff)
 
     s = sub.add_parser("cases", help="list the embedded cases")
     s.add_argument("--json", action="store_true")
