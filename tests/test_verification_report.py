@@ -288,3 +288,112 @@ def test_out_dir_that_is_a_file_is_refused(tmp_path):
     with pytest.raises(ValidationError, match=r"^--out: .*not a directory"):
         write_report(_results()[:1], f, command="c", settings={})
     assert f.read_text() == "not a dir"
+
+
+# ----------------------------------------------------------------------------- provenance, determinism
+
+def test_provenance_records_versions_and_source_revision_without_importing_heavy_packages():
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    code = ("import json, sys; from verification.report.provenance import run_provenance; p = run_provenance(); "
+            "heavy = [m for m in ('exudyn', 'ngsolve', 'pinocchio', 'trimesh', 'control', 'scipy', 'matplotlib') "
+            "if m in sys.modules]; print(json.dumps({'p': p, 'heavy': heavy}))")
+    out = json.loads(subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True,
+                                    check=True, env={**__import__("os").environ, "PYTHONPATH": str(root)}).stdout)
+    assert out["heavy"] == []
+    p = out["p"]
+    import importlib.metadata as md
+    for name in ("numpy", "scipy", "control", "exudyn", "pin", "ngsolve", "trimesh", "matplotlib", "jinja2",
+                 "jsonschema"):
+        assert p["packages"][name] == md.version(name)
+    assert ("slycot" in p["packages"]) == (__import__("importlib.util").util.find_spec("slycot") is not None)
+    import tomllib
+    assert p["project"] == "masv-xverify"
+    assert p["project_version"] == tomllib.loads((root / "pyproject.toml").read_text())["project"]["version"]
+    git = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+    top = subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
+    if git.returncode == 0 and Path(top.stdout.strip()).resolve() == root:
+        assert p["source_revision"] == git.stdout.strip() and isinstance(p["source_dirty"], bool)
+    else:
+        assert p["source_revision"] == "unknown" and p["source_dirty"] is None
+    assert p["python"].count(".") == 2 and p["platform"]
+
+
+def test_case_provenance_and_signals_reach_json_and_html(tmp_path):
+    r = CaseResult("prov", checks=[bound_check("V8", "Bode x_a/i_c", "dB", 0.1, "dB", 0.5, "MASV", "Exudyn",
+                                               signals=("x_a[E1-pitch]", "i_c[E1-pitch]"))],
+                   provenance={"config_sha256": "a" * 64, "mesh_sha256": "b" * 64})
+    r.add_figure("bode", _figure(), "V8")
+    out = write_report([r], tmp_path / "rep", command="c", settings={})
+    doc = json.loads((out / "results.json").read_text())
+    case = doc["cases"][0]
+    assert case["provenance"] == {"config_sha256": "a" * 64, "mesh_sha256": "b" * 64}
+    assert case["checks"][0]["signals"] == ["x_a[E1-pitch]", "i_c[E1-pitch]"]
+    assert case["figure_checks"] == {"prov/bode.png": "V8"}
+    html = (out / "report.html").read_text()
+    assert "a" * 64 in html and doc["provenance"]["packages"]["numpy"] in html
+    assert html.index("<details") < html.index("a" * 64)              # folded away
+
+
+def test_identical_runs_give_byte_identical_results_json_apart_from_created_and_timings():
+    from verification.cases import load_case
+    from verification.report import document_text
+    from verification.runner import run_case
+
+    texts = []
+    for _ in range(2):
+        r = run_case(load_case("rs25-simplex"))
+        assert r.timings
+        r.timings = {}
+        texts.append(document_text(results_to_json([r], command="masv verify", settings={"quick": False},
+                                                   created="2026-01-01T00:00:00Z")))
+    assert texts[0] == texts[1]
+
+
+def test_critical_findings_set_the_verdict():
+    from verification.checks import Finding
+    from verification.report import summary, verdict
+
+    ok = CaseResult("ok", checks=[relative_check("V2", "f", "Hz", 1.0, "a", 1.0, "b", 1e-3)])
+    assert verdict(summary([ok])) == ("pass", "ALL PASSED")
+    ok.findings.append("UNSTABLE: 1 eigenvalue with positive real part")           # plain str: critical
+    ok.findings.append(Finding("negative phase margin -3 deg at 2.1 Hz", "critical", "V8"))
+    ok.findings.append(Finding("barely damped", "warning"))
+    s = summary([ok])
+    assert s["critical_findings"] == 2 and s["all_passed"] is True
+    assert verdict(s) == ("critical", "ALL CHECKS PASSED, 2 CRITICAL FINDINGS")
+    txt = format_table([ok])
+    assert "CRITICAL: UNSTABLE" in txt and "CRITICAL [V8]: negative phase margin" in txt
+    assert "WARNING: barely damped" in txt
+    assert "ALL PASSED" not in txt.splitlines()[-1]
+    doc = json.loads(json.dumps(results_to_json([ok], command="c", settings={})))
+    validate_results_json(doc)
+    assert [f["severity"] for f in doc["cases"][0]["findings"]] == ["critical", "critical", "warning"]
+    bad = copy.deepcopy(doc)
+    bad["summary"]["critical_findings"] = 0
+    with pytest.raises(ValueError, match=r"summary\.critical_findings"):
+        validate_results_json(bad)
+    bad = copy.deepcopy(doc)
+    bad["cases"][0]["findings"][0]["severity"] = "fatal"
+    with pytest.raises(ValueError, match=r"cases\[0\]\.findings\[0\]\.severity: expected one of info/warning/critical"):
+        validate_results_json(bad)
+
+
+def test_shipped_schema_is_draft_2020_12_and_matches_schema_md():
+    import jsonschema
+
+    from verification.report import load_schema
+
+    schema = load_schema()
+    jsonschema.Draft202012Validator.check_schema(schema)
+    assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    md = (Path(__file__).resolve().parents[1] / "verification" / "SCHEMA.md").read_text()
+    assert "version 2" in md
+    # every field of the schema is described in SCHEMA.md, and every required field is listed there
+    defs = schema["$defs"]
+    for obj in (schema, schema["properties"]["summary"], defs["case"], defs["check"], defs["finding"],
+                defs["run_provenance"]):
+        for name in obj["properties"]:
+            assert f"`{name}`" in md, name
