@@ -141,6 +141,10 @@ def test_report_in_browser(browser, reports, view, tmp_path):
         for i in range(n_fail):
             assert rows.nth(i).is_visible()
             assert rows.nth(i).bounding_box()["y"] < first_case
+            res = rows.nth(i).locator("td.res")           # the verdict of the row is on screen, no scrolling
+            assert res.inner_text() == "FAIL"
+            box = res.bounding_box()
+            assert box["x"] >= 0 and box["x"] + box["width"] <= vp["width"]
         assert "pendulum mode 1 frequency" in page.locator("#failing-checks").inner_text()
         # images: all decoded, none broken, every figure visible and no wider than the screen
         broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0))"
