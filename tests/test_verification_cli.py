@@ -78,7 +78,7 @@ def test_wrong_gamma_sign_is_caught_and_reported(monkeypatch, tmp_path):
     doc = json.loads(out.read_text())
     validate_results_json(doc)
     case = doc["cases"][0]
-    assert any("UNSTABLE" in f for f in case["findings"])
+    assert any("UNSTABLE" in f["text"] and f["severity"] == "critical" for f in case["findings"])   # schema v2
     assert any(not c["passed"] and c["id"] == "V8" for c in case["checks"])
 
 
