@@ -101,6 +101,7 @@ def test_force_writes_beside_user_files_and_keeps_them(tmp_path, capsys):
     after = _snapshot(d)
     assert all(after[k] == v for k, v in before.items())                # every user file unchanged
     assert _complete_merged(d) == "masv verify --case rs25-simplex --out " + str(d) + " --force"
+    assert sorted(os.listdir(tmp_path)) == ["thesis"]          # nothing written beside the user's folder
     # a merged directory is merged again (never swapped): the user's files stay
     write_report([_result()], d, command="again", settings={})
     after = _snapshot(d)

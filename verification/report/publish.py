@@ -19,7 +19,8 @@ Rules
   report complete under ``DIR``.  Where ``renameat2`` is missing (other systems, some file systems)
   the old directory is renamed aside (``.<name>.masv-old.<pid>.<token>``) and the new one renamed in;
   a run killed between the two is repaired by the next run (the aside copy is renamed back).
-* A lock (``fcntl.flock`` on ``.<name>.masv-lock`` beside ``DIR``, left in place) serialises runs
+* A lock (``fcntl.flock`` on ``.<name>.masv-lock`` beside ``DIR``, left in place; for a merged
+  directory ``DIR/.masv-lock`` inside it) serialises runs
   publishing into the same ``DIR``: the second waits (``progress`` says so) and then replaces the
   first one's report.  Holding the lock, a run removes the temporaries of dead runs (nobody else can
   be writing them) before it writes its own.
@@ -76,8 +77,15 @@ def _old_prefix(out: Path) -> str:
     return f".{out.name}.masv-old."
 
 
-def lock_path(out_dir) -> Path:
+MERGE_LOCK = ".masv-lock"
+
+
+def lock_path(out_dir, mode: str = "replace") -> Path:
+    """The lock file: beside ``out_dir``, or inside it for a merged directory (which is never
+    swapped, and whose parent, e.g. that of ``--out $PWD``, is none of the tool's business)."""
     out = Path(out_dir).absolute()
+    if mode == "merge":
+        return out / MERGE_LOCK
     return out.parent / f".{out.name}.masv-lock"
 
 
@@ -301,8 +309,8 @@ def _remove_stale(out: Path) -> None:
 
 
 @contextlib.contextmanager
-def _locked(out: Path, progress):
-    lp = lock_path(out)
+def _locked(out: Path, mode: str, progress):
+    lp = lock_path(out, mode)
     fd = os.open(lp, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         try:
@@ -421,7 +429,8 @@ def _publish_new(out: Path, contents: dict[str, bytes], figure_rels: list[str], 
     _stage("old-removed")
 
 
-def _merge(out: Path, contents: dict[str, bytes], doc: dict) -> None:
+def _check_merge(out: Path, contents: dict[str, bytes]) -> set[str]:
+    """The files of ``out`` the tool wrote; refuse when the report would overwrite any other."""
     marker = _read_marker(out)
     ours = set(marker["files"]) if marker else set()
     for rel in contents:
@@ -432,9 +441,20 @@ def _merge(out: Path, contents: dict[str, bytes], doc: dict) -> None:
         for q in list(Path(rel).parents)[:-1]:
             if (out / q).exists() and not (out / q).is_dir():
                 raise ValidationError("--out", f"{out / q} is a file where the report needs a folder")
+    return ours
+
+
+def _merge(out: Path, contents: dict[str, bytes], doc: dict) -> None:
+    ours = _check_merge(out, contents)
+    for rel in list(contents) + [MARKER]:            # temporaries of killed merging runs
+        p = out / rel
+        with contextlib.suppress(OSError):
+            for q in p.parent.glob(f".{p.name}.*.tmp"):
+                if q.is_file() and not q.is_symlink():
+                    q.unlink()
     for rel, data in contents.items():
         atomic_write_bytes(out / rel, data)
-    atomic_write_text(out / MARKER, _marker_text(doc, ours | set(contents), False))
+    atomic_write_text(out / MARKER, _marker_text(doc, ours | set(contents) | {MERGE_LOCK}, False))
 
 
 def write_report(results: list[CaseResult], out_dir, *, command: str, settings: dict, json_path=None,
@@ -485,13 +505,18 @@ def write_report(results: list[CaseResult], out_dir, *, command: str, settings: 
     contents["report.html"] = render_html(results, doc, figures).encode("utf-8")
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    with _locked(out, progress):
+    lock_mode = "merge" if inspect_out(out, force) == "merge" else "replace"
+    if lock_mode == "merge":
+        _check_merge(out, contents)                  # refuse before creating even the lock file
+    with _locked(out, lock_mode, progress):
         _stage("locked")
-        _remove_stale(out)
         mode = inspect_out(out, force)               # again: another run may have written it meanwhile
+        if (mode == "merge") != (lock_mode == "merge"):
+            raise ValidationError("--out", f"{out_dir} changed while this run was waiting to write it; run again")
         if mode == "merge":
             _merge(out, contents, doc)
         else:
+            _remove_stale(out)
             _publish_new(out, contents, figure_rels, doc)
         if json_path is not None:
             try:
