@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from matplotlib.figure import Figure
 
-from verification.checks import CaseResult, Finding, bound_check, flag_check, relative_check
+from verification.checks import CaseResult, bound_check, flag_check, relative_check
 from verification.report import write_report
 
 CHROMIUM = Path("/usr/bin/chromium")

@@ -10,7 +10,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import pytest
@@ -221,6 +220,15 @@ _DRIVER = textwrap.dedent("""
     r = CaseResult("case A", checks=[relative_check("V2", "f_p", "Hz", 7.8, "Eq. 9", 7.8, "MASV", 1e-3)])
     for k in range(3):
         r.add_figure(f"fig{k}", Png(k), "V2")
+    if len(sys.argv) > 4:                     # a SIGTERM handler as the CLI would install one
+        import os, signal
+        from verification.report import cleanup_temporaries
+        def handler(signum, frame):
+            if sys.argv[4] == "raise":
+                raise SystemExit(143)
+            cleanup_temporaries()
+            os._exit(143)
+        signal.signal(signal.SIGTERM, handler)
     write_report([r], sys.argv[1], command=sys.argv[2], settings={}, json_path=sys.argv[3])
 """)
 
@@ -231,12 +239,12 @@ def _env(**extra):
     return env
 
 
-def _killed_run(tmp: Path, stage: str, sig: str, fallback: bool):
+def _killed_run(tmp: Path, stage: str, sig: str, fallback: bool, handler: str = ""):
     out = tmp / "rep"
     write_report([_result()], out, command="old", settings={})
     env = _env(MASV_TEST_STOP_AT=stage, MASV_TEST_STOP_SIGNAL=sig, **({"MASV_TEST_NO_EXCHANGE": "1"} if fallback else {}))
-    p = subprocess.run([sys.executable, "-c", _DRIVER, str(out), "new", str(tmp / "r.json")], env=env,
-                       capture_output=True, text=True, timeout=60)
+    p = subprocess.run([sys.executable, "-c", _DRIVER, str(out), "new", str(tmp / "r.json")] + ([handler] if handler else []),
+                       env=env, capture_output=True, text=True, timeout=60)
     return out, p
 
 
@@ -306,3 +314,14 @@ def test_two_concurrent_runs_into_one_out(tmp_path):
     assert _complete(out).startswith("masv verify --case rs25-simplex")
     assert _temporaries(tmp_path) == []
     assert sorted(os.listdir(tmp_path)) == [".rep.masv-lock", "rep"]
+
+
+@pytest.mark.parametrize("handler", ["raise", "exit"])
+@pytest.mark.parametrize("stage", ["files-written", "old-moved-aside"])
+def test_sigterm_handler_leaves_no_temporary(tmp_path, handler, stage):
+    """A SIGTERM handler that raises SystemExit, or one that calls cleanup_temporaries() and exits,
+    leaves the old report complete and no temporary, without waiting for the next run."""
+    out, p = _killed_run(tmp_path, stage, "TERM", fallback=stage == "old-moved-aside", handler=handler)
+    assert p.returncode == 143, p.stderr[-2000:]
+    assert _complete(out) == "old"
+    assert _temporaries(tmp_path) == []
