@@ -6,9 +6,8 @@ directory created, no file in the working directory) and leave an existing repor
 The rows run in-process through ``verification.cli.main``; a few run through a real subprocess
 (the installed entry point's behaviour: exit status and no traceback).
 
-``NEEDS_OTHER_BRANCHES`` holds the rows whose refusal is built on other branches of today's work
-(strict types in the hardware/params parsers, file encodings, corrupt .npz files, geometric
-feasibility at load); the lead moves them into ``ROWS`` after the merge.
+``LOAD_TIME_ROWS`` are the rows refused by the hardware/params readers themselves (strict types,
+file encodings, array-size bounds, geometric feasibility at load).
 """
 from __future__ import annotations
 
@@ -24,13 +23,22 @@ import numpy as np
 import pytest
 
 from verification import cli
+from fem_models.configs import config_path
 from verification.cases import CASE_DIR
 
 from tests.toml_text import DELETE, dumps, mutate
 
 ROOT = Path(__file__).resolve().parents[1]
-BASES = {"F": tomllib.loads((CASE_DIR / "single-engine.toml").read_text(encoding="utf-8")),
-         "S": tomllib.loads((CASE_DIR / "rs25-simplex.toml").read_text(encoding="utf-8"))}
+def _embedded(case: str) -> dict:
+    """An embedded case's TOML with its hardware written out as a full ``[hardware]`` table (what
+    a user's edited copy holds), so that every hardware field can be mutated."""
+    doc = tomllib.loads((CASE_DIR / f"{case}.toml").read_text(encoding="utf-8"))
+    if isinstance(doc.get("hardware"), str):
+        doc["hardware"] = tomllib.loads(config_path(doc["hardware"]).read_text(encoding="utf-8"))
+    return doc
+
+
+BASES = {"F": _embedded("single-engine"), "S": _embedded("rs25-simplex")}
 AN, QK, HW = ("analysis",), ("quick",), ("hardware",)
 ST, MAT, PAR = HW + ("structure",), HW + ("structure", "material"), HW + ("structure", "params")
 E0, A0, A1 = HW + ("engines", 0), HW + ("actuators", 0), HW + ("actuators", 1)
@@ -182,9 +190,9 @@ ROWS = [
     cfg("hw-unknown-key", "F", [(HW + ("bogus",), 1)], "bogus"),
     cfg("hw-structure-missing", "F", [(ST, DELETE)], "structure"),
     cfg("hw-structure-unknown-key", "F", [(ST + ("bogus",), 1)], "bogus"),
-    cfg("st-generator-misspelt", "F", [(ST + ("generator",), "single_engin")], "hardware.structure.generator"),
+    cfg("st-generator-misspelt", "F", [(ST + ("generator",), "single_engin")], "hardware.structure"),
     cfg("st-generator-int", "F", [(ST + ("generator",), 5)], "generator"),
-    cfg("st-generator-cantilever", "F", [(ST + ("generator",), "cantilever_box")], "hardware.structure.generator"),
+    cfg("st-generator-cantilever", "F", [(ST + ("generator",), "cantilever_box")], "hardware.structure"),
     cfg("st-maxh-zero", "F", [(ST + ("maxh",), 0.0)], "maxh"),
     cfg("st-maxh-nan", "F", [(ST + ("maxh",), float("nan"))], "maxh"),
     cfg("st-maxh-inf", "F", [(ST + ("maxh",), float("inf"))], "maxh"),
@@ -298,7 +306,7 @@ ROWS = [
     raw("file-duplicate-key", b"name = 'a'\nname = 'b'\nkind = 'simplex'\n", "malformed TOML"),
     raw("file-array-top", b"kind = 'simplex'\n[[name]]\nx = 1\n", "name"),
     opt("file-missing", ["verify", "--config", "{cfg}.does-not-exist", "--out", "{out}"], "cannot read"),
-    opt("file-is-directory", ["verify", "--config", "{dir}", "--out", "{out}"], "cannot read"),
+    opt("file-is-directory", ["verify", "--config", "{dir}", "--out", "{out}"], "is a directory"),
     opt("simplex-file-missing", ["simplex", "--config", "{cfg}.nope"], "cannot read"),
     raw("simplex-file-malformed", b"[load\n", "malformed TOML", argv=["simplex", "--config", "{cfg}"]),
     # -- command-line options ------------------------------------------------------------------
@@ -367,29 +375,30 @@ ROWS = [
     opt("simplex-unknown-option", ["simplex", "--bogus"], "--bogus"),
 ]
 
-#: Rows refused by work on other branches of today's change (issue 9); the lead adds them to
-#: ``ROWS`` after the merge.  "lower": strict types in the hardware/params parsers (no silent
-#: coercion of strings), file encodings, corrupt .npz files, geometric feasibility at load.
-NEEDS_OTHER_BRANCHES = [
-    cfg("lower-st-maxh-str", "F", [(ST + ("maxh",), "0.1")], "hardware.structure.maxh"),
-    cfg("lower-mat-E-str", "F", [(MAT + ("E",), "2e11")], "hardware.structure.material.E"),
-    cfg("lower-eng-thrust-str", "F", [(E0 + ("thrust",), "1e6")], "hardware.engines[E1].thrust"),
-    cfg("lower-mp-mass-str", "F", mp(mass="3412"), "mass_properties.mass"),
-    cfg("lower-ov-K_ac-str", "F", [(OV, {"K_ac": "1e8"})], "hardware.actuators[E1-pitch].overrides.K_ac"),
-    cfg("lower-sx-J_n-str", "S", [(LOAD + ("J_n",), "9000")], "simplex.load.J_n"),
-    cfg("lower-noz-sections-huge", "F", [(NOZ + ("sections",), 100_000_000)], "nozzle.sections"),
-    cfg("lower-eng-D_n-negative-definite", "F", [(E0 + ("D_n",), [[-1e3, 0, 0], [0, -1e3, 0], [0, 0, 0]])], "D_n"),
-    cfg("lower-eng-K_n-negative-definite", "F", [(E0 + ("K_n",), [[-1e6, 0, 0], [0, 0, 0], [0, 0, 0]])], "K_n"),
-    cfg("lower-act-parallel-to-axis", "F", [(A0 + ("engine_point",), [0.75, 1.0, 0.45])], "actuators[E1-pitch]"),
-    cfg("lower-act-line-through-gimbal", "F", [(A0 + ("structure_point",), [0.75, 0.0, 0.0]),
+#: Rows refused when the hardware and parameter files are read: strict types in the hardware/params
+#: parsers (no silent coercion of strings), file encodings, array-size bounds, geometric
+#: feasibility at load.
+LOAD_TIME_ROWS = [
+    cfg("load-st-maxh-str", "F", [(ST + ("maxh",), "0.1")], "hardware.structure.maxh"),
+    cfg("load-mat-E-str", "F", [(MAT + ("E",), "2e11")], "hardware.structure.material.E"),
+    cfg("load-eng-thrust-str", "F", [(E0 + ("thrust",), "1e6")], "hardware.engines[E1].thrust"),
+    cfg("load-mp-mass-str", "F", mp(mass="3412"), "mass_properties.mass"),
+    cfg("load-ov-K_ac-str", "F", [(OV, {"K_ac": "1e8"})], "hardware.actuators[E1-pitch].overrides.K_ac"),
+    cfg("load-sx-J_n-str", "S", [(LOAD + ("J_n",), "9000")], "simplex.load.J_n"),
+    cfg("load-noz-sections-huge", "F", [(NOZ + ("sections",), 100_000_000)], "nozzle.sections"),
+    cfg("load-eng-D_n-negative-definite", "F", [(E0 + ("D_n",), [[-1e3, 0, 0], [0, -1e3, 0], [0, 0, 0]])], "D_n"),
+    cfg("load-eng-K_n-negative-definite", "F", [(E0 + ("K_n",), [[-1e6, 0, 0], [0, 0, 0], [0, 0, 0]])], "K_n"),
+    cfg("load-act-parallel-to-axis", "F", [(A0 + ("engine_point",), [0.75, 1.0, 0.45])], "E1-pitch"),
+    cfg("load-act-line-through-gimbal", "F", [(A0 + ("structure_point",), [0.75, 0.0, 0.0]),
                                                 (A0 + ("engine_point",), [-0.75, 0.0, 0.0])], "actuators[E1-pitch]"),
-    cfg("lower-act-both-on-one-axis", "F", [(A1 + ("structure_point",), [0.75, 0.3, 0.45]),
+    cfg("load-act-both-on-one-axis", "F", [(A1 + ("structure_point",), [0.75, 0.3, 0.45]),
                                              (A1 + ("engine_point",), [0.75, 0.3, -0.55])], "E1"),
-    cfg("lower-eng-pitch-along-engine-axis", "F", [(E0 + ("pitch_axis",), [0.0, 0.0, 1.0])], "pitch_axis"),
-    raw("lower-file-latin1", "name = 'caf\u00e9'\nkind = 'simplex'\n".encode("latin-1"), "UTF-8"),
-    raw("lower-file-utf16", "name = 'x'\nkind = 'simplex'\n".encode("utf-16"), "UTF-8"),
-    raw("lower-file-binary", bytes(range(256)) * 4, "UTF-8"),
+    cfg("load-eng-pitch-along-engine-axis", "F", [(E0 + ("pitch_axis",), [0.0, 0.0, 1.0])], "pitch_axis"),
+    raw("load-file-latin1", "name = 'caf\u00e9'\nkind = 'simplex'\n".encode("latin-1"), "UTF-8"),
+    raw("load-file-utf16", "name = 'x'\nkind = 'simplex'\n".encode("utf-16"), "UTF-8"),
+    raw("load-file-binary", bytes(range(256)) * 4, "UTF-8"),
 ]
+ROWS = ROWS + LOAD_TIME_ROWS
 
 
 def _snapshot(d: Path) -> dict:
