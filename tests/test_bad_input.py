@@ -16,29 +16,16 @@ import os
 import subprocess
 import sys
 import time
-import tomllib
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from verification import cli
-from fem_models.configs import config_path
-from verification.cases import CASE_DIR
 
-from tests.toml_text import DELETE, dumps, mutate
+from tests.toml_text import DELETE, dumps, embedded_case_doc, mutate
 
 ROOT = Path(__file__).resolve().parents[1]
-def _embedded(case: str) -> dict:
-    """An embedded case's TOML with its hardware written out as a full ``[hardware]`` table (what
-    a user's edited copy holds), so that every hardware field can be mutated."""
-    doc = tomllib.loads((CASE_DIR / f"{case}.toml").read_text(encoding="utf-8"))
-    if isinstance(doc.get("hardware"), str):
-        doc["hardware"] = tomllib.loads(config_path(doc["hardware"]).read_text(encoding="utf-8"))
-    return doc
-
-
-BASES = {"F": _embedded("single-engine"), "S": _embedded("rs25-simplex")}
+BASES = {"F": embedded_case_doc("single-engine"), "S": embedded_case_doc("rs25-simplex")}
 AN, QK, HW = ("analysis",), ("quick",), ("hardware",)
 ST, MAT, PAR = HW + ("structure",), HW + ("structure", "material"), HW + ("structure", "params")
 E0, A0, A1 = HW + ("engines", 0), HW + ("actuators", 0), HW + ("actuators", 1)

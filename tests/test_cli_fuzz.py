@@ -13,20 +13,17 @@ example's trimesh mass properties take milliseconds.
 """
 from __future__ import annotations
 
-import math
 import string
-import tomllib
 
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from masv.validation import ValidationError
 from verification import cli, preflight
-from verification.cases import CASE_DIR, load_case_file
+from verification.cases import load_case_file
 
-from tests.toml_text import DELETE, dumps, mutate
+from tests.toml_text import DELETE, dumps, embedded_case_doc, mutate
 
-BASES = {"simplex": tomllib.loads((CASE_DIR / "rs25-simplex.toml").read_text(encoding="utf-8")),
-         "geometry": tomllib.loads((CASE_DIR / "single-engine.toml").read_text(encoding="utf-8"))}
+BASES = {"simplex": embedded_case_doc("rs25-simplex"), "geometry": embedded_case_doc("single-engine")}
 BASES["geometry"]["hardware"]["engines"][0]["nozzle"] = {"sections": 64}
 FIELD_NAMES = ["K_ac", "A_p", "zeta_v", "tau_d", "J_n", "K_L", "R", "maxh", "fem_modes", "zeta", "residual",
                "step_h", "mass", "cg", "gimbal", "thrust", "sections", "params", "nozzle", "bogus"]

@@ -11,11 +11,9 @@ from masv.validation import ValidationError
 from verification import preflight
 from verification.cases import case_names, case_from_dict, load_case
 
-import tomllib
-from verification.cases import CASE_DIR
-from tests.toml_text import DELETE, mutate
+from tests.toml_text import DELETE, embedded_case_doc, mutate
 
-SINGLE = tomllib.loads((CASE_DIR / "single-engine.toml").read_text(encoding="utf-8"))
+SINGLE = embedded_case_doc("single-engine")
 E0, A0 = ("hardware", "engines", 0), ("hardware", "actuators", 0)
 
 

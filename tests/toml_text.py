@@ -51,3 +51,17 @@ def mutate(doc, path: tuple, new):
     else:
         node[path[-1]] = new
     return out
+
+
+def embedded_case_doc(name: str) -> dict:
+    """An embedded case's TOML as a dict, with its hardware written out as a full ``[hardware]``
+    table (what a user's edited copy holds), so that every hardware field can be mutated."""
+    import tomllib
+
+    from fem_models.configs import config_path
+    from verification.cases import CASE_DIR
+
+    doc = tomllib.loads((CASE_DIR / f"{name}.toml").read_text(encoding="utf-8"))
+    if isinstance(doc.get("hardware"), str):
+        doc["hardware"] = tomllib.loads(config_path(doc["hardware"]).read_text(encoding="utf-8"))
+    return doc
