@@ -3,7 +3,8 @@
 Exit codes: 0 success (every check passes), 1 a check failed, a case could not run or the model is
 unstable, 2 bad input (unknown case, malformed configuration, wrong arguments).
 
-    masv verify [--case NAME ... | --config FILE] [--out DIR] [--json FILE] [--quick]
+    masv verify [--case NAME ... | --config FILE] [--out DIR] [--json FILE] [--quick] [--force]
+    masv diff A/results.json B/results.json [--json] [--rel-tol FRACTION]
     masv cases | modes | frf | margins | convergence | geometry | simplex  [--json]
     masv baseline check|update [--case NAME ...] [--quick]
 """
@@ -338,7 +339,10 @@ def cmd_diff(args) -> int:
     from .results_diff import diff_files, format_diff
 
     d = diff_files(args.a, args.b, rel_tol=args.rel_tol)
-    print(dumps(d) if args.json else format_diff(d), end="" if not args.json else "\n")
+    if args.json:
+        print(dumps(d))
+    else:
+        print(format_diff(d), end="")
     return 1 if d["changed"] else 0
 
 
