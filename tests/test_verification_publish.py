@@ -325,3 +325,22 @@ def test_sigterm_handler_leaves_no_temporary(tmp_path, handler, stage):
     assert p.returncode == 143, p.stderr[-2000:]
     assert _complete(out) == "old"
     assert _temporaries(tmp_path) == []
+
+
+def test_previous_version_leftovers_are_repaired_and_removed(tmp_path):
+    """The previous version's swap, killed between its renames, left the report hidden as
+    ``.rep.old-*`` and no ``rep``: the next run puts it back before replacing it, and removes the
+    ``.rep.*.tmp`` build directories."""
+    hidden = tmp_path / ".rep.old-0123456789ab"
+    write_report([_result()], hidden, command="old", settings={})
+    (tmp_path / ".rep.abcd.tmp" / "case").mkdir(parents=True)
+    (tmp_path / ".rep.abcd.tmp" / "case" / "x.png").write_bytes(PNG)
+    for lock in tmp_path.glob("*.masv-lock"):         # the lock of writing the hidden copy here
+        lock.unlink()
+    from verification.report.publish import _remove_stale
+
+    _remove_stale(tmp_path / "rep")
+    assert _complete(tmp_path / "rep") == "old"
+    assert sorted(os.listdir(tmp_path)) == ["rep"]
+    write_report([_result()], tmp_path / "rep", command="new", settings={})
+    assert _complete(tmp_path / "rep") == "new"

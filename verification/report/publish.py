@@ -295,10 +295,12 @@ def _remove_stale(out: Path) -> None:
         names = sorted(os.listdir(parent))
     except OSError:
         return
-    old = [n for n in names if n.startswith(_old_prefix(out))]
-    if old and not os.path.lexists(out):
-        os.rename(parent / old[-1], out)
     legacy = f".{out.name}."
+    old = [n for n in names if n.startswith(_old_prefix(out)) or n.startswith(legacy + "old-")]
+    old = [n for n in old if (parent / n).is_dir() and not (parent / n).is_symlink()]
+    if old and not os.path.lexists(out):
+        newest = max(old, key=lambda n: (parent / n).stat().st_mtime)
+        os.rename(parent / newest, out)         # the only copy of the old report: put it back
     for n in os.listdir(parent):
         p = parent / n
         if not p.is_dir() or p.is_symlink():
