@@ -43,8 +43,10 @@ def test_response_subset_matches_full_and_python_control():
     ii = [m.ss.input_labels.index(x) for x in ins]
     oo = [m.ss.output_labels.index(x) for x in outs]
     np.testing.assert_allclose(H, full[:, oo][:, :, ii], rtol=1e-12, atol=1e-300)
-    resp = control.frequency_response(m.ss[oo, ii], 2 * np.pi * f)
-    Hc = np.moveaxis(resp.complex, -1, 0)
+    # an independent reference: one dense LU solve per frequency of the named state-space model
+    # (python-control's own response is not used: its method depends on whether slycot is there)
+    sub = m.ss[oo, ii]
+    Hc = dense_frequency_response(sub.A, sub.B, sub.C, sub.D, f)
     assert np.max(np.abs(H - Hc) / np.maximum(np.abs(Hc), 1e-30)) < 1e-8
 
 
