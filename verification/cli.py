@@ -467,7 +467,13 @@ def _preflight(args) -> None:
     from . import preflight
 
     preflight.check_args(args)
-    if args.command in ("cases", "simplex"):
+    if args.command == "simplex":
+        from masv.params import rs25_reference
+        from .simplex_case import load_simplex_config
+        preflight.check_simplex(*(load_simplex_config(args.config) if args.config else rs25_reference()),
+                                where=f"{args.config}:simplex" if args.config else "simplex")
+        return
+    if args.command == "cases":
         return
     cases = _load_cases(args, default_all=args.command == "baseline")
     for case in cases:

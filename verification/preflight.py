@@ -166,7 +166,8 @@ def check_case(case: Case, quick: bool) -> None:
     st = case.settings(quick)
     src = lambda name: "[quick]" if quick and name in case.quick else "[analysis]"   # noqa: E731
     if case.kind == "simplex":
-        return                          # the simplex case uses no mesh, modes or time steps
+        check_simplex(*case.simplex)    # no mesh, modes or time steps: the closed forms must exist
+        return
     hw = case.hardware
     if not st.step_h < st.step_duration:
         raise ValidationError(f"{src('step_h')}.step_h",
@@ -193,6 +194,8 @@ def check_case(case: Case, quick: bool) -> None:
         if v > MAX_MODES:
             raise ValidationError(f"{src(name)}.{name}", f"expected at most {MAX_MODES:,} modes, got {v:,}")
     _check_structure(hw)
+    for a in hw.actuators:
+        check_actuator_rates(a.params, f"hardware.actuators[{a.name}]")
     maxh = st.maxh if st.maxh is not None else hw.structure.maxh
     where_h = f"{src('maxh')}.maxh" if st.maxh is not None else "hardware.structure.maxh"
     est = estimate_mesh(hw, maxh)
@@ -207,6 +210,44 @@ def check_case(case: Case, quick: bool) -> None:
             raise ValidationError(f"{src(name)}.{name}",
                                   f"{v} modes (plus {n_rigid} gimbal modes) are too many for a mesh of about "
                                   f"{est.n_dofs:,} DoF at maxh = {maxh:g} m: expected at most {max(est.n_dofs // 4 - n_rigid, 0)}")
+
+
+#: Characteristic angular frequencies (rad/s) of a TVC actuator and its load outside this range
+#: are refused as numerically meaningless (a moment arm of 1e150 m overflows the state matrices).
+OMEGA_RANGE = (1e-6, 1e8)
+
+
+def check_simplex(actuator, load, where: str = "simplex") -> None:
+    """The simplex actuator and load (paper Section 2) give finite, positive closed forms.
+
+    Eqs. 9-10 need ``K_T R^2 + K_n > 0`` and ``K_L R^2 + K_n > 0`` (a statically stable pendulum;
+    ``K_T`` the series spring of ``K_L`` and ``K_ac``); the pendulum and load-resonance frequencies,
+    the valve bandwidth ``omega_v``, the washout ``1/tau_d`` and the position-loop gain
+    ``k_v k_fb / A_p`` must lie in :data:`OMEGA_RANGE`."""
+    lo, hi = OMEGA_RANGE
+    with np.errstate(over="ignore", invalid="ignore"):
+        K_T = 1.0 / (1.0 / load.K_L + 1.0 / actuator.K_ac)
+        for name, spring in (("pendulum (K_T R^2 + K_n)", K_T * load.R * load.R + load.K_n),
+                             ("load resonance (K_L R^2 + K_n)", load.K_L * load.R * load.R + load.K_n)):
+            if not (math.isfinite(spring) and spring > 0):
+                raise ValidationError(f"{where}.load", f"the {name} stiffness is {spring:.4g} N m/rad: expected a "
+                                                       "finite positive value (a statically stable pendulum, Eqs. 9-10)")
+            w = math.sqrt(spring / load.J_n)
+            if not lo <= w <= hi:
+                raise ValidationError(f"{where}.load", f"the {name.split(' (')[0]} frequency is {w:.4g} rad/s: expected "
+                                                       f"{lo:g} to {hi:g} rad/s (check J_n, R, K_L, K_n and their units)")
+    check_actuator_rates(actuator, f"{where}.actuator")
+
+
+def check_actuator_rates(actuator, where: str) -> None:
+    """The valve bandwidth ``omega_v``, the washout ``1/tau_d`` and the position-loop gain
+    ``k_v k_fb / A_p`` of an actuator lie in :data:`OMEGA_RANGE`."""
+    lo, hi = OMEGA_RANGE
+    with np.errstate(over="ignore", invalid="ignore"):
+        for name, w in (("omega_v", actuator.omega_v), ("1/tau_d", 1.0 / actuator.tau_d),
+                        ("k_v k_fb / A_p", actuator.k_v * actuator.k_fb / actuator.A_p)):
+            if not (math.isfinite(w) and lo <= w <= hi):
+                raise ValidationError(where, f"{name} = {w:.4g} rad/s: expected {lo:g} to {hi:g} rad/s")
 
 
 # -- command-line options ----------------------------------------------------------------------
