@@ -127,3 +127,17 @@ def test_a_nozzle_engine_lighter_than_1_kg_is_a_warning():
     light = {"powerhead_mass": 0.0, "density": 1.0, "wall_thickness": 0.001, "sections": 64}
     w = _warnings(_case((E0 + ("nozzle",), light)))
     assert "engines[E1]: mass" in w and "below 1 kg" in w
+
+
+@pytest.mark.parametrize("zeta", [-0.1, -0.0, 0.0, 0.005, 0.999, 1.0, 2.0, float("nan"), float("inf")])
+def test_zeta_follows_one_rule_in_the_toml_and_on_the_command_line(zeta, capsys):
+    from verification import cli
+    try:
+        _case((("analysis", "zeta"), zeta))
+        toml_ok = True
+    except ValidationError as e:
+        assert e.field == "[analysis].zeta"
+        toml_ok = False
+    code = cli.main(["margins", "--case", "rs25-simplex", "--zeta", repr(zeta), "--json"])
+    assert (code == 0) == toml_ok and code in (0, 2)
+    assert toml_ok == (0 <= zeta < 1)
