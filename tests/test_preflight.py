@@ -32,23 +32,11 @@ def test_embedded_cases_pass_and_raise_no_warning(name):
         assert preflight.suspicious(case, quick) == []
 
 
-@pytest.mark.parametrize("name,maxh", [("single-engine", 0.15), ("core-stage-ambient", 0.25)])
-def test_mesh_estimate_agrees_with_a_real_mesh_between_the_calibration_points(name, maxh):
-    from fem_models.structures import build_structure
-    hw = load_case(name).hardware
-    assert all(abs(h - maxh) > 0.01 for h, _ in preflight.MESH_CALIBRATION[hw.structure.generator])
-    est = preflight.estimate_mesh(hw, maxh)
-    real = build_structure(hw, maxh=maxh).n_dofs
-    assert est.n_dofs == pytest.approx(real, rel=0.2)
-
-
-def test_mesh_estimate_is_monotone_and_volume_filling_below_the_calibration():
-    hw = load_case("core-stage-ambient").hardware
-    hs = np.geomspace(0.02, 1.0, 40)
-    n = np.array([preflight.estimate_mesh(hw, h).n_dofs for h in hs])
-    assert np.all(np.diff(n) <= 0)
-    # below the finest calibrated size the count grows as maxh^-3 (a mesh that fills the volume)
-    assert preflight.estimate_mesh(hw, 0.025).n_dofs / preflight.estimate_mesh(hw, 0.05).n_dofs == pytest.approx(8, rel=1e-3)
+def test_the_resource_check_uses_the_mesh_estimate_of_fem_models():
+    """One estimator (``fem_models.structures.estimate_mesh``, tested against real meshes in
+    test_fem_mesh.py): the preflight limit is applied to its DoF count."""
+    from fem_models.structures import estimate_mesh
+    assert preflight.estimate_mesh is estimate_mesh
 
 
 def test_a_tiny_mesh_is_refused_with_the_estimate_in_the_message():

@@ -13,7 +13,7 @@ dataclasses):
   band, the V8 eigenvalue limit not above the cutoff, the requested modes below the number of
   degrees of freedom of the mesh, the V9 step actuator;
 - resources, refused with the estimate in the message: the FE mesh from ``maxh``
-  (:func:`estimate_mesh`, calibrated on the embedded meshes), the number of V9 time steps, the
+  (``fem_models.structures.estimate_mesh``, from the structure's parts without meshing), the number of V9 time steps, the
   number of frequencies;
 - the structure generator and its parameters (a misspelt name is found now, not after minutes);
 - command-line options with the same rules as the TOML fields they stand for (``--zeta``).
@@ -28,10 +28,10 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
+from fem_models.structures import estimate_mesh
 from masv.validation import ValidationError
 
 from .cases import Case, check_zeta
@@ -51,25 +51,6 @@ MAX_FREQUENCIES = 100_000
 #: Largest number of FEM or Craig-Bampton modes (shift-invert Lanczos: 200 modes of a 25,671-DoF
 #: mesh took 22.6 s; the cost grows with the square of the number of modes).
 MAX_MODES = 2_000
-#: Peak memory of the FEM stage, MB, measured: 417 MB at 16,884 DoF, 811 MB at 25,671 DoF
-#: (``benchmarks/fem.py``, eigen-solution + exact residual); the estimate is the power law
-#: through these two points (exponent 1.59).
-_MEM_REF = ((16_884, 417.0), (25_671, 811.0))
-
-#: The interpreter with NGSolve, Exudyn and Pinocchio loaded (measured RSS ~250 MB).
-_MEM_FLOOR_MB = 250.0
-
-#: Measured FE DoF of the embedded generators at their default parameters against ``maxh`` (m).
-#: ``single_engine`` from single-engine, ``core_stage`` from core-stage-ambient (this machine,
-#: netgen Tet10, the generators' default grading).
-MESH_CALIBRATION = {
-    "single_engine": ((0.2, 2_154), (0.1, 4_578), (0.07, 11_805), (0.05, 23_076), (0.035, 70_722)),
-    "core_stage": ((0.45, 15_063), (0.3, 16_884), (0.2, 25_671), (0.15, 40_959), (0.1, 121_776)),
-}
-#: Tet10 DoF per unit volume per maxh^-3 for a generator without a calibration (regular
-#: tetrahedra of edge maxh: 8.5 per maxh^3, 1.4 P2 nodes per tetrahedron, 3 DoF per node).
-_DOF_PER_VOLUME = 3 * 1.4 * 8.5
-
 #: An attach point this far (m) from its engine's gimbal is reported as suspicious when no mesh
 #: is at hand (an RS-25 TVC actuator attaches within about 1 m of the gimbal).
 ATTACH_FAR_FROM_GIMBAL_M = 3.0
@@ -79,81 +60,19 @@ ATTACH_OFF_MESH_M = 0.05
 MIN_ENGINE_MASS_KG = 1.0
 
 
-@dataclass(frozen=True)
-class MeshEstimate:
-    """Estimated size of the FE model of a structure: DoF, peak memory (MB) of the FEM stage,
-    and how the estimate was obtained."""
-
-    n_dofs: int
-    memory_mb: float
-    basis: str
-
-
-def _memory_mb(n_dofs: float) -> float:
-    (n0, m0), (n1, m1) = _MEM_REF
-    p = math.log(m1 / m0) / math.log(n1 / n0)
-    return max(_MEM_FLOOR_MB, m0 * (max(n_dofs, 1.0) / n0) ** p)
-
-
-def estimate_mesh(hardware, maxh: float) -> MeshEstimate:
-    """Estimated DoF and memory of the Tet10 mesh of ``hardware.structure`` at ``maxh`` (m).
-
-    Calibrated generators: log-log interpolation in :data:`MESH_CALIBRATION`; below the finest
-    calibrated ``maxh`` the DoF grow as ``maxh^-3`` (a volume-filling mesh, an upper trend: the
-    measured slope approaches 3 from below), above the coarsest they stay at its value (feature
-    sizes limit the coarsening).  The calibration holds for the generators' default parameters;
-    sections several times larger or smaller scale the count with their volume.
-    Other generators: ``_DOF_PER_VOLUME * V / maxh^3`` with the box volume of their parameters.
-    """
-    spec = hardware.structure
-    table = MESH_CALIBRATION.get(spec.generator)
-    if table is not None:
-        hs = np.log([h for h, _ in table])[::-1]
-        ns = np.log([n for _, n in table])[::-1]
-        x = math.log(maxh)
-        if x < hs[0]:
-            n = math.exp(ns[0]) * (math.exp(hs[0]) / maxh) ** 3
-        elif x > hs[-1]:
-            n = math.exp(ns[-1])
-        else:
-            n = math.exp(float(np.interp(x, hs, ns)))
-        basis = f"calibrated on the embedded {spec.generator} meshes (default parameters)"
-    else:
-        p = spec.params
-        vol = float(p.get("length", 2.0)) * float(p.get("width", 0.1)) * float(p.get("height", 0.14))
-        n = max(_DOF_PER_VOLUME * vol / maxh**3, 300.0)
-        basis = f"volume estimate {vol:.3g} m^3 of the {spec.generator} box"
-    return MeshEstimate(int(round(n)), _memory_mb(n), basis)
-
-
 # -- the case ----------------------------------------------------------------------------------
 
-def _generator_params(generator: str) -> dict | None:
-    """Known parameters of a structure generator (None: unknown generator)."""
-    from fem_models import structures as st
-    known = {"single_engine": st.SINGLE_ENGINE_DEFAULTS, "core_stage": st.CORE_STAGE_DEFAULTS,
-             "cantilever_box": {"length": 2.0, "width": 0.1, "height": 0.14}}
-    return known.get(generator)
-
-
 def _check_structure(hw) -> None:
-    from fem_models.structures import GENERATORS
+    """What the hardware reader cannot know: a case needs a structure with gimbal and actuator
+    patches (the generator names and parameters are checked when the hardware is read), and the
+    netgen grading must lie in (0, 1]."""
     spec = hw.structure
     where = "hardware.structure"
-    if spec.generator not in GENERATORS:
-        raise ValidationError(f"{where}.generator", f"unknown structure generator {spec.generator!r}; known: {sorted(GENERATORS)}")
     if spec.generator == "cantilever_box":
         raise ValidationError(f"{where}.generator", "'cantilever_box' builds no gimbal or actuator patches; "
                                                     "a case with engines needs 'single_engine' or 'core_stage'")
-    known = _generator_params(spec.generator)
-    unknown = sorted(set(spec.params) - set(known))
-    if unknown:
-        raise ValidationError(f"{where}.params", f"unknown {spec.generator} parameters {unknown}; known: {sorted(known)}")
-    for k, v in spec.params.items():
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or not v > 0:
-            raise ValidationError(f"{where}.params.{k}", f"expected a finite positive number (m), got {v!r}")
     g = spec.params.get("grading")
-    if g is not None and g > 1:
+    if g is not None and not 0 < g <= 1:
         raise ValidationError(f"{where}.params.grading", f"expected a netgen mesh grading in (0, 1], got {g!r}")
 
 
@@ -201,8 +120,9 @@ def check_case(case: Case, quick: bool) -> None:
     est = estimate_mesh(hw, maxh)
     if est.n_dofs > MAX_FE_DOFS:
         raise ValidationError(where_h, f"a mesh size of {maxh:g} m gives about {est.n_dofs:,} FE degrees of freedom "
-                                       f"and {est.memory_mb / 1024:,.1f} GB for the FEM stage ({est.basis}); the limit is "
-                                       f"{MAX_FE_DOFS:,} DoF: expected a larger maxh")
+                                       f"and {est.bytes / 1e9:,.1f} GB for the FEM matrices and their factorisation "
+                                       f"(estimated from the structure's parts without meshing, good to a factor 1.5); "
+                                       f"the limit is {MAX_FE_DOFS:,} DoF: expected a larger maxh")
     n_rigid = 2 * len(hw.engines)
     for name in ("fem_modes", "cb_modes"):
         v = getattr(st, name)
