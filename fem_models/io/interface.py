@@ -1,0 +1,235 @@
+"""The interface description of an imported FE model (TOML, validated like the cases).
+
+It says what the FE model file alone cannot: its unit system, which grids (Nastran) or nodes /
+node sets (Abaqus) are the test-stand clamp, each engine's structure-side gimbal patch and each
+actuator's structure-side attachment patch, with their weights, and how the engines are represented.
+Layout (paths relative to the interface file)::
+
+    format = "nastran"                # or "abaqus"
+    units = "in-lbf-s"                # required: see fem_models.io.units.UNIT_SYSTEMS
+
+    [model]                           # nastran
+    bulk = "vehicle.bdf"              # GRID (+ CORD2R), CTETRA (4 or 10 nodes), MAT1 cards
+    matrices = "vehicle.op4"          # OP4 with the mass and stiffness matrices
+    mass = "MGG"                      # their names in the OP4 (defaults MGG, KGG)
+    stiffness = "KGG"
+    # modes = "vehicle.op2"           # optional: SOL 103 eigenvalues/vectors (modal route)
+
+    [model]                           # abaqus
+    input = "vehicle.inp"             # *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET
+    mass = "vehicle_MASS2.mtx"        # *MATRIX OUTPUT, FORMAT=COORDINATE exports
+    stiffness = "vehicle_STIF2.mtx"
+
+    [material]                        # optional, model units; else MAT1 / *ELASTIC + *DENSITY
+    E = 2.9e7
+    nu = 0.3
+    rho = 7.3e-4
+
+    [engines]
+    representation = "rigid"          # engines are rigid bodies from the hardware description
+    hardware = "vehicle-hardware.toml"   # optional: patch centroids checked against its points
+
+    [clamp]                           # a patch: grids = [...] or nset = "NAME"
+    grids = [101, 102, 103]
+    weights = "uniform"               # "uniform", "area" (boundary faces in the set) or a list
+
+    [[gimbal]]
+    engine = "E1"
+    grids = [201, 202, 203, 204]
+    weights = [0.25, 0.25, 0.25, 0.25]
+    pitch_axis = [0.0, 1.0, 0.0]      # optional: checked against the hardware's axes
+    yaw_axis = [1.0, 0.0, 0.0]
+
+    [[attach]]
+    actuator = "E1-pitch"
+    nset = "ATTACH-E1-PITCH"
+    weights = "area"
+
+The patch names in the produced mesh are ``clamp``, ``gimbal:<engine>``, ``attach:<actuator>``
+(those of :mod:`fem_models.mesh`).  Only ``representation = "rigid"`` is supported: for the matrix
+route the engines are NOT in the FE model (they are added as rigid bodies by
+:func:`fem_models.system.assemble_system`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from masv.files import read_toml
+from masv.validation import ValidationError
+
+from .units import UnitSystem, unit_system
+
+FORMATS = ("nastran", "abaqus")
+MODEL_KEYS = {"nastran": ({"bulk", "matrices"}, {"bulk", "matrices", "mass", "stiffness", "modes"}),
+              "abaqus": ({"input", "mass", "stiffness"}, {"input", "mass", "stiffness"})}
+WEIGHT_MODES = ("uniform", "area")
+
+
+@dataclass(frozen=True)
+class PatchSpec:
+    """One patch of the interface: grid/node ids or a named node set, and its weights.
+
+    ``weights`` is ``"uniform"``, ``"area"`` or a tuple of positive numbers (one per id, in the
+    order of ``ids``; normalised to sum 1 on use)."""
+
+    name: str
+    ids: tuple = ()
+    nset: str = ""
+    weights: object = "uniform"
+    axes: tuple | None = None        # gimbals: (pitch_axis, yaw_axis) or None
+
+
+@dataclass(frozen=True)
+class Interface:
+    """A validated interface description (module docstring)."""
+
+    format: str
+    units: UnitSystem
+    model: dict                      # key -> absolute Path (or matrix name for nastran mass/stiffness)
+    patches: tuple                   # PatchSpec, clamp first
+    material: dict | None = None     # model units
+    hardware: Path | None = None
+    representation: str = "rigid"
+    source: str = ""
+    names: dict = field(default_factory=dict)   # nastran: {"mass": "MGG", "stiffness": "KGG"}
+
+    def patch(self, name: str) -> PatchSpec:
+        for p in self.patches:
+            if p.name == name:
+                return p
+        raise ValidationError("interface", f"no patch {name!r}; patches: {[p.name for p in self.patches]}")
+
+
+def _keys(where: str, table, allowed: set, required: set = frozenset()) -> None:
+    if not isinstance(table, dict):
+        raise ValidationError(where, f"expected a table, got {type(table).__name__}")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ValidationError(where, f"unknown keys {unknown}; allowed: {sorted(allowed)}")
+    missing = sorted(set(required) - set(table))
+    if missing:
+        raise ValidationError(where, f"missing keys {missing}")
+
+
+def _axis(where: str, v) -> np.ndarray:
+    try:
+        a = np.array(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValidationError(where, f"expected a 3-vector, got {v!r}") from None
+    if a.shape != (3,) or not np.all(np.isfinite(a)) or abs(np.linalg.norm(a) - 1.0) > 1e-9:
+        raise ValidationError(where, f"expected a unit 3-vector, got {v!r}")
+    return a
+
+
+def _patch(where: str, name: str, t: dict, extra: set) -> PatchSpec:
+    _keys(where, t, {"grids", "nodes", "nset", "weights"} | extra)
+    given = [k for k in ("grids", "nodes", "nset") if k in t]
+    if len(given) != 1:
+        raise ValidationError(where, f"expected exactly one of 'grids', 'nodes' or 'nset', got {given or 'none'}")
+    ids, nset = (), ""
+    if given[0] == "nset":
+        nset = t["nset"]
+        if not isinstance(nset, str) or not nset:
+            raise ValidationError(f"{where}.nset", f"expected a node-set name, got {nset!r}")
+    else:
+        raw = t[given[0]]
+        if (not isinstance(raw, list) or not raw
+                or not all(isinstance(i, int) and not isinstance(i, bool) and i > 0 for i in raw)):
+            raise ValidationError(f"{where}.{given[0]}", f"expected a non-empty list of positive integer ids, got {raw!r}")
+        if len(set(raw)) != len(raw):
+            raise ValidationError(f"{where}.{given[0]}", "contains duplicate ids")
+        ids = tuple(raw)
+    w = t.get("weights", "uniform")
+    if isinstance(w, str):
+        if w not in WEIGHT_MODES:
+            raise ValidationError(f"{where}.weights", f"expected one of {list(WEIGHT_MODES)} or a list of numbers, got {w!r}")
+    elif isinstance(w, list):
+        if not ids:
+            raise ValidationError(f"{where}.weights", "explicit weights need the ids listed ('grids' or 'nodes'), not an 'nset'")
+        if len(w) != len(ids) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0 and np.isfinite(x) for x in w):
+            raise ValidationError(f"{where}.weights", f"expected {len(ids)} positive numbers (one per id), got {len(w)} values")
+        w = tuple(float(x) for x in w)
+    else:
+        raise ValidationError(f"{where}.weights", f"expected 'uniform', 'area' or a list, got {w!r}")
+    axes = None
+    if "pitch_axis" in t or "yaw_axis" in t:
+        if not ("pitch_axis" in t and "yaw_axis" in t):
+            raise ValidationError(where, "give both 'pitch_axis' and 'yaw_axis' or neither")
+        a1, a2 = _axis(f"{where}.pitch_axis", t["pitch_axis"]), _axis(f"{where}.yaw_axis", t["yaw_axis"])
+        if abs(a1 @ a2) > 1e-9:
+            raise ValidationError(f"{where}.yaw_axis", "expected an axis orthogonal to pitch_axis")
+        axes = (tuple(a1), tuple(a2))
+    return PatchSpec(name, ids, nset, w, axes)
+
+
+def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") -> Interface:
+    """Validate an interface table; relative paths are taken from ``base``."""
+    _keys("interface", data, {"format", "units", "model", "material", "engines", "clamp", "gimbal", "attach"},
+          {"format", "model", "clamp", "gimbal", "attach"})
+    fmt = data["format"]
+    if fmt not in FORMATS:
+        raise ValidationError("format", f"expected one of {list(FORMATS)}, got {fmt!r}")
+    units = unit_system(data.get("units"), "units")
+    required, allowed = MODEL_KEYS[fmt]
+    _keys("model", data["model"], allowed, required)
+    model, names = {}, {}
+    for k, v in data["model"].items():
+        if not isinstance(v, str) or not v:
+            raise ValidationError(f"model.{k}", f"expected a string, got {v!r}")
+        if fmt == "nastran" and k in ("mass", "stiffness"):
+            names[k] = v.lower()
+            continue
+        p = Path(v)
+        model[k] = p if p.is_absolute() else (Path(base) / p)
+    if fmt == "nastran":
+        names.setdefault("mass", "mgg")
+        names.setdefault("stiffness", "kgg")
+    material = None
+    if "material" in data:
+        _keys("material", data["material"], {"E", "nu", "rho"}, {"E", "nu", "rho"})
+        material = {}
+        for k, v in data["material"].items():
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v):
+                raise ValidationError(f"material.{k}", f"expected a number, got {v!r}")
+            material[k] = float(v)
+    eng = data.get("engines", {})
+    _keys("engines", eng, {"representation", "hardware"})
+    rep = eng.get("representation", "rigid")
+    if rep != "rigid":
+        raise ValidationError("engines.representation",
+                              f"expected 'rigid' (engines as rigid bodies from the hardware description; "
+                              f"engines modelled inside the FE model are not supported yet), got {rep!r}")
+    hardware = None
+    if "hardware" in eng:
+        if not isinstance(eng["hardware"], str):
+            raise ValidationError("engines.hardware", f"expected a path, got {eng['hardware']!r}")
+        hardware = Path(eng["hardware"]) if Path(eng["hardware"]).is_absolute() else Path(base) / eng["hardware"]
+    patches = [_patch("clamp", "clamp", data["clamp"], set())]
+    for key, who, extra in (("gimbal", "engine", {"pitch_axis", "yaw_axis"}), ("attach", "actuator", set())):
+        tables = data[key]
+        if not isinstance(tables, list) or not tables:
+            raise ValidationError(key, f"expected an array of tables [[{key}]] (at least one)")
+        for i, t in enumerate(tables):
+            where = f"{key}[{i}]"
+            if not isinstance(t, dict) or not isinstance(t.get(who), str) or not t.get(who):
+                raise ValidationError(f"{where}.{who}", f"expected the {who} name")
+            patches.append(_patch(where, f"{key}:{t[who]}", {k: v for k, v in t.items() if k != who}, extra))
+    seen = set()
+    for p in patches:
+        if p.name in seen:
+            raise ValidationError("interface", f"patch {p.name!r} defined twice")
+        seen.add(p.name)
+    return Interface(fmt, units, model, tuple(patches), material, hardware, rep, source, names)
+
+
+def load_interface(path) -> Interface:
+    """Read and validate an interface TOML file; errors name the file and the field."""
+    path = Path(path)
+    data = read_toml(path)
+    try:
+        return interface_from_dict(data, base=path.resolve().parent, source=str(path))
+    except ValidationError as exc:
+        raise exc.in_file(path) from exc
