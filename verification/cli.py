@@ -413,6 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_baseline)
 
+    from .import_cmd import add_parsers as add_import_export    # masv import / export (fem_models.io)
+    add_import_export(sub)
+
     s = sub.add_parser("simplex", help="pendulum/load resonance, eigenvalues, antiresonance and margins of the simplex actuator")
     s.add_argument("--config", help="TOML with [actuator] (preset/overrides or all fields) and [load] (J_n, R, K_L, K_n, D_n)")
     s.add_argument("--json", action="store_true", help="print JSON instead of a table")

@@ -1,0 +1,81 @@
+"""``masv import nastran|abaqus`` and ``masv export nastran|abaqus``: FE models in and out.
+
+``masv import nastran --interface vehicle.toml -o model.npz`` reads the files the interface names
+(:mod:`fem_models.io.interface`), converts to SI and writes the validated ``masv-femesh`` file a
+case can name.  ``masv export nastran --case single-engine -o DIR [--units in-lbf-s] [--maxh H]``
+meshes an embedded case's structure and writes it as Nastran bulk data + OP4 (or an Abaqus input
+file + matrix files) with the interface description that imports it again.
+"""
+from __future__ import annotations
+
+import json
+
+from masv.validation import ValidationError
+
+FORMATS = ("nastran", "abaqus")
+
+
+def add_parsers(sub) -> None:
+    """Register the ``import`` and ``export`` subcommands on an argparse sub-parser group."""
+    from fem_models.io.units import UNIT_SYSTEMS
+
+    s = sub.add_parser("import", help="import a Nastran or Abaqus FE model (with its interface TOML) into a .npz mesh")
+    s.add_argument("format", choices=FORMATS)
+    s.add_argument("--interface", required=True, help="interface description TOML (units, clamp, gimbals, attachments)")
+    s.add_argument("--hardware", help="hardware TOML: check the patch centroids against its gimbal and attach points")
+    s.add_argument("-o", "--out", required=True, help="output masv-femesh .npz file")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_import)
+
+    s = sub.add_parser("export", help="export an embedded case's FE model to Nastran (bulk + OP4) or Abaqus (.inp + .mtx)")
+    s.add_argument("format", choices=FORMATS)
+    s.add_argument("--case", required=True, help="embedded case name (see `masv cases`)")
+    s.add_argument("-o", "--out", required=True, help="output directory")
+    s.add_argument("--units", default="SI", choices=sorted(UNIT_SYSTEMS), help="unit system of the written files")
+    s.add_argument("--maxh", type=float, default=None, help="mesh size override, m")
+    s.add_argument("--field", default="large", choices=("large", "free"), help="Nastran GRID field format")
+    s.set_defaults(func=cmd_export)
+
+
+def cmd_import(args) -> int:
+    from fem_models.hardware import load_hardware
+    from fem_models.io.assemble import import_model
+    from fem_models.io.interface import load_interface
+    from fem_models.mesh import save_mesh
+
+    interface = load_interface(args.interface)
+    if interface.format != args.format:
+        raise ValidationError("format", f"the interface describes a {interface.format!r} model, the command says {args.format!r}")
+    hardware = load_hardware(args.hardware) if args.hardware else None
+    mesh = import_model(interface, hardware=hardware)
+    path = save_mesh(mesh, args.out)
+    info = {"file": str(path), "nodes": mesh.n_nodes, "dofs": mesh.n_dofs, "mass_kg": mesh.total_mass(),
+            "node_sets": {k: int(v.nodes.size) for k, v in mesh.node_sets.items()}, "units_read": interface.units.describe()}
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        print(f"imported {mesh.n_nodes} nodes ({mesh.n_dofs} DoF), mass {info['mass_kg']:.6g} kg, "
+              f"{len(mesh.node_sets)} patches -> {path}\n  units: {info['units_read']}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from fem_models.io.writers import write_abaqus, write_nastran
+    from fem_models.structures import build_structure
+
+    from .cases import load_case
+
+    case = load_case(args.case)
+    if case.kind != "fem":
+        raise ValidationError("case", f"case {case.name!r} has no FE model (kind {case.kind!r})")
+    if args.maxh is not None and not args.maxh > 0:
+        raise ValidationError("maxh", f"expected a positive mesh size in m, got {args.maxh}")
+    mesh = build_structure(case.hardware, maxh=args.maxh)
+    if args.format == "nastran":
+        paths = write_nastran(mesh, args.out, units=args.units, field=args.field)
+    else:
+        paths = write_abaqus(mesh, args.out, units=args.units)
+    print(f"exported {case.name} ({mesh.n_nodes} nodes, {mesh.n_dofs} DoF) in {args.units}:")
+    for k, v in paths.items():
+        print(f"  {k}: {v}")
+    return 0
