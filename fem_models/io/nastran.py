@@ -3,7 +3,8 @@
 * :func:`read_bulk` - GRID cards (with their CP coordinate systems), CTETRA (4 or 10 nodes) and
   MAT1 cards of a bulk-data file (8- or 16-character fixed field or free field, read by
   ``pyyeti.nastran.bulk.rdcards``/``rdgrids``);
-* :func:`read_matrices` - the mass and stiffness matrices from an OP4 file (``pyyeti.nastran.op4``),
+* :func:`read_matrices` - the mass and stiffness matrices from an OP4 file (``pyyeti.nastran.op4``;
+  large bigmat files through the vectorised :mod:`fem_models.io.op4`),
   with their DoF map: the Nastran g-set order (grids ascending by id, components 1-6 each) or the
   translational components only (1-3 each, e.g. an a-set of the solid grids' components 123);
 * :func:`read_modes` - SOL 103 eigenvalues and eigenvectors from an OP2 file (OUGV1 table,
@@ -164,12 +165,15 @@ def read_bulk(path) -> BulkModel:
 
 
 def read_matrices(path, mass: str = "mgg", stiffness: str = "kgg") -> tuple:
-    """The named mass and stiffness matrices of an OP4 file (scipy CSR, model units)."""
-    from pyyeti.nastran import op4
+    """The named mass and stiffness matrices of an OP4 file (scipy CSR, model units).
+
+    Bigmat binary real double files go through :mod:`fem_models.io.op4` (vectorised), any other
+    OP4 layout through ``pyyeti.nastran.op4.read``."""
+    from . import op4
 
     path = _exists(path, "model.matrices")
     try:
-        mats = op4.read(str(path), sparse=True)
+        mats = op4.read(path)
     except Exception as exc:                                 # pyyeti raises bare exceptions on bad files
         raise ValidationError(f"{path}", f"not a readable OP4 file ({exc})") from exc
     out = []

@@ -8,7 +8,9 @@ by ``pyyeti.nastran.bulk.wtcard16`` in large fixed field (``GRID*``, 16-characte
 ``format_float16``: 15 significant digits) or in free field (comma separated), ``CTETRA`` (10 or 4
 grids, ``wtcard8``), ``PSOLID``, ``MAT1``) and ``model.op4`` with ``MGG``/``KGG`` in the g-set
 order (grid ids ascending, 6 components per grid, rotations empty, as Nastran writes a solid model),
-double precision binary ``bigmat`` (``pyyeti.nastran.op4.write``).  Grid id = node number + 1.
+double precision binary ``bigmat``, written by :func:`fem_models.io.op4.write_bigmat` (the same
+bytes as ``pyyeti.nastran.op4.write(..., sparse="bigmat")``, checked in the tests, without its
+per-column densification that makes large models impractical).  Grid id = node number + 1.
 
 Abaqus (:func:`write_abaqus`): ``model.inp`` (``*NODE``, ``*ELEMENT, TYPE=C3D10`` (or C3D4),
 ``*NSET`` per patch (``CLAMP``, ``GIMBAL-<engine>``, ``ATTACH-<actuator>``, upper case), material,
@@ -87,7 +89,9 @@ def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str
 
     ``field`` is ``"large"`` (fixed 16-character fields) or ``"free"`` (comma separated).
     Returns ``{"bulk": path, "op4": path, "interface": path}``."""
-    from pyyeti.nastran import bulk, op4
+    from pyyeti.nastran import bulk
+
+    from .op4 import write_bigmat
 
     u = unit_system(units)
     if field not in ("large", "free"):
@@ -114,7 +118,7 @@ def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str
     atomic_write_text(paths["bulk"], f.getvalue())
     M = gset_matrix(mesh.M / u.f_m)
     K = gset_matrix(mesh.K / u.f_K)
-    op4.write(str(paths["op4"]), {"MGG": M, "KGG": K}, sparse="bigmat")
+    write_bigmat(paths["op4"], {"MGG": (M, 6), "KGG": (K, 6)})
     lines = [f"# masv import interface for {paths['bulk'].name} + {paths['op4'].name} (written by masv export)",
              'format = "nastran"', f"units = {_toml_value(u.name)}", "", "[model]",
              'bulk = "model.bdf"', 'matrices = "model.op4"', 'mass = "MGG"', 'stiffness = "KGG"']
