@@ -7,13 +7,16 @@ OP4 double-precision bigmat in the g-set, 6 per grid) in in-lbf-s.  Timed: ``imp
 (bulk + OP4 read, units, DoF map, rigid-body and inertia checks) and
 ``compute_modal_data(f_max_hz=100, residual=True)``; peak memory is the process's max RSS.
 
-Run: ``python benchmarks/import.py [--maxh 0.12]`` (maxh 0.12 m gives about 2e5 DoF).
+Run: ``PYTHONPATH=. python benchmarks/import.py [--maxh 0.25]`` (maxh 0.25 m: about 2e5 DoF).
+The timed part runs in a child process (its peak RSS is its own, not the mesher's).
 The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """
 from __future__ import annotations
 
 import argparse
 import resource
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -28,31 +31,43 @@ def rss_gb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0 ** 2
 
 
+def read_and_solve(d: str, case: str) -> None:
+    """The timed part, in its own process so that its peak RSS is its own."""
+    hw = load_case(case).hardware
+    t0 = time.perf_counter()
+    back = import_model(f"{d}/interface.toml", hardware=hw)
+    t_import = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    md = compute_modal_data(back, hw, f_max_hz=100.0, zeta=0.0, residual=True)
+    t_modes = time.perf_counter() - t0
+    print(f"import (bulk + OP4 + units + rigid-body and inertia checks): {back.n_dofs} DoF in {t_import:.1f} s")
+    print(f"modes to 100 Hz + exact residual: {md.omega.size} modes (highest {md.omega[-1] / 6.283185307179586:.1f} Hz) "
+          f"in {t_modes:.1f} s")
+    print(f"import + modes + residual: {t_import + t_modes:.1f} s (target < 120 s); peak RSS {rss_gb():.2f} GB "
+          f"(target < 8 GB)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--maxh", type=float, default=0.12, help="mesh size of the written model, m")
+    ap.add_argument("--maxh", type=float, default=0.25, help="mesh size of the written model, m")
     ap.add_argument("--case", default="core-stage-ambient")
+    ap.add_argument("--read", help=argparse.SUPPRESS)     # internal: the timed child process
     args = ap.parse_args(argv)
+    if args.read:
+        read_and_solve(args.read, args.case)
+        return
     hw = load_case(args.case).hardware
     t0 = time.perf_counter()
     mesh = build_structure(hw, maxh=args.maxh)
     t_mesh = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        write_nastran(mesh, d, units="in-lbf-s")
+        paths = write_nastran(mesh, d, units="in-lbf-s")
         t_write = time.perf_counter() - t0
-        rss_before = rss_gb()
-        t0 = time.perf_counter()
-        back = import_model(f"{d}/interface.toml", hardware=hw)
-        t_import = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    md = compute_modal_data(back, hw, f_max_hz=100.0, zeta=0.0, residual=True)
-    t_modes = time.perf_counter() - t0
-    print(f"model: {args.case} maxh {args.maxh} m: {mesh.n_dofs} DoF, M nnz {mesh.M.nnz}, K nnz {mesh.K.nnz} "
-          f"(mesh + assembly {t_mesh:.1f} s, write bulk + OP4 {t_write:.1f} s; max RSS before import {rss_before:.2f} GB)")
-    print(f"import (bulk + OP4 + checks): {t_import:.1f} s")
-    print(f"modes to 100 Hz + exact residual: {md.omega.size} modes in {t_modes:.1f} s")
-    print(f"import + modes + residual: {t_import + t_modes:.1f} s (target < 120 s); peak RSS {rss_gb():.2f} GB (target < 8 GB)")
+        size = sum(p.stat().st_size for p in paths.values()) / 1e6
+        print(f"model: {args.case} maxh {args.maxh} m: {mesh.n_dofs} DoF, M nnz {mesh.M.nnz}, K nnz {mesh.K.nnz}; "
+              f"mesh + assembly {t_mesh:.1f} s; write bulk + OP4 (in-lbf-s) {t_write:.1f} s, {size:.0f} MB", flush=True)
+        subprocess.run([sys.executable, __file__, "--read", d, "--case", args.case], check=True)
 
 
 if __name__ == "__main__":

@@ -234,7 +234,7 @@ def read_matrix(path, which: str, ids: np.ndarray) -> sp.csr_matrix:
         pos = {int(label): k for k, label in enumerate(ids)}
         dof = t[:, [1, 3]].astype(int)
         if np.any((dof < 1) | (dof > 3)):
-            raise ValidationError(where, f"{path}: DoF numbers {sorted(set(dof.ravel()) - {1, 2, 3})} found; only "
+            raise ValidationError(where, f"{path}: DoF numbers {sorted(int(x) for x in set(dof.ravel().tolist()) - {1, 2, 3})} found; only "
                                          "translations 1-3 are supported (solid models)")
         try:
             r = np.array([3 * pos[int(a)] for a in t[:, 0]]) + dof[:, 0] - 1
