@@ -93,7 +93,7 @@ def test_matrix_formats(tmp_path):
     (tmp_path / "bad.mtx").write_text("10,4, 10,4, 1.0\n")
     with pytest.raises(ValidationError, match=r"model.mass: .*DoF numbers \[4\] found; only translations 1-3"):
         read_matrix(tmp_path / "bad.mtx", "mass", ids)
-    (tmp_path / "big.mtx").write_text("7 7 1.0\n")
+    (tmp_path / "big.mtx").write_text("1 1 1.0\n7 7 1.0\n")
     with pytest.raises(ValidationError, match=r"DoF map does not match the matrices: big.mtx has equation 7"):
         read_matrix(tmp_path / "big.mtx", "stiffness", ids)
 
