@@ -75,3 +75,30 @@ def test_cylindrical_system_is_refused(tmp_path):
                                     "GRID,1,7,1.0,0.0,0.0\nENDDATA\n")
     with pytest.raises(ValidationError, match=r"GRID 1: coordinate system 7 is CORD2C \(cylindrical\): not supported"):
         read_bulk(tmp_path / "c.bdf")
+
+
+def test_op2_modes_of_a_beam_model_are_refused_on_solid_grids():
+    """inboard's eigenvectors rotate its (beam) grids: not a 3-DoF solid model."""
+    from fem_models.io.nastran import modes_on_grids
+    with pytest.warns(FutureWarning):
+        modes = read_modes(DATA / "inboard.op2")
+    with pytest.raises(ValidationError, match=r"model.modes: the eigenvectors rotate grid \d+"):
+        modes_on_grids(modes, np.unique(modes.dof[:, 0]), "SI")
+
+
+def test_mode_shape_units():
+    """Mass-normalised in in-lbf-s -> mass-normalised in SI: Phi^T M Phi = I in both."""
+    from fem_models.io.nastran import NastranModes, modes_on_grids
+    from fem_models.io.units import unit_system
+    rng = np.random.default_rng(0)
+    A = rng.random((6, 6))
+    M = A @ A.T + 6 * np.eye(6)                          # lbf s^2/in
+    K = np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]) * 1e4    # lbf/in
+    import scipy.linalg as sla
+    lam, phi = sla.eigh(K, M)
+    dof = np.array([[g, c] for g in (7, 9) for c in (1, 2, 3)])
+    omega, Phi = modes_on_grids(NastranModes(lam, phi, dof), np.array([7, 9]), "in-lbf-s")
+    u = unit_system("in-lbf-s")
+    assert np.allclose(Phi.T @ (M * u.f_m) @ Phi, np.eye(6), atol=1e-12)
+    assert np.allclose(omega ** 2, lam, rtol=1e-14)
+    assert np.allclose(Phi.T @ (K * u.f_K) @ Phi, np.diag(lam), rtol=1e-12)

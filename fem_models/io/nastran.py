@@ -254,3 +254,31 @@ def read_modes(path) -> NastranModes:
     if phi.shape != (dof.shape[0], lam.size):
         raise ValidationError(f"{path}", f"OUGV1 shapes do not agree: phi {phi.shape}, {dof.shape[0]} DoF, {lam.size} eigenvalues")
     return NastranModes(lam, phi, dof)
+
+
+def modes_on_grids(modes: NastranModes, ids: np.ndarray, units) -> tuple:
+    """SOL 103 modes in SI on the translations of the grids ``ids`` (ascending, the mesh order).
+
+    Returns ``(omega (k,) rad/s, Phi (3n, k))`` with ``Phi_SI = Phi / sqrt(f_m)`` (mass-normalised
+    shapes carry 1/sqrt(mass); lengths cancel, :mod:`fem_models.io.units`) and the eigenvalues
+    unchanged (time in s).  Grids of ``ids`` missing from the OP2 DoF list, or rotational
+    components with non-zero shapes (a model that is not 3-DoF solid), are errors."""
+    from .units import unit_system
+    u = units if not isinstance(units, str) else unit_system(units)
+    pos = {int(g): k for k, g in enumerate(ids)}
+    grid, comp = modes.dof[:, 0], modes.dof[:, 1]
+    rot = comp > 3
+    if np.any(rot) and np.any(modes.phi[rot] != 0):
+        g = int(grid[rot][np.flatnonzero(np.any(modes.phi[rot] != 0, axis=1))[0]])
+        raise ValidationError("model.modes", f"the eigenvectors rotate grid {g}: only 3-DoF solid models are supported")
+    tr = ~rot
+    missing = sorted(set(int(x) for x in ids) - set(int(x) for x in grid[tr]))
+    if missing:
+        raise ValidationError("model.modes", f"{len(missing)} grids of the model have no eigenvector rows in the OP2 "
+                                             f"(write DISP(PLOT) = ALL): {missing[:10]}")
+    Phi = np.zeros((3 * len(ids), modes.lam.size))
+    rows = np.array([3 * pos[int(g)] + int(c) - 1 for g, c in zip(grid[tr], comp[tr]) if int(g) in pos])
+    sel = np.array([int(g) in pos for g in grid[tr]])
+    Phi[rows] = modes.phi[tr][sel]
+    omega = np.sqrt(np.clip(modes.lam, 0.0, None))
+    return omega, Phi / np.sqrt(u.f_m)
