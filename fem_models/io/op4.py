@@ -19,7 +19,9 @@ pyyeti's, that pyyeti reads them back, and that this reader agrees with pyyeti o
 """
 from __future__ import annotations
 
+import struct
 from pathlib import Path
+
 
 import numpy as np
 import scipy.sparse as sp
@@ -106,23 +108,33 @@ def _read_bigmat(raw: np.ndarray, pos: int):
     name = w[pos + 5:pos + 7].tobytes().decode(errors="replace").strip().lower()
     nrow = -nrow
     p = pos + 8
-    s_pos, s_len, s_col = [], [], []
-    ints = w                                   # sequential walk over the record headers only
-    while True:
-        reclen, c, _, nwords = (int(x) for x in ints[p:p + 4])
-        if c > ncol:                           # closing record
+    starts, stops, ccol = [], [], []
+    buf = memoryview(w).cast("B")
+    unpack = struct.Struct("<4i").unpack_from
+    while True:                                         # one Python step per column record
+        reclen, c, _, nwords = unpack(buf, 4 * p)
+        if c > ncol:                                    # closing record
             p += 2 + reclen // 4
             break
-        q, stop = p + 4, p + 4 + nwords
-        while q < stop:
-            L = int(ints[q]) - 1
-            s_pos.append(q)
-            s_len.append(L // 2)
-            s_col.append(c - 1)
-            q += 2 + L
-        p = stop + 1
-    s_pos = np.asarray(s_pos, np.int64)
-    s_len = np.asarray(s_len, np.int64)
+        starts.append(p + 4)
+        stops.append(p + 4 + nwords)
+        ccol.append(c - 1)
+        p += 5 + nwords
+    # the strings of all columns at once: every column advances by one string per pass
+    q = np.asarray(starts, np.int64)
+    stop = np.asarray(stops, np.int64)
+    col = np.asarray(ccol, np.int64)
+    parts_pos, parts_col = [], []
+    active = np.flatnonzero(q < stop)
+    while active.size:
+        qa = q[active]
+        parts_pos.append(qa)
+        parts_col.append(col[active])
+        q[active] = qa + 1 + w[qa].astype(np.int64)     # header (L+1) and row, then L words
+        active = active[q[active] < stop[active]]
+    s_pos = np.concatenate(parts_pos) if parts_pos else np.zeros(0, np.int64)
+    s_col = np.concatenate(parts_col) if parts_col else np.zeros(0, np.int64)
+    s_len = (w[s_pos].astype(np.int64) - 1) // 2
     rows0 = w[s_pos + 1].astype(np.int64) - 1
     rep = np.repeat(np.arange(s_len.size), s_len)
     k = np.arange(int(s_len.sum())) - np.repeat(np.cumsum(s_len) - s_len, s_len)
@@ -131,7 +143,7 @@ def _read_bigmat(raw: np.ndarray, pos: int):
     vals[:, 0] = w[at]
     vals[:, 1] = w[at + 1]
     data = vals.view("<f8").ravel()
-    A = sp.csc_matrix((data, (rows0[rep] + k, np.asarray(s_col, np.int64)[rep])), shape=(nrow, ncol))
+    A = sp.csc_matrix((data, (rows0[rep] + k, s_col[rep])), shape=(nrow, ncol))
     return name, form, A, p
 
 
