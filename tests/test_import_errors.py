@@ -38,8 +38,8 @@ def _copy(src, dst, edit=None):
 
 
 def _write_op4(path, M, K):
-    from pyyeti.nastran import op4
-    op4.write(str(path), {"MGG": M, "KGG": K}, sparse="bigmat")
+    from fem_models.io._pyyeti import nastran
+    nastran()[2].write(str(path), {"MGG": M, "KGG": K}, sparse="bigmat")
 
 
 def test_unit_factors_are_the_published_ones():

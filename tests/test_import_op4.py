@@ -6,8 +6,9 @@ import pytest
 import scipy.sparse as sp
 
 from fem_models.io import op4 as fast
+from fem_models.io._pyyeti import nastran
 
-pyyeti_op4 = pytest.importorskip("pyyeti.nastran.op4")
+pyyeti_op4 = nastran()[2]
 DATA = Path(__file__).resolve().parent / "data"
 
 
@@ -45,3 +46,10 @@ def test_other_layouts_go_to_pyyeti():
     assert sorted(got) == sorted(ref)
     for k in got:
         assert abs(got[k] - sp.csr_matrix(ref[k])).max() == 0.0
+
+
+def test_pyyeti_leaves_numpy_print_options_alone():
+    """pyyeti's n2p sets numpy's legacy printing on import; the project's import restores it."""
+    before = np.get_printoptions()
+    nastran()
+    assert np.get_printoptions() == before

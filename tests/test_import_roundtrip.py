@@ -64,3 +64,17 @@ def test_hotfire_has_the_ambient_structure():
     assert a.structure == h.structure
     assert [(e.name, tuple(e.gimbal)) for e in a.engines] == [(e.name, tuple(e.gimbal)) for e in h.engines]
     assert [(x.name, tuple(x.structure_point)) for x in a.actuators] == [(x.name, tuple(x.structure_point)) for x in h.actuators]
+
+
+def test_imported_structure_checks_the_hardware(tmp_path):
+    from fem_models.io.assemble import imported_structure
+    from masv.validation import ValidationError
+    hw = load_case("single-engine").hardware
+    mesh = build_structure(hw, maxh=0.3)
+    write_abaqus(mesh, tmp_path, units="mm-N-s")
+    path = save_mesh(import_model(tmp_path / "interface.toml"), tmp_path / "model.npz")
+    back = imported_structure(path, hw)
+    assert abs(back.K - mesh.K).max() <= 1e-12 * abs(mesh.K).max()
+    other = load_case("core-stage-ambient").hardware          # engines E1..E4, other actuators
+    with pytest.raises(ValidationError, match=r"model.npz:node_sets\[gimbal:.*missing patch"):
+        imported_structure(path, other)

@@ -258,3 +258,24 @@ def import_model(interface, *, hardware=None) -> StructureMesh:
     K = read_matrix(interface.model["stiffness"], "stiffness", model.ids)
     prov["dof_map"] = "3 per node, node labels ascending (Abaqus equation order)"
     return build_mesh(interface, model.ids, model.xyz, model.elements, M, K, model.material, model.nsets, prov, hardware)
+
+
+def imported_structure(path, hardware) -> StructureMesh:
+    """The structure of a case whose ``[hardware.structure]`` names an imported model file.
+
+    Loads the ``masv-femesh`` file (``fem_models.mesh.load_mesh``: shapes, symmetry, patches) and
+    checks it against the case's hardware: a ``gimbal:<engine>`` patch per engine and an
+    ``attach:<actuator>`` patch per actuator, centred on the hardware points to 1e-9 m
+    (:func:`fem_models.structures.check_node_sets`).  The drop-in for
+    ``build_structure(hardware, maxh=...)`` in ``verification.formulations.build``."""
+    from ..mesh import load_mesh
+    from ..structures import check_node_sets
+
+    mesh = load_mesh(path)
+    points = {f"gimbal:{e.name}": e.gimbal for e in hardware.engines}
+    points.update({f"attach:{a.name}": a.structure_point for a in hardware.actuators})
+    try:
+        check_node_sets(mesh.node_sets, mesh.nodes, points)
+    except ValidationError as exc:
+        raise exc.in_file(path) from exc
+    return mesh

@@ -31,6 +31,8 @@ import scipy.sparse as sp
 
 from masv.validation import ValidationError
 
+from ._pyyeti import nastran
+
 CTETRA_NODES = {4: "Tet4", 10: "Tet10"}     # Nastran CTETRA G1-G10 order = Abaqus C3D10 = Exudyn Tet10
 _CORD_CARDS = r"CORD[123][RCS]"
 
@@ -100,7 +102,7 @@ def _cord2r_systems(cards: list, where: str) -> dict:
 
 def read_bulk(path) -> BulkModel:
     """Read GRID, CORD2R, CTETRA and MAT1 cards of a Nastran bulk-data file (module docstring)."""
-    from pyyeti.nastran import bulk
+    bulk, _, _ = nastran()
 
     path = _exists(path, "model.bulk")
     where = f"{path}"
@@ -237,7 +239,7 @@ class NastranModes:
 
 def read_modes(path) -> NastranModes:
     """Eigenvalues and eigenvectors of the first OUGV1 (SOL 103) table of an OP2 file."""
-    from pyyeti.nastran import op2
+    _, op2, _ = nastran()
 
     path = _exists(path, "model.modes")
     try:

@@ -165,7 +165,8 @@ def read(path, names=None) -> dict:
     except (IndexError, ValueError):
         out = None
     if out is None:
-        from pyyeti.nastran import op4
+        from ._pyyeti import nastran
+        _, _, op4 = nastran()
         mats = op4.read(str(path), sparse=True)
         out = {k: sp.csr_matrix(v) for k, v in mats.items() if names is None or k in names}
     return out

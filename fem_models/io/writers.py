@@ -33,6 +33,7 @@ from masv.files import atomic_write_text
 from masv.validation import ValidationError
 
 from ..mesh import StructureMesh
+from ._pyyeti import nastran
 from .units import unit_system
 
 
@@ -64,7 +65,7 @@ def _patch_tables(mesh: StructureMesh, key: str) -> list:
 
 
 def _material_model(mesh, u):
-    return mesh.material.E / u.f_E, mesh.material.nu, mesh.material.rho / u.f_rho
+    return float(mesh.material.E / u.f_E), float(mesh.material.nu), float(mesh.material.rho / u.f_rho)
 
 
 def _element_block(mesh):
@@ -89,7 +90,7 @@ def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str
 
     ``field`` is ``"large"`` (fixed 16-character fields) or ``"free"`` (comma separated).
     Returns ``{"bulk": path, "op4": path, "interface": path}``."""
-    from pyyeti.nastran import bulk
+    bulk, _, _ = nastran()
 
     from .op4 import write_bigmat
 
@@ -161,7 +162,7 @@ def write_abaqus(mesh: StructureMesh, out_dir, *, units: str = "SI", interface_e
     f.write(f"*HEADING\nmasv export: {mesh.n_nodes} nodes, {conn.shape[0]} {typ}, units {u.name}\n")
     f.write("*NODE, NSET=NALL\n")
     for i, p in enumerate(xyz):
-        f.write(f"{i + 1}, {p[0]!r}, {p[1]!r}, {p[2]!r}\n")
+        f.write(f"{i + 1}, {float(p[0])!r}, {float(p[1])!r}, {float(p[2])!r}\n")
     f.write(f"*ELEMENT, TYPE={'C3D10' if typ == 'Tet10' else 'C3D4'}, ELSET=EALL\n")
     for k, row in enumerate(conn):
         ids = [k + 1] + [int(j) + 1 for j in row]
