@@ -23,6 +23,8 @@ RBEs): these must be condensed to the translations of the solid grids first.
 """
 from __future__ import annotations
 
+import io
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,6 +37,10 @@ from ._pyyeti import nastran
 
 CTETRA_NODES = {4: "Tet4", 10: "Tet10"}     # Nastran CTETRA G1-G10 order = Abaqus C3D10 = Exudyn Tet10
 _CORD_CARDS = r"CORD[123][RCS]"
+_CORD_NAMES = [f"CORD{i}{t}" for i in "123" for t in "RCS"]
+_OTHER_NAMES = ["CHEXA", "CPENTA", "CPYRAM", "CQUAD4", "CQUAD8", "CTRIA3", "CTRIA6", "CBAR", "CBEAM", "CROD",
+                "CELAS1", "CELAS2", "CELAS3", "CELAS4", "CBUSH", "CONM2"]
+_OTHER_CARDS = "(" + "|".join(_OTHER_NAMES) + ")"
 
 
 @dataclass(frozen=True)
@@ -100,13 +106,47 @@ def _cord2r_systems(cards: list, where: str) -> dict:
     return out, raw, resolve
 
 
+_CARD_NAME = re.compile(r"([A-Za-z][A-Za-z0-9]*)")
+
+
+def split_cards(text: str) -> dict | None:
+    """Bulk-data text grouped by card name (continuation lines kept with their card), so that
+    each pyyeti ``rdcards`` pass reads only its own cards; ``None`` if the file has INCLUDE
+    statements (then pyyeti reads the whole file and follows them)."""
+    groups: dict = {}
+    current = None
+    for line in text.splitlines(True):
+        if not line.strip() or line.startswith("$"):
+            continue
+        head = line[:1]
+        if head in "+*, \t":                     # continuation (or blank first field)
+            if current is not None:
+                current.append(line)
+            continue
+        m = _CARD_NAME.match(line)
+        name = m.group(1).upper() if m else ""
+        if name == "INCLUDE":
+            return None
+        current = groups.setdefault(name, [])
+        current.append(line)
+    return {k: "".join(v) for k, v in groups.items()}
+
+
 def read_bulk(path) -> BulkModel:
     """Read GRID, CORD2R, CTETRA and MAT1 cards of a Nastran bulk-data file (module docstring)."""
     bulk, _, _ = nastran()
 
     path = _exists(path, "model.bulk")
     where = f"{path}"
-    grids = bulk.rdgrids(str(path))
+    groups = split_cards(path.read_text(encoding="utf-8", errors="replace"))
+
+    def src(*names):
+        """A file-like of the named cards only (the whole file when it has INCLUDEs)."""
+        if groups is None:
+            return str(path)
+        return io.StringIO("".join(groups.get(n, "") for n in names))
+
+    grids = bulk.rdgrids(src("GRID"))
     if grids is None or len(grids) == 0:
         raise ValidationError(f"{where}:GRID", "no GRID cards found")
     grids = np.atleast_2d(grids)
@@ -121,7 +161,7 @@ def read_bulk(path) -> BulkModel:
         raise ValidationError(f"{where}:GRID {ids[i]}",
                               f"displacement coordinate system CD = {cd[i]} is not supported (M and K would be in "
                               f"local components); supported: CD = 0 (basic) on every grid")
-    cords = bulk.rdcards(str(path), _CORD_CARDS, regex=True, keep_name=True, return_var="list") or []
+    cords = bulk.rdcards(src(*_CORD_NAMES), _CORD_CARDS, regex=True, keep_name=True, return_var="list") or []
     systems, raw, resolve = _cord2r_systems(cords, f"{where}:CORD")
     xyz = grids[:, 2:5].astype(float).copy()
     for cp in np.unique(grids[:, 1].astype(np.int64)):
@@ -137,7 +177,7 @@ def read_bulk(path) -> BulkModel:
     ids, xyz = ids[order], xyz[order]
 
     elements = {}
-    tets = bulk.rdcards(str(path), "CTETRA", blank=0, dtype=np.int64)
+    tets = bulk.rdcards(src("CTETRA"), "CTETRA", blank=0, dtype=np.int64)
     if tets is not None and len(tets):
         tets = np.atleast_2d(tets)
         nodes = tets[:, 2:]
@@ -147,14 +187,13 @@ def read_bulk(path) -> BulkModel:
                 raise ValidationError(f"{where}:CTETRA {int(tets[counts == k][0, 0])}",
                                       f"expected 4 or 10 grids, got {k}")
             elements[CTETRA_NODES[k]] = nodes[counts == k][:, :k]
-    other = bulk.rdcards(str(path), r"C(HEXA|PENTA|PYRAM|QUAD4|QUAD8|TRIA3|TRIA6|BAR|BEAM|ROD|ELAS[1-4]|BUSH|ONM2)",
-                         regex=True, keep_name=True, return_var="list") or []
+    other = bulk.rdcards(src(*_OTHER_NAMES), _OTHER_CARDS, regex=True, keep_name=True, return_var="list") or []
     if other:
         names = sorted({c[0] for c in other})
         raise ValidationError(f"{where}:elements", f"unsupported element cards {names}: the importer takes solid "
                                                    "CTETRA models (4 or 10 grids) with 3-DoF grids only")
     materials = {}
-    mats = bulk.rdcards(str(path), "MAT1", blank=np.nan)
+    mats = bulk.rdcards(src("MAT1"), "MAT1", blank=np.nan)
     if mats is not None and len(mats):
         for row in np.atleast_2d(mats):
             mid, E, G, nu = int(row[0]), row[1], row[2], row[3]
