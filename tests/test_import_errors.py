@@ -137,15 +137,17 @@ def test_rotational_dof_with_stiffness_are_refused(exported, tmp_path):
 
 
 def test_patch_off_the_hardware_point(exported, tmp_path):
-    mesh, hw = exported[0], exported[1]
+    """The first node of the gimbal patch given three times its weight: the weighted centroid
+    leaves the hardware's gimbal point, which the import names."""
+    hw = exported[1]
     iface = _copy(exported[2], tmp_path)
     text = iface.read_text()
-    iface.write_text(re.sub(r"(\[\[gimbal\]\]\nengine = \"E1\"\ngrids = \[.*\]\nweights = )\[[^\]]*\]", r'\1"uniform"', text))
-    # uniform weights move the centroid of a pad meshed unevenly: the hardware check names the patch
-    try:
+    m = re.search(r"\[\[gimbal\]\]\nengine = \"E1\"\ngrids = \[.*\]\nweights = \[([^,\]]*)", text)
+    w0 = float(m.group(1))
+    iface.write_text(text[:m.start(1)] + repr(3 * w0) + text[m.end(1):])
+    import_model(tmp_path / "interface.toml")                 # without hardware: a valid mesh
+    with pytest.raises(ValidationError, match=r"node_sets\[gimbal:E1\]: attach point off the structure"):
         import_model(iface, hardware=hw)
-    except ValidationError as exc:
-        assert "gimbal:E1" in str(exc) and "attach point off the structure" in str(exc)
 
 
 def test_abaqus_unsupported_element(exported, tmp_path):

@@ -127,7 +127,7 @@ def check_semidefinite(K: sp.csr_matrix, clamp_nodes: np.ndarray, where: str = "
     return neg
 
 
-def _patch_nodes(spec, where, pos, nsets) -> np.ndarray:
+def _patch_nodes(spec, where, pos, nsets, kind="grids") -> np.ndarray:
     if spec.nset:
         key = spec.nset.upper()
         if key not in nsets:
@@ -137,7 +137,6 @@ def _patch_nodes(spec, where, pos, nsets) -> np.ndarray:
         ids = np.asarray(spec.ids)
     missing = [int(i) for i in ids if int(i) not in pos]
     if missing:
-        kind = "grids" if where else "nodes"
         raise ValidationError(where, f"{len(missing)} {kind} named in the interface are not in the model: {missing[:10]}")
     return np.array([pos[int(i)] for i in ids], dtype=np.int64)
 
@@ -182,7 +181,7 @@ def build_mesh(interface: Interface, ids: np.ndarray, xyz_model: np.ndarray, ele
     node_sets = {}
     for spec in interface.patches:
         where = _where(spec.name, interface)
-        idx = _patch_nodes(spec, where, pos, nsets or {})
+        idx = _patch_nodes(spec, where, pos, nsets or {}, "grids" if interface.format == "nastran" else "nodes")
         if spec.weights == "uniform":
             w = np.ones(idx.size)
         elif spec.weights == "area":
