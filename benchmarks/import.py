@@ -7,7 +7,17 @@ OP4 double-precision bigmat in the g-set, 6 per grid) in in-lbf-s.  Timed: ``imp
 (bulk + OP4 read, units, DoF map, rigid-body and inertia checks) and
 ``compute_modal_data(f_max_hz=100, residual=True)``; peak memory is the process's max RSS.
 
-Run: ``PYTHONPATH=. python benchmarks/import.py [--maxh 0.25]`` (maxh 0.25 m: about 2e5 DoF).
+Run: ``PYTHONPATH=. python benchmarks/import.py [--maxh 0.12]``.  Core stage (grading 0.5): maxh 0.25 m ->
+20,202 DoF, 0.12 m -> 64,692 DoF; about 0.08 m for 2e5 DoF (DoF ~ maxh^-3, not run yet).
+
+Measured 14 Dec 2026 on the shared 2-core machine (load average 28-36), in-lbf-s:
+
+=========  ================  =======================  ========  =========
+DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
+=========  ================  =======================  ========  =========
+20,202     16.6              113.8 s (22 modes)       130 s     0.53 GB
+64,692     124.3             371.3 s (22 modes)       496 s     1.09 GB
+=========  ================  =======================  ========  =========
 The timed part runs in a child process (its peak RSS is its own, not the mesher's).
 The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """
@@ -49,7 +59,7 @@ def read_and_solve(d: str, case: str) -> None:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--maxh", type=float, default=0.25, help="mesh size of the written model, m")
+    ap.add_argument("--maxh", type=float, default=0.12, help="mesh size of the written model, m")
     ap.add_argument("--case", default="core-stage-ambient")
     ap.add_argument("--read", help=argparse.SUPPRESS)     # internal: the timed child process
     args = ap.parse_args(argv)
