@@ -3,6 +3,9 @@
 * ``single-engine``: one engine, pitch + yaw actuators, post-and-arms backup structure;
 * ``core-stage-ambient``: four engines, eight actuators, post/beam/ring thrust structure, no thrust;
 * ``core-stage-hotfire``: the same hardware at 1.86 MN per engine (differs only in thrust).
+
+These files are the only copy of the shipped hardware: the embedded verification cases name them
+(``hardware = "core-stage-ambient"`` in ``verification/cases/*.toml``).
 """
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ The same description drives the FEM (``fem_models``), the Pinocchio kinematics a
     gravity = [0.0, 0.0, -9.80665]
 
     [structure]
-    generator = "single_engine"      # a name in fem_models.structures.GENERATORS
+    generator = "single_engine"      # a name in fem_models.hardware.generators.GENERATOR_PARAMETERS
     maxh = 0.12                      # m, mesh size
     patch_model = "rigid"            # "rigid" (RBE2 fittings) or "rbe3" (weighted average)
     material = { E = 2.0e11, nu = 0.3, rho = 7850.0 }
@@ -35,6 +35,13 @@ The same description drives the FEM (``fem_models``), the Pinocchio kinematics a
     engine_point = [...]
     preset = "rs25"
     overrides = { K_ac = 1.0e8 }     # optional ActuatorParams fields
+
+Every leaf is strictly typed (:mod:`.schema`: numbers are TOML numbers, never strings).  Building
+the dataclasses checks the physics and the geometry once, at load time: unit and orthogonal gimbal
+axes not along the engine axis, PSD ``K_n``/``D_n``, a physical inertia, a known generator with
+known parameters, and per engine the actuators' feasibility (:func:`check_actuator_geometry`:
+length, moment arm, torque on the gimbal axes, independent axes), with the relative thresholds
+``AXIS_SINE_MIN``, ``ARM_RATIO_MIN``, ``LENGTH_RATIO_MIN``.
 """
 from __future__ import annotations
 
@@ -109,6 +116,8 @@ class Engine:
         The engine's mass properties, resolved once on construction: ``mass_properties`` when
         given, else those of the trimesh nozzle (:func:`.nozzle.nozzle_mass_properties`, engine
         axis ``-thrust_direction``).  Every formulation (FEM, Pinocchio, Exudyn) reads this field.
+        ``dataclasses.replace`` builds a new engine and so resolves it again (~1 s for a
+        512-section trimesh nozzle), which keeps it consistent with the replaced fields.
 
     The gimbal axes must not lie along the engine axis ``-thrust_direction`` (sine of the angle
     below ``AXIS_SINE_MIN``): a rotation about it is the locked roll.
