@@ -40,6 +40,7 @@ def cantilever_root() -> float:
 
 
 def v3(mesh, res: CaseResult):
+    from fem_models.modes import arpack_start
     from fem_models.structures import cantilever_box
 
     rho = mesh.material.rho
@@ -54,8 +55,8 @@ def v3(mesh, res: CaseResult):
         keep = np.ones(beam.n_dofs, bool)
         keep[(3 * beam.node_set("clamp").nodes[:, None] + np.arange(3)).ravel()] = False
         Kc, Mc = beam.K[keep][:, keep].tocsc(), beam.M[keep][:, keep].tocsc()
-        v0 = np.ones(Kc.shape[0])           # a fixed start vector: the same digits on every run
-        w2 = spla.eigsh(Kc, k=2, M=Mc, sigma=-1.0, which="LM", return_eigenvectors=False, v0=v0)
+        w2 = spla.eigsh(Kc, k=2, M=Mc, sigma=-1.0, which="LM", return_eigenvectors=False,
+                        v0=arpack_start(Kc.shape[0]))    # seeded: the same digits on every run
         f = np.sort(np.sqrt(w2)) / (2 * math.pi)
         fe = [lam**2 * math.sqrt(E * I / (rho_b * b * h * L**4)) / (2 * math.pi) for I in (h * b**3 / 12, b * h**3 / 12)]
         if maxh == BEAM_MAXH[0]:
