@@ -13,6 +13,7 @@ whose model cannot be built or analysed keeps its inputs with an ``error`` text 
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass
@@ -127,37 +128,41 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
     progress : callable(done, total), optional
         Called as batches complete (``distributed.as_completed``).
     """
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
-    own_cluster = own_client = None
     if client is None:
-        if scheduler:
-            client = own_client = Client(scheduler)
-        else:
-            own_cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
-            client = own_client = Client(own_cluster)
-    try:
-        n_w = max(len(client.scheduler_info()["workers"]), 1)
-        n = len(values)
-        size = batch_size or max(1, min(16, math.ceil(n / (4 * n_w))))
-        t0 = time.perf_counter()
-        shared = client.scatter(variant, broadcast=True, hash=False)
-        work = [[(i, values[i]) for i in b] for b in batches(n, size)]
-        futures = client.map(evaluate_batch, work, variant=shared, params=tuple(params), pure=False)
-        results, done = [], 0
-        for fut in as_completed(futures):
-            part = fut.result()
-            results += part
-            done += len(part)
-            if progress:
-                progress(done, n)
-        wall = time.perf_counter() - t0
-        out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
-        addr = scheduler or ("LocalCluster" if own_cluster else client.scheduler.address)
-        return SweepRun(_rows(results, params, values, out_cols), [p.column for p in params], out_cols, wall, n_w, addr)
-    finally:
-        if own_client is not None:
-            own_client.close()
-        if own_cluster is not None:
-            own_cluster.close()
+        with dask_client(scheduler, workers) as c:
+            return run_dask(variant, params, values, client=c, batch_size=batch_size, progress=progress)
+    n_w = max(len(client.scheduler_info()["workers"]), 1)
+    n = len(values)
+    size = batch_size or max(1, min(16, math.ceil(n / (4 * n_w))))
+    t0 = time.perf_counter()
+    shared = client.scatter(variant, broadcast=True, hash=False)
+    work = [[(i, values[i]) for i in b] for b in batches(n, size)]
+    futures = client.map(evaluate_batch, work, variant=shared, params=tuple(params), pure=False)
+    results, done = [], 0
+    for fut in as_completed(futures):
+        part = fut.result()
+        results += part
+        done += len(part)
+        if progress:
+            progress(done, n)
+    wall = time.perf_counter() - t0
+    out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
+    addr = client.scheduler.address
+    return SweepRun(_rows(results, params, values, out_cols), [p.column for p in params], out_cols, wall, n_w, addr)
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int = 2):
+    """A ``distributed.Client``: to the running scheduler at ``scheduler``, or to a new
+    LocalCluster of ``workers`` processes with one thread each (closed on exit)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler) as c:
+            yield c
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            Client(cl) as c:
+        yield c

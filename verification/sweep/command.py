@@ -1,0 +1,122 @@
+"""``masv sweep``: a dispersion or design-space sweep of a case's MASV model on Dask.
+
+    masv sweep --case NAME --spec sweep.toml [--samples N] [--scheduler ADDRESS] [--workers K]
+               [--out DIR] [--quick] [--verify-worst K] [--metric NAME]
+
+Every input is validated before the FEM is built (exit 2 naming the field).  Writes
+``sweep.parquet``, ``sweep.csv``, ``sweep.html`` (self-contained) and ``sweep.json`` (verdict,
+worst samples and their verification) into ``--out``.  Exit 0 when the worst samples' cross-checks
+pass, 1 when one fails (unstable samples or negative margins are results, shown in the verdict).
+Progress (a bar) goes to stderr.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+from masv.validation import ValidationError
+
+
+class ProgressBar:
+    """A text progress bar on stderr, redrawn as batches complete."""
+
+    def __init__(self, stream=None, width: int = 30):
+        self.stream, self.width, self.t0 = stream or sys.stderr, width, time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        el = time.perf_counter() - self.t0
+        k = int(self.width * done / max(total, 1))
+        left = f", about {el * (total - done) / done:.0f} s left" if done else ""
+        self.stream.write(f"\r  [{'#' * k}{'.' * (self.width - k)}] {done}/{total} samples, {el:.0f} s{left}   ")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _validate_args(args) -> None:
+    if args.samples is not None and args.samples < 1:
+        raise ValidationError("--samples", f"expected a positive number of samples, got {args.samples}")
+    if args.workers < 1:
+        raise ValidationError("--workers", f"expected at least one worker, got {args.workers}")
+    if args.scheduler is not None and "://" not in args.scheduler:
+        raise ValidationError("--scheduler", f"expected a scheduler address like tcp://host:8786, got {args.scheduler!r}")
+    if args.verify_worst is not None and args.verify_worst < 0:
+        raise ValidationError("--verify-worst", f"expected a number >= 0, got {args.verify_worst}")
+
+
+def cmd_sweep(args) -> int:
+    from ..cli import _cases, dumps
+    from . import report
+    from .engine import dask_client, run_dask
+    from .sampling import sample_table
+    from .spec import METRICS, check_against_case, load_spec
+    from .variant import structural_variant
+    from .worst import verify_worst, worst_indices
+
+    _validate_args(args)
+    spec = load_spec(args.spec)
+    if args.metric is not None and args.metric not in METRICS:
+        raise ValidationError("--metric", f"expected one of {list(METRICS)}, got {args.metric!r}")
+    case = _cases(args)[0]
+    check_against_case(spec, case)
+    metric = args.metric or spec.metric
+    k_worst = spec.verify_worst if args.verify_worst is None else args.verify_worst
+    settings = case.settings(args.quick)
+    params, values = sample_table(spec, args.samples)
+    say = lambda s: print(s, file=sys.stderr, flush=True)      # noqa: E731
+    say(f"== sweep of {case.name} ({'quick' if args.quick else 'default'} settings): {len(values)} samples, "
+        f"{len(params)} parameters ({spec.method}, seed {spec.seed})")
+    say("structural variant: FEM and modal data, once" if case.kind == "fem" else "structural variant: simplex modal data")
+    variant = structural_variant(case, settings, progress=say)
+    with dask_client(args.scheduler, args.workers) as client:
+        say(f"Dask: {len(client.scheduler_info()['workers'])} worker(s) at {client.scheduler.address}")
+        run = run_dask(variant, params, values, client=client, progress=ProgressBar())
+        worst = worst_indices(run.rows, metric, k_worst)
+        verification = {}
+        if worst:
+            say(f"rebuilding the {len(worst)} worst sample(s) by {metric} "
+                + ("in Exudyn (V6-V9)" if case.kind == "fem" else "(simplex: V1, V2)"))
+            verification = verify_worst(client, case, settings, variant, params, values, run.rows, worst, progress=say)
+    verdict = report.octave_verdict(run.rows)
+    meta = {"case": case.name, "quick": bool(args.quick), "samples": len(values), "method": spec.method,
+            "seed": spec.seed, "metric": metric, "spec": str(args.spec), "parameters": [dataclasses.asdict(p) for p in params],
+            "workers": run.n_workers, "scheduler": run.scheduler, "wall_s": run.wall_s}
+    out = Path(args.out)
+    pq_path, csv_path = report.write_table(run, out, meta)
+    html_path = report.write_html(out / "sweep.html", report.html_section(run, verdict, worst, verification, meta),
+                                  f"masv sweep: {case.name}")
+    summary = {**meta, "verdict": verdict, "verdict_text": report.verdict_text(verdict),
+               "worst": [{"sample": i, **{k: v for k, v in run.rows[i].items()}} for i in worst],
+               "verification": {str(i): {k: v for k, v in r.items() if k != "figures"} for i, r in verification.items()}}
+    (out / "sweep.json").write_text(dumps(summary) + "\n", encoding="utf-8")
+    n_err = sum(1 for r in run.rows if r["error"])
+    print(f"{case.name}: {len(run.rows)} samples in {run.wall_s:.1f} s on {run.n_workers} worker(s)"
+          + (f", {n_err} could not be built" if n_err else ""))
+    print(report.verdict_text(verdict))
+    for i in worst:
+        r = run.rows[i]
+        v = verification.get(i)
+        print(f"  worst sample {i}: " + ", ".join(f"{c} = {r[c]:.4g}" for c in run.input_columns)
+              + f"; least PM {r[report.PM]:.2f} deg, least GM {r[report.GM]:.2f} dB, f_L {r[report.F_L]:.3f} Hz"
+              + ("" if v is None else f"; rebuilt: {sum(c['passed'] for c in v['checks'])}/{len(v['checks'])} checks pass"
+                 + (f" ({v['error']})" if v["error"] else "")))
+    print(f"table: {pq_path} and {csv_path}\nreport: {html_path}")
+    return 0 if all(v["passed"] for v in verification.values()) else 1
+
+
+def add_parser(sub, case_args) -> None:
+    """Register ``sweep`` on the ``masv`` subparsers (``case_args`` adds --case/--config/--quick)."""
+    s = sub.add_parser("sweep", help="dispersion / design sweep of the MASV model on Dask; the worst samples verified")
+    case_args(s)
+    s.add_argument("--spec", required=True, help="sweep TOML: [sweep] and [[parameter]] tables")
+    s.add_argument("--samples", type=int, default=None, help="continuous samples (overrides the spec's)")
+    s.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786); "
+                                                     "default: a LocalCluster on this machine")
+    s.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (one thread each)")
+    s.add_argument("--out", default="masv-sweep", help="output directory (default ./masv-sweep)")
+    s.add_argument("--verify-worst", type=int, default=None, help="K worst samples rebuilt and verified (spec's default)")
+    s.add_argument("--metric", default=None, help="ranking of the worst samples (spec's default)")
+    s.set_defaults(func=cmd_sweep)
