@@ -11,7 +11,7 @@ from masv.analysis import load_resonance_modes, loop_break_margins, pendulum_mod
 from masv.model import build_masv
 from masv.partition import load_stiffness
 from verification.cases import load_case
-from verification.sweep.report import F_L, GM, PM, STABLE, octave_verdict
+from verification.sweep.report import F_L, GM, PM, STABLE, octave_verdict, verdict_text
 from verification.sweep.spec import spec_from_dict
 from verification.sweep.variant import apply, sample_model, structural_variant
 
@@ -86,4 +86,7 @@ def test_octave_verdict_on_known_tables():
     mid = [_row(x, 30.0, stable=abs(x - 9.0) > 0.2) for x in f]
     assert not octave_verdict(mid)["holds"]
     # a sweep that never reaches 12 Hz cannot confirm the claim
-    assert not octave_verdict([_row(x, 30.0) for x in np.linspace(5, 9, 20)])["holds"]
+    short = octave_verdict([_row(x, 30.0) for x in np.linspace(5, 9, 20)])
+    assert not short["holds"] and not short["band_sampled"]
+    assert "NOT CHECKED" in verdict_text(short)
+    assert "HOLDS over 6-12 Hz" in verdict_text(octave_verdict(good))

@@ -73,7 +73,7 @@ def octave_verdict(rows, band_hz=OCTAVE_HZ) -> dict:
     inside the band."""
     ok = _ok(rows)
     if not ok:
-        return {"holds": False, "reason": "no successful sample"}
+        return {"holds": False, "holds_strict": False, "reason": "no successful sample"}
     f = np.array([r[F_L] for r in ok])
     good = np.array([_good(r) for r in ok])
     order = np.argsort(f)
@@ -129,7 +129,8 @@ def verdict_text(v: dict) -> str:
               f"{v['min_pm_at_f_L_hz']:.2f} Hz) and the smallest gain margin {v['min_gm_db']:.1f} dB (at "
               f"{v['min_gm_at_f_L_hz']:.2f} Hz).")
     if not v["band_sampled"]:
-        s += "  The sweep does not reach both ends of the band: widen the load-stiffness scale."
+        return s + ("  Verdict: NOT CHECKED: the sweep does not reach both ends of the band (widen the "
+                    "load-stiffness scale).")
     lo_a, hi_a = lo * (1 + ABOUT), hi / (1 + ABOUT)
     if v["holds_strict"]:
         return s + f"  Verdict: HOLDS over {lo:g}-{hi:g} Hz."
