@@ -105,3 +105,37 @@ def test_killing_a_worker_mid_sweep_loses_nothing(cluster, runs, sweep_inputs):
     assert killed.is_set()
     assert victim not in client.run(os.getpid) or client.run(os.getpid)[victim] != pids[victim]
     _same(two, run)
+
+
+def test_cli_sweep_on_a_running_scheduler_writes_table_and_report(cluster, tmp_path, capsys):
+    """`masv sweep --scheduler ADDRESS` end to end on the module's cluster: Parquet and CSV with the
+    same rows and the units, the HTML section with its figures embedded, the worst samples rebuilt."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    cl, client = cluster
+    spec = tmp_path / "s.toml"
+    spec.write_text("[sweep]\nsamples = 6\nseed = 2\nverify_worst = 2\n[[parameter]]\nname = 'load_stiffness_scale'\n"
+                    "distribution = 'grid'\nvalues = [0.3, 1.0, 2.0]\n[[parameter]]\nname = 'actuator.k_d'\n"
+                    "distribution = 'uniform'\nlow = 0.8\nhigh = 1.2\nrelative = true\n")
+    out = tmp_path / "out"
+    rc = main(["sweep", "--case", "rs25-simplex", "--spec", str(spec), "--scheduler", cl.scheduler_address,
+               "--out", str(out)])
+    text = capsys.readouterr()
+    assert rc == 0, text.err
+    assert "samples" in text.err and "Verdict" in text.out
+    t = pq.read_table(out / "sweep.parquet")
+    meta = json.loads(t.schema.metadata[b"masv_sweep"])
+    assert meta["units"]["phase_margin[A1] [deg]"] == "deg" and meta["units"]["load_stiffness_scale [1]"] == "1"
+    df, csv = t.to_pandas(), pd.read_csv(out / "sweep.csv")
+    assert len(df) == len(csv) == 18                       # 3 grid points x 6 continuous samples
+    assert list(df.columns) == list(csv.columns)
+    np.testing.assert_allclose(df["least_phase_margin [deg]"], csv["least_phase_margin [deg]"], rtol=1e-12)
+    # K_L -> s K_L: f_L = 9.5 sqrt(s) Hz (Eq. 10), whatever the DPF gain
+    np.testing.assert_allclose(df["load_resonance_1 [Hz]"], 9.4994 * np.sqrt(df["load_stiffness_scale [1]"]), rtol=1e-4)
+    summary = json.loads((out / "sweep.json").read_text())
+    worst = [w["sample"] for w in summary["worst"]]
+    assert len(worst) == 2 and df["least_phase_margin [deg]"][worst[0]] == df["least_phase_margin [deg]"].min()
+    assert all(v["passed"] and v["checks"] for v in summary["verification"].values())
+    html = (out / "sweep.html").read_text()
+    assert html.count("data:image/png;base64,") >= 2 and "Verdict" in html and "src='http" not in html
