@@ -15,8 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis import (closed_loop_eigenvalues, load_resonance_modes, loop_break_margins, pendulum_modes,
-                       piston_antiresonance_hz)
+from .analysis import (
+    closed_loop_eigenvalues,
+    load_resonance_modes,
+    loop_break_margins,
+    pendulum_modes,
+    piston_antiresonance_hz,
+)
 from .model import MasvModel
 
 #: Piston-notch search band (Hz) and grid points (the verification baseline's values).

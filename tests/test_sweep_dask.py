@@ -71,8 +71,8 @@ def test_each_sample_reproduces_masv_margins(runs, sweep_inputs, tmp_path, capsy
     """Each row against `masv margins --config` on a case file with that sample's K_L and K_ac
     written into it (the command's own path: simplex case -> MASV -> loop_break_margins)."""
     _, two = runs
-    case, _, params, values = sweep_inputs
-    act, load = case.simplex
+    case, _, _, values = sweep_inputs
+    load = case.simplex[1]
     for row, (s, k_ac) in zip(two.rows[:6], values[:6]):
         p = tmp_path / "case.toml"
         p.write_text(f"name = 'x'\nkind = 'simplex'\n[simplex.actuator]\npreset = 'rs25'\nK_ac = {float(k_ac)!r}\n"
@@ -93,7 +93,7 @@ def test_killing_a_worker_mid_sweep_loses_nothing(cluster, runs, sweep_inputs):
     _, two = runs
     client.wait_for_workers(2, timeout=120)
     pids = client.run(os.getpid)
-    victim = sorted(pids)[0]
+    victim = min(pids)
     killed = threading.Event()
 
     def kill_after_first(done, total):

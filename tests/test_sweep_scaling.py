@@ -2,7 +2,6 @@
 against a FEM rebuilt with Young's modulus times s and the thrust in the hardware; and the octave
 verdict on tables whose answer is known."""
 import dataclasses
-import math
 
 import numpy as np
 import pytest

@@ -45,6 +45,7 @@ def _run(tmp_path, text, *extra, case="rs25-simplex"):
     ("[sweep]\nsamples = 4\n", "parameter"),
     (GOOD + GOOD.split("\n", 3)[3].replace("[[parameter]]", "[[parameter]]"), "parameter[1].name"),   # twice
     ("[sweep\n", "s.toml"),
+    (GOOD + "relative = true\n", "parameter[0].relative"),                       # a scale is already a factor
 ])
 def test_bad_spec_exits_2_naming_the_field(tmp_path, capsys, text, field):
     assert _run(tmp_path, text) == 2
@@ -75,7 +76,7 @@ def _spec(params, **sw):
 def test_latin_hypercube_has_one_sample_per_stratum_and_is_seeded():
     spec = _spec([{"name": "actuator.K_ac", "distribution": "uniform", "low": 1e8, "high": 2e8},
                   {"name": "actuator.tau_d", "distribution": "uniform", "low": 0.1, "high": 0.5}], samples=16, seed=4)
-    params, v = sample_table(spec)
+    _, v = sample_table(spec)
     assert v.shape == (16, 2)
     for k, (lo, hi) in enumerate(((1e8, 2e8), (0.1, 0.5))):
         strata = np.floor((v[:, k] - lo) / (hi - lo) * 16).astype(int)
@@ -101,3 +102,10 @@ def test_truncated_normal_stays_in_bounds_and_grid_is_crossed():
     assert np.array_equal(np.unique(v[:, 0]), [0.5, 1.0, 2.0])
     # a symmetric truncation about the mean: the sample mean is near the mean
     assert abs(v[:32, 1].mean() - 1.86e6) < 0.01e6
+
+
+def test_relative_thrust_on_an_unloaded_case_is_refused(tmp_path, capsys):
+    """Ambient test stand: no nominal thrust, so a relative thrust would silently stay 0."""
+    text = GOOD.replace('"load_stiffness_scale"', '"thrust"') + "relative = true\n"
+    assert _run(tmp_path, text, case="single-engine") == 2
+    assert "parameter[0].relative" in capsys.readouterr().err

@@ -12,7 +12,6 @@ Progress (a bar) goes to stderr.
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
@@ -66,7 +65,7 @@ def cmd_sweep(args) -> int:
     k_worst = spec.verify_worst if args.verify_worst is None else args.verify_worst
     settings = case.settings(args.quick)
     params, values = sample_table(spec, args.samples)
-    say = lambda s: print(s, file=sys.stderr, flush=True)      # noqa: E731
+    say = lambda s: print(s, file=sys.stderr, flush=True)
     say(f"== sweep of {case.name} ({'quick' if args.quick else 'default'} settings): {len(values)} samples, "
         f"{len(params)} parameters ({spec.method}, seed {spec.seed})")
     say("structural variant: FEM and modal data, once" if case.kind == "fem" else "structural variant: simplex modal data")

@@ -160,6 +160,9 @@ def _parameter(where: str, t) -> Parameter:
     rel = t.get("relative", False)
     if not isinstance(rel, bool):
         raise ValidationError(f"{where}.relative", f"expected true or false, got {rel!r}")
+    if rel and kind in ("load_stiffness_scale", "zeta"):
+        raise ValidationError(f"{where}.relative", f"{t['name']} takes absolute values (the scale is already a factor; "
+                                                   "zeta is a ratio), not relative = true")
     need = {"uniform": {"low", "high"}, "normal": {"mean", "std", "low", "high"}, "grid": {"values"}}[dist]
     for k in sorted(need - set(t)):
         raise ValidationError(f"{where}.{k}", f"missing (a {dist} distribution needs {sorted(need)})")
@@ -186,9 +189,8 @@ def _parameter(where: str, t) -> Parameter:
     key = "values" if dist == "grid" else "low"
     if positive and not lo > 0:
         raise ValidationError(f"{where}.{key}", f"{t['name']} must stay positive, got {lo!r}")
-    if kind in ("zeta", "thrust") or field == "k_d":
-        if lo < 0:
-            raise ValidationError(f"{where}.{key}", f"{t['name']} must stay >= 0, got {lo!r}")
+    if (kind in ("zeta", "thrust") or field == "k_d") and lo < 0:
+        raise ValidationError(f"{where}.{key}", f"{t['name']} must stay >= 0, got {lo!r}")
     if kind == "zeta" and hi >= 1:
         raise ValidationError(f"{where}.{'values' if dist == 'grid' else 'high'}", f"expected a damping ratio below 1, got {hi!r}")
     return Parameter(t["name"], kind, field, target, dist, relative=rel, **kw)
@@ -252,3 +254,8 @@ def check_against_case(spec: SweepSpec, case) -> None:
             raise ValidationError(where, f"unknown actuator {p.target!r}; actuators: {list(actuators)}")
         if p.kind == "thrust" and p.target and p.target not in engines:
             raise ValidationError(where, f"unknown engine {p.target!r}; engines: {list(engines)}")
+        if p.kind == "thrust" and p.relative:
+            zero = [e.name for e in case.hardware.engines if (not p.target or e.name == p.target) and e.thrust == 0]
+            if zero:
+                raise ValidationError(f"parameter[{i}].relative", f"engines {zero} have no nominal thrust in "
+                                                                  f"{case.name!r}: give {p.name} in N (relative = false)")

@@ -52,7 +52,7 @@ def rebuilt_case(case, settings, variant: Variant, params, values):
     scal = _sample_values(params, values)
     s = scal.get("load_stiffness_scale", 1.0)
     if case.kind == "simplex":
-        act, load = case.simplex
+        load = case.simplex[1]
         return dataclasses.replace(case, simplex=(acts[modal.actuator_names[0]], load.replace(K_L=load.K_L * s))), settings
     hw = case.hardware
     thrust = {e.name: e.thrust for e in modal.engines}
