@@ -92,8 +92,10 @@ def cmd_sweep(args) -> int:
                "verification": {str(i): {k: v for k, v in r.items() if k != "figures"} for i, r in verification.items()}}
     (out / "sweep.json").write_text(dumps(summary) + "\n", encoding="utf-8")
     n_err = sum(1 for r in run.rows if r["error"])
+    n_unst = sum(1 for r in run.rows if not r["error"] and not r[report.STABLE])
     print(f"{case.name}: {len(run.rows)} samples in {run.wall_s:.1f} s on {run.n_workers} worker(s)"
-          + (f", {n_err} could not be built" if n_err else ""))
+          + (f", {n_err} could not be built" if n_err else "")
+          + (f"; {n_unst} UNSTABLE (closed-loop eigenvalue in the right half plane)" if n_unst else ""))
     print(report.verdict_text(verdict))
     for i in worst:
         r = run.rows[i]

@@ -213,8 +213,11 @@ def _table(columns, rows) -> str:
 def html_section(run, verdict: dict, worst: list, verification: dict, meta: dict) -> str:
     """The sweep section: verdict, margins against f_L, histograms, worst table, their checks."""
     n_err = sum(1 for r in run.rows if r["error"])
+    n_unst = sum(1 for r in run.rows if not r["error"] and not r[STABLE])
     parts = [f"<section id='sweep'><h2>Sweep: {html.escape(meta['case'])}</h2>",
              f"<p class='verdict {'pass' if verdict.get('holds') else 'fail'}'>{html.escape(verdict_text(verdict))}</p>",
+             (f"<p class='finding critical'>{n_unst} of {len(run.rows)} samples are UNSTABLE (a closed-loop "
+              "eigenvalue in the right half plane).</p>" if n_unst else ""),
              f"<p>{len(run.rows)} samples ({html.escape(meta['method'])}, seed {meta['seed']}), {n_err} failed to "
              f"build; {run.n_workers} Dask worker(s) at {html.escape(run.scheduler)}, {run.wall_s:.1f} s. Parameters: "
              + ", ".join(html.escape(c) for c in run.input_columns) + ".</p>",
