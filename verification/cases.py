@@ -14,24 +14,32 @@ Layout of a case file::
     [quick]                        # overrides of [analysis] (and maxh) for --quick
     maxh = 0.45
 
-    [hardware]                     # a fem_models.hardware layout (kind = "fem")
-    name = "..."
-    [hardware.structure] ...
-    [[hardware.engines]] ...
-    [[hardware.actuators]] ...
+    hardware = "core-stage-ambient"    # kind = "fem": the hardware, given in one of three ways
 
     [simplex]                      # kind = "simplex": [simplex.actuator], [simplex.load]
+
+The hardware of a ``fem`` case (layout of :mod:`fem_models.hardware.description`) is given once:
+
+* ``hardware = "core-stage-ambient"``: the name of a configuration shipped in
+  ``fem_models/configs`` (the embedded cases do this, so the shipped hardware exists once);
+* ``hardware = { file = "my-stand.toml" }``: a hardware TOML file, relative to the case file's
+  directory (or absolute);
+* a full ``[hardware]`` table embedded in the case file (``[hardware.structure]``,
+  ``[[hardware.engines]]``, ``[[hardware.actuators]]``), for a self-contained user case.
+
+Errors name the field in the file where it is written (``core-stage-ambient.toml:hardware.engines[E2].thrust``).
 """
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fem_models.hardware import Hardware, hardware_from_dict
+from fem_models.configs import config_names, load_config
+from fem_models.hardware import Hardware, hardware_from_dict, load_hardware
 from masv.files import read_toml
-from masv.params import ActuatorParams, RigidLoad
-from masv.validation import ValidationError
+from masv.validation import ValidationError, check_keys
 
 from .simplex_case import simplex_from_dict
 
@@ -60,28 +68,66 @@ class Analysis:
     maxh: float | None = None           # mesh size override (m); None: the hardware's
 
     def __post_init__(self):
+        # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
+        # a flag a TOML boolean, never a string or a bool read as something else
         for name in ("fem_modes", "cb_modes", "n_freq"):
             v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise ValidationError(f"analysis.{name}", f"expected a non-negative integer, got {v!r}")
+            if not _is_int(v):
+                raise ValidationError(f"analysis.{name}", f"expected an integer, got {_shown(v)}")
+        if self.fem_modes < 1:
+            raise ValidationError("analysis.fem_modes", f"expected at least 1 elastic mode, got {self.fem_modes}")
+        if self.cb_modes < 0:
+            raise ValidationError("analysis.cb_modes", f"expected a non-negative integer, got {self.cb_modes}")
+        if self.n_freq < 2:
+            raise ValidationError("analysis.n_freq", f"expected at least 2 frequencies, got {self.n_freq}")
         for name in ("cutoff_hz", "eig_max_hz", "step_amplitude", "step_duration", "step_h"):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
-                raise ValidationError(f"analysis.{name}", f"expected a positive number, got {v!r}")
-        if self.static_modes not in ("RBE2", "RBE3"):
-            raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {self.static_modes!r}")
-        if not (isinstance(self.zeta, (int, float)) and self.zeta >= 0):
-            raise ValidationError("analysis.zeta", f"expected a damping ratio >= 0, got {self.zeta!r}")
-        b = tuple(self.band_hz)
-        if len(b) != 2 or not 0 < b[0] < b[1]:
-            raise ValidationError("analysis.band_hz", f"expected [f_low, f_high] with 0 < f_low < f_high, got {self.band_hz!r}")
-        object.__setattr__(self, "band_hz", b)
-        c = tuple(float(x) for x in self.cutoffs_hz)
-        if len(c) < 2 or any(x <= 0 for x in c) or list(c) != sorted(c):
-            raise ValidationError("analysis.cutoffs_hz", f"expected at least two increasing positive cutoffs, got {self.cutoffs_hz!r}")
-        object.__setattr__(self, "cutoffs_hz", c)
-        if self.maxh is not None and not self.maxh > 0:
-            raise ValidationError("analysis.maxh", f"expected a positive mesh size, got {self.maxh!r}")
+            if not _is_number(v) or not math.isfinite(v) or not v > 0:
+                raise ValidationError(f"analysis.{name}", f"expected a finite positive number, got {_shown(v)}")
+        if not isinstance(self.residual, bool):
+            raise ValidationError("analysis.residual", f"expected true or false, got {_shown(self.residual)}")
+        if not isinstance(self.static_modes, str) or self.static_modes not in ("RBE2", "RBE3"):
+            raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {_shown(self.static_modes)}")
+        if not isinstance(self.step_actuator, str):
+            raise ValidationError("analysis.step_actuator", f"expected an actuator name (a string), got {_shown(self.step_actuator)}")
+        check_zeta("analysis.zeta", self.zeta)
+        b = self.band_hz
+        if (not isinstance(b, (list, tuple)) or len(b) != 2 or not all(_is_number(x) and math.isfinite(x) for x in b)
+                or not 0 < b[0] < b[1]):
+            raise ValidationError("analysis.band_hz", f"expected [f_low, f_high] in Hz, finite, 0 < f_low < f_high, got {_shown(b)}")
+        object.__setattr__(self, "band_hz", tuple(float(x) for x in b))
+        c = self.cutoffs_hz
+        if (not isinstance(c, (list, tuple)) or len(c) < 2 or not all(_is_number(x) and math.isfinite(x) and x > 0 for x in c)
+                or any(y <= x for x, y in zip(c, c[1:]))):
+            raise ValidationError("analysis.cutoffs_hz",
+                                  f"expected at least two strictly increasing finite positive cutoffs in Hz, got {_shown(c)}")
+        object.__setattr__(self, "cutoffs_hz", tuple(float(x) for x in c))
+        if self.maxh is not None and (not _is_number(self.maxh) or not math.isfinite(self.maxh) or not self.maxh > 0):
+            raise ValidationError("analysis.maxh", f"expected a finite positive mesh size in m, got {_shown(self.maxh)}")
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _shown(v) -> str:
+    """A value as the user wrote it, with its TOML type when that is the problem."""
+    kind = {bool: "a boolean", str: "a string", list: "an array", dict: "a table", int: "an integer",
+            float: "a float", tuple: "an array"}.get(type(v), type(v).__name__)
+    return f"{v!r} ({kind})"
+
+
+def check_zeta(field: str, value) -> float:
+    """A modal damping ratio: a number (not a string or a boolean), finite, in [0, 1).
+
+    The same rule for ``[analysis].zeta`` in the TOML and ``--zeta`` on the command line."""
+    if not _is_number(value) or not math.isfinite(value) or not 0 <= value < 1:
+        raise ValidationError(field, f"expected a modal damping ratio, a finite number in [0, 1), got {_shown(value)}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -101,12 +147,8 @@ class Case:
 
 
 def _analysis(where: str, data: dict) -> Analysis:
-    names = {f.name for f in dataclasses.fields(Analysis)}
-    if not isinstance(data, dict):
-        raise ValidationError(where, "expected a table")
-    bad = sorted(set(data) - names)
-    if bad:
-        raise ValidationError(where, f"unknown keys {bad}; allowed: {sorted(names)}")
+    """``where`` is the table as the user writes it: ``[analysis]`` or ``[quick]``."""
+    check_keys(where, data, {f.name for f in dataclasses.fields(Analysis)})
     try:
         return Analysis(**data)
     except ValidationError as exc:
@@ -115,35 +157,58 @@ def _analysis(where: str, data: dict) -> Analysis:
 
 def case_from_dict(data: dict, source: str = "") -> Case:
     """Build and validate a :class:`Case` (errors name the field)."""
-    if not isinstance(data, dict):
-        raise ValidationError("case", "expected a table")
-    allowed = {"name", "description", "kind", "analysis", "quick", "hardware", "simplex"}
-    bad = sorted(set(data) - allowed)
-    if bad:
-        raise ValidationError("case", f"unknown keys {bad}; allowed: {sorted(allowed)}")
+    check_keys("case", data, {"name", "description", "kind", "analysis", "quick", "hardware", "simplex"})
     for key in ("name", "kind"):
         if key not in data:
             raise ValidationError(key, "missing")
+    for key in ("name", "description", "kind"):
+        if key in data and not isinstance(data[key], str):
+            raise ValidationError(key, f"expected a string, got {_shown(data[key])}")
+    if not data["name"]:
+        raise ValidationError("name", "expected a non-empty case name")
     kind = data["kind"]
     if kind not in ("fem", "simplex"):
         raise ValidationError("kind", f"expected 'fem' or 'simplex', got {kind!r}")
-    analysis = _analysis("analysis", data.get("analysis", {}))
+    analysis = _analysis("[analysis]", data.get("analysis", {}))
     quick = data.get("quick", {})
-    _analysis("quick", {**dataclasses.asdict(analysis), **quick})     # validate the overrides
+    if not isinstance(quick, dict):
+        raise ValidationError("[quick]", f"expected a table, got {_shown(quick)}")
+    _analysis("[quick]", {**dataclasses.asdict(analysis), **quick})     # validate the overrides
     hardware = simplex = None
     if kind == "fem":
         if "hardware" not in data:
             raise ValidationError("hardware", "a 'fem' case needs a [hardware] table")
-        hardware = hardware_from_dict(data["hardware"], where="hardware")
+        hardware = case_hardware(data["hardware"], Path(source).parent if source else Path.cwd())
         if hardware.structure is None:
             raise ValidationError("hardware.structure", "a 'fem' case needs a [hardware.structure] table")
-        step = analysis.step_actuator
-        if step and step not in hardware.actuator_names:
-            raise ValidationError("analysis.step_actuator", f"unknown actuator {step!r}; actuators: {list(hardware.actuator_names)}")
+        for where, step in (("[analysis]", analysis.step_actuator), ("[quick]", quick.get("step_actuator", ""))):
+            if step and step not in hardware.actuator_names:
+                raise ValidationError(f"{where}.step_actuator",
+                                      f"unknown actuator {step!r}; actuators: {list(hardware.actuator_names)}")
     else:
         simplex = simplex_from_dict(data.get("simplex", {}), where="simplex")
-    return Case(str(data["name"]), str(data.get("description", "")), kind, analysis, dict(quick), hardware,
+    return Case(data["name"], data.get("description", ""), kind, analysis, dict(quick), hardware,
                 simplex, source)
+
+
+def case_hardware(value, base_dir: Path) -> Hardware:
+    """The ``hardware`` of a case: a shipped configuration's name, ``{file = "..."}`` (relative to
+    ``base_dir``, the case file's directory) or an embedded table (see the module docstring)."""
+    if isinstance(value, str):
+        if value not in config_names():
+            raise ValidationError("hardware", f"unknown hardware configuration {value!r}; shipped: {config_names()} "
+                                              "(or give {file = \"...\"} or a [hardware] table)")
+        return load_config(value)
+    if isinstance(value, dict) and set(value) == {"file"}:
+        f = value["file"]
+        if not isinstance(f, str) or not f:
+            raise ValidationError("hardware.file", f"expected a file name (string), got {f!r}")
+        path = Path(f) if Path(f).is_absolute() else base_dir / f
+        return load_hardware(path)
+    if isinstance(value, dict):
+        return hardware_from_dict(value, where="hardware")
+    raise ValidationError("hardware", "expected a configuration name (string), {file = \"...\"} or a [hardware] table, "
+                                      f"got {value!r}")
 
 
 def load_case_file(path) -> Case:
@@ -153,8 +218,8 @@ def load_case_file(path) -> Case:
         return case_from_dict(data, source=str(path))
     except ValidationError as exc:
         raise exc.in_file(path) from exc
-    except TypeError as exc:
-        raise ValidationError(str(path), f"invalid case ({exc})") from exc
+    except (TypeError, ValueError) as exc:      # a malformed table the field checks did not name
+        raise ValidationError(str(path), f"invalid case ({type(exc).__name__}: {exc})") from exc
 
 
 def case_names() -> list[str]:
