@@ -1,5 +1,10 @@
-"""A verdict must not depend on the installation: the same case gives the same results.json with
-and without slycot (python-control switches several algorithms to slycot when it finds it).
+"""Deterministic results that do not depend on the installation (issues 9 and 10).
+
+Two runs of the same case give the same results.json, byte for byte apart from the creation time,
+the timings and the installation record, one with slycot installed and one without it
+(python-control switches several algorithms to slycot when it finds it).  The same comparison
+therefore shows both that a run is reproducible (seeded ARPACK starts, stable ordering) and that
+it does not depend on the optional package.
 
 Each run is a subprocess; the "without" run blocks ``import slycot`` before anything is imported,
 which is what python-control sees on an installation without it."""
@@ -47,12 +52,13 @@ def test_slycot_is_installed_for_this_test():
 
 
 @pytest.mark.parametrize("case,quick", [("rs25-simplex", False), ("single-engine", True)])
-def test_results_are_identical_with_and_without_slycot(tmp_path, case, quick):
+def test_two_runs_are_byte_identical_with_and_without_slycot(tmp_path, case, quick):
     import control
 
     if not control.slycot_check():
         pytest.skip("slycot not installed")
     with_ = _run(tmp_path, case, block=False, quick=quick)
     without = _run(tmp_path, case, block=True, quick=quick)
+    assert with_["provenance"]["packages"].get("slycot")       # installed (blocked in the other run)
     a, b = _strip(with_), _strip(without)
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
