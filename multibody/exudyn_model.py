@@ -80,6 +80,7 @@ from fem_models.mesh import load_mesh
 from fem_models.modes import arpack_start
 from masv.validation import ValidationError
 
+from . import nonlinear
 from .hydraulics import actuator_force, actuator_rhs, zero_command
 
 STATIC_MODES = ("RBE2", "RBE3")
@@ -101,6 +102,9 @@ class EngineItems:
     axes: np.ndarray        # (3, 2) pitch, yaw
     gimbal: np.ndarray
     sensor_rotation: object = None  # joint relative rotation (Tait-Bryan in the joint frame)
+    host: object = None             # body on the Cardan joint carrying the actuators (engine, or gimbal block)
+    host_origin: np.ndarray | None = None   # its reference point (None: the engine's, G + cg)
+    friction: object = None         # gimbal friction connector (multibody.nonlinear), if any
 
 
 @dataclass
@@ -331,7 +335,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         node = mbs.GetObject(body)["nodeNumber"]
         a1, a2 = e.pitch_axis, e.yaw_axis
         R = np.column_stack([a1, a2, np.cross(a1, a2)])
-        joint = mbs.CreateGenericJoint(itemNumbers=[mGim, body], rotationMatrixAxes=R,
+        host, host_origin = nonlinear.gimbal_host(mbs, hardware.nonlinear, body, e.gimbal + mp.cg, e.gimbal, R, g)
+        joint = mbs.CreateGenericJoint(itemNumbers=[mGim, host], rotationMatrixAxes=R,
                                        constrainedAxes=[1, 1, 1, 0, 0, 1], useGlobalFrame=True, show=False)
         load = None
         if e.thrust > 0:
@@ -339,8 +344,10 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
                                    loadVector=list(e.thrust * e.thrust_direction), bodyFixed=True)
         sRot = mbs.AddSensor(eii.SensorObject(objectNumber=joint, outputVariableType=exu.OutputVariableType.Rotation,
                                               storeInternal=True, writeToFile=False))
+        friction = nonlinear.add_gimbal_friction(mbs, hardware.nonlinear, mGim, host,
+                                                 e.gimbal + mp.cg if host_origin is None else host_origin, e.gimbal, R)
         engines[e.name] = EngineItems(e.name, body, node, mGim, joint, load, mp.mass, mp.cg, mp.inertia_cg,
-                                      e.axes, e.gimbal, sRot)
+                                      e.axes, e.gimbal, sRot, host, host_origin, friction)
 
     for a in hardware.actuators:
         eng = engines[a.engine]
@@ -350,8 +357,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         mS = mbs.AddMarker(eii.MarkerSuperElementPosition(bodyNumber=oF, meshNodeNumbers=list(map(int, nodes)),
                                                           weightingFactors=list(w),
                                                           visualization=eii.VMarkerSuperElementPosition(show=False)))
-        mE = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=eng.body,
-                                                  localPosition=list(a.engine_point - eng.gimbal - eng.cg)))
+        origin = eng.gimbal + eng.cg if eng.host_origin is None else eng.host_origin
+        mE = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=eng.host, localPosition=list(a.engine_point - origin)))
         L0 = float(np.linalg.norm(a.engine_point - centroid))
         nOde = mbs.AddNode(eii.NodeGenericODE1(referenceCoordinates=[0.0] * 4, initialCoordinates=[0.0] * 4,
                                                numberOfODE1Coordinates=4))
@@ -361,6 +368,12 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
             x_i = mbs_.GetNodeOutput(_n, exu.OutputVariableType.Coordinates)[0]
             return -actuator_force(_p, x_i, deltaL)     # Exudyn's spring force is positive in tension
 
+        if nonlinear.has_load_path(hardware.nonlinear):   # deadband / load spring (multibody.nonlinear)
+            def spring_force(mbs_, t, itemNumber, deltaL, deltaL_t, stiffness, damping, force,
+                             _n=nOde, _p=a.params, _nl=hardware.nonlinear):
+                x_i = mbs_.GetNodeOutput(_n, exu.OutputVariableType.Coordinates)[0]
+                return -nonlinear.load_path_force(_p.K_ac, x_i - deltaL, _nl)
+
         oSD = mbs.AddObject(eii.ObjectConnectorSpringDamper(markerNumbers=[mS, mE], referenceLength=L0,
                                                             stiffness=a.params.K_ac, damping=0.0,
                                                             springForceUserFunction=spring_force,
@@ -369,6 +382,12 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         def rhs(mbs_, t, itemNumber, q, _oSD=oSD, _L0=L0, _p=a.params, _name=a.name, _cmd=commands):
             x_a = mbs_.GetObjectOutput(_oSD, exu.OutputVariableType.Distance) - _L0
             return actuator_rhs(_p, q, x_a, _cmd[_name](t))
+
+        if nonlinear.has_load_path(hardware.nonlinear):
+            def rhs(mbs_, t, itemNumber, q, _oSD=oSD, _L0=L0, _p=a.params, _name=a.name, _cmd=commands,
+                    _nl=hardware.nonlinear):
+                x_a = mbs_.GetObjectOutput(_oSD, exu.OutputVariableType.Distance) - _L0
+                return actuator_rhs(_p, q, x_a, _cmd[_name](t), force=nonlinear.load_path_force(_p.K_ac, q[0] - x_a, _nl))
 
         oOde = mbs.AddObject(eii.ObjectGenericODE1(nodeNumbers=[nOde], rhsUserFunction=rhs))
         sD = mbs.AddSensor(eii.SensorObject(objectNumber=oSD, outputVariableType=exu.OutputVariableType.Distance,

@@ -40,7 +40,7 @@ def actuator_force(params: ActuatorParams, x_i: float, x_a: float) -> float:
     return physics.actuator_force(params.K_ac, x_i, x_a)
 
 
-def actuator_rhs(params: ActuatorParams, state, x_a: float, i_c: float) -> np.ndarray:
+def actuator_rhs(params: ActuatorParams, state, x_a: float, i_c: float, force: float | None = None) -> np.ndarray:
     """Time derivative of ``[x_i, z_d, Q, z_v]`` (SPEC 4.2).
 
     Parameters
@@ -52,10 +52,13 @@ def actuator_rhs(params: ActuatorParams, state, x_a: float, i_c: float) -> np.nd
         Geometric stroke (length change from null), m.
     i_c : float
         Command current, A.
+    force : float, optional
+        Transmitted load-path force, N, when the load path is nonlinear (:mod:`multibody.nonlinear`);
+        default the linear ``K_ac (x_i - x_a)``.
     """
     x_i, z_d, Q, z_v = state
     p = params
-    f = actuator_force(p, x_i, x_a)
+    f = actuator_force(p, x_i, x_a) if force is None else force
     zd_dot = -z_d / p.tau_d + f / p.A_p
     u = p.k_tm * i_c - p.k_fb * x_a - p.k_d * zd_dot
     return np.array([

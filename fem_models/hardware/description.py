@@ -49,6 +49,7 @@ from masv.validation import (ValidationError, as_array, finite, matrix_3x3_psd, 
 from .generators import GENERATOR_PARAMETERS
 from .mass import MassProperties
 from .nozzle import NozzleGeometry, nozzle_mass_properties
+from .nonlinear import Nonlinear
 
 STANDARD_GRAVITY = (0.0, 0.0, -9.80665)
 
@@ -246,8 +247,11 @@ class Hardware:
     structure: StructureSpec | None = None
     gravity: np.ndarray = field(default_factory=lambda: np.array(STANDARD_GRAVITY))
     description: str = ""
+    nonlinear: Nonlinear = field(default_factory=Nonlinear)   # issue 14 options, all off by default
 
     def __post_init__(self):
+        if not isinstance(self.nonlinear, Nonlinear):
+            raise ValidationError("nonlinear", "expected fem_models.hardware.nonlinear.Nonlinear")
         engines = tuple(self.engines)
         actuators = tuple(self.actuators)
         if not engines:

@@ -21,6 +21,7 @@ from masv.validation import (ValidationError, check_keys, toml_array, toml_integ
 
 from .description import STANDARD_GRAVITY, Actuator, Engine, Hardware, MaterialParams, StructureSpec
 from .mass import MassProperties
+from .nonlinear import Nonlinear, nonlinear_from_dict
 from .nozzle import MAX_SECTIONS, MIN_SECTIONS, NozzleGeometry
 
 
@@ -131,7 +132,7 @@ def structure_from_dict(where: str, table) -> StructureSpec:
         return StructureSpec(**s)
 
 
-HARDWARE_KEYS = {"name", "description", "gravity", "structure", "engines", "actuators"}
+HARDWARE_KEYS = {"name", "description", "gravity", "structure", "engines", "actuators", "nonlinear"}
 
 
 def hardware_from_dict(data: dict, *, where: str = "hardware") -> Hardware:
@@ -148,9 +149,10 @@ def hardware_from_dict(data: dict, *, where: str = "hardware") -> Hardware:
     actuators = tuple(actuator_from_dict(_element(where, "actuators", i, a), a)
                       for i, a in enumerate(_list(f"{where}.actuators", data["actuators"])))
     structure = structure_from_dict(f"{where}.structure", data["structure"]) if "structure" in data else None
+    nonlinear = nonlinear_from_dict(f"{where}.nonlinear", data["nonlinear"]) if "nonlinear" in data else Nonlinear()
     with within(where):
         return Hardware(name=name, engines=engines, actuators=actuators, structure=structure,
-                        gravity=gravity, description=description)
+                        gravity=gravity, description=description, nonlinear=nonlinear)
 
 
 def load_hardware(path) -> Hardware:
