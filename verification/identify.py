@@ -116,3 +116,28 @@ def swept_sine_test(model, actuator: str, amplitude: float, f0_hz: float, f1_hz:
     n = int(round(duration / h))
     m = (u.size // n) * n
     return h1(u[:m], y[:m], 1.0 / h, n, window="boxcar", noverlap=0), r
+
+
+def linear_notch_hz(ss, actuator: str, band_hz=(1.0, 40.0), n: int = 1500) -> float:
+    """Notch of ``|x_a / i_c|`` of ``actuator`` in a named linear state space (the Exudyn
+    linearisation, :func:`verification.formulations.linearise`), refined by golden-section search."""
+    from scipy.optimize import minimize_scalar
+
+    from masv import signals as sig
+    from masv.frequency import balanced_frequency_response
+
+    i = list(ss.input_labels).index(sig.command(actuator))
+    o = list(ss.output_labels).index(sig.actuator_signal("x_a", actuator))
+    A, B, C, D = (np.asarray(m) for m in (ss.A, ss.B, ss.C, ss.D))
+    B, C, D = B[:, [i]], C[[o]], D[[o]][:, [i]]
+
+    def mag(f):
+        return float(np.abs(balanced_frequency_response(A, B, C, D, np.atleast_1d(f))).ravel()[0])
+
+    f = np.geomspace(band_hz[0], band_hz[1], n)
+    g = np.abs(balanced_frequency_response(A, B, C, D, f)).reshape(f.size, -1)[:, 0]
+    k = int(np.argmin(g))
+    if k in (0, f.size - 1):
+        raise ValidationError("band_hz", f"no interior minimum of |x_a/i_c| in {band_hz} Hz")
+    return float(minimize_scalar(mag, bounds=(f[k - 1], f[k + 1]), method="bounded",
+                                 options={"xatol": 1e-9 * f[k]}).x)

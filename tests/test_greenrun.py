@@ -1,0 +1,171 @@
+"""Issue 14 (Green Run): nonlinear elements against closed forms, describing functions, identification.
+
+Closed forms: Coulomb oscillator decay 4 F_c / k per cycle; the dead-zone describing function
+(Slotine & Li Eq. 5.17) and the cubic one against an independent quadrature; the bearing spring in
+series with the load stiffness, 1/K = 1/(K_L r^2) + 1/K_b, in the notch of the linearised Exudyn
+model; with zero-level friction the linearisation is unchanged (the connector adds nothing).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from fem_models.configs import load_config
+from fem_models.hardware import gimbal_torque_arm, hardware_from_dict
+from fem_models.hardware.nonlinear import BearingElasticity, Deadband, GimbalFriction, LoadSpring, Nonlinear
+from fem_models.structures import build_structure
+from masv import describing
+from masv.validation import ValidationError
+from multibody.nonlinear import deadband, friction_torque, load_path_force
+
+# -- describing functions -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("ratio", [0.05, 0.3, 0.7, 0.95])
+def test_deadband_describing_function_against_quadrature(ratio):
+    b = 1e-4
+    A = b / ratio
+    N = describing.numerical(lambda x, v: deadband(x, b), A, n=200_000)
+    assert abs(N.imag) < 1e-9                       # single-valued: no phase
+    assert describing.deadband_gain(A, b) == pytest.approx(N.real, abs=2e-6)
+
+
+def test_deadband_limits():
+    b = 2e-4
+    assert describing.deadband_gain(b, b) == 0.0
+    assert describing.deadband_gain(0.5 * b, b) == 0.0
+    # large amplitude: N = 1 - 4 b / (pi A) + O((b/A)^3)
+    A = 1e3 * b
+    assert describing.deadband_gain(A, b, 3.0) == pytest.approx(3.0 * (1 - 4 * b / (math.pi * A)), rel=1e-8)
+
+
+def test_cubic_and_coulomb_describing_functions_against_quadrature():
+    k, k3, A = 1e8, -3e13, 1e-3
+    N = describing.numerical(lambda x, v: k * x + k3 * x ** 3, A)
+    assert describing.cubic_gain(A, k, k3) == pytest.approx(N.real, rel=1e-10)
+    Tc, th, w = 500.0, 2e-3, 2 * math.pi * 8
+    N = describing.numerical(lambda x, v: Tc * math.copysign(1.0, v), th, w, n=400_000)
+    assert describing.coulomb_damping(Tc, th, w) == pytest.approx(N.imag / w, rel=1e-4)
+    assert abs(N.real) < 1e-3 * abs(N.imag)
+
+
+def test_series_and_load_path_law():
+    assert describing.series(2.0, 2.0) == pytest.approx(1.0)
+    nl = Nonlinear(deadband=Deadband(1e-4), load_spring=LoadSpring(1e13))
+    assert load_path_force(1e8, 0.5e-4, nl) == 0.0
+    assert load_path_force(1e8, -3e-4, nl) == pytest.approx(-(1e8 * 2e-4 + 1e13 * 8e-12))
+
+
+# -- friction-only oscillator: linear decay 4 F_c / k per cycle ----------------------------------
+
+def test_coulomb_oscillator_decays_linearly_by_4Fc_over_k():
+    import exudyn as exu
+    import exudyn.itemInterface as eii
+
+    m, k, Fc, x0 = 10.0, 4.0e4, 20.0, 0.01           # 4 Fc / k = 2 mm per cycle, 5 cycles to stick
+    ws = 1e-4                                        # velocity scale << peak velocity (0.63 m/s)
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    n = mbs.AddNode(eii.Node1D(referenceCoordinates=[0.0], initialCoordinates=[x0]))
+    mbs.AddObject(eii.Mass1D(nodeNumber=n, mass=m))
+    ng = mbs.AddNode(eii.NodePointGround(referenceCoordinates=[0, 0, 0]))
+    mgc = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ng, coordinate=0))
+    mc = [mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=n, coordinate=0))]
+
+    def uf(mbs_, t, itemNumber, u, v, stiffness, damping, offset):
+        return stiffness * u - friction_torque(v, Fc, ws, 0.0)   # spring-like sign (Exudyn convention)
+
+    mbs.AddObject(eii.CoordinateSpringDamper(markerNumbers=[mgc, mc[0]], stiffness=k, springForceUserFunction=uf))
+    s = mbs.AddSensor(eii.SensorNode(nodeNumber=n, outputVariableType=exu.OutputVariableType.Coordinates,
+                                     storeInternal=True, writeToFile=False))
+    mbs.Assemble()
+    T = 2 * math.pi * math.sqrt(m / k)
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.endTime = 4.5 * T
+    ss.timeIntegration.numberOfSteps = 9000
+    ss.timeIntegration.verboseMode = 0
+    ss.solution.file.write = False
+    ss.timeIntegration.newton.useModifiedNewton = False
+    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.TrapezoidalIndex2)
+    d = mbs.GetSensorStoredData(s)
+    t, x = d[:, 0], d[:, 1]
+    peaks = [x[(t > (j - 0.25) * T) & (t < (j + 0.25) * T)].max() for j in range(1, 5)]
+    drops = -np.diff([x0] + peaks)
+    assert drops == pytest.approx(4 * Fc / k, rel=0.02)
+
+
+# -- hardware description -----------------------------------------------------------------------
+
+def _hw_dict(extra):
+    import tomllib
+    from pathlib import Path
+
+    import fem_models.configs as cfg
+    data = tomllib.loads((Path(cfg.__file__).parent / "single-engine.toml").read_text())
+    data["nonlinear"] = extra
+    return data
+
+
+def test_nonlinear_table_parsed_and_off_by_default():
+    hw = hardware_from_dict(_hw_dict({"friction": {"coulomb_torque": 1e3, "velocity_scale": 1e-3},
+                                      "bearing": {"stiffness": 5e7, "block_mass": 50.0, "block_inertia": 5.0}}))
+    assert hw.nonlinear.friction == GimbalFriction(1e3, 1e-3, 0.0)
+    assert hw.nonlinear.bearing.damping == 0.0 and hw.nonlinear.deadband is None
+    assert load_config("single-engine").nonlinear.off
+
+
+@pytest.mark.parametrize("table, field", [
+    ({"friction": {"coulomb_torque": "1e3", "velocity_scale": 1e-3}}, "hardware.nonlinear.friction.coulomb_torque"),
+    ({"friction": {"coulomb_torque": 1e3}}, "hardware.nonlinear.friction"),
+    ({"deadband": {"half_width": -1e-4}}, "hardware.nonlinear.deadband.half_width"),
+    ({"bearing": {"stiffness": 5e7, "block_mass": 0.0, "block_inertia": 1.0}}, "hardware.nonlinear.bearing.block_mass"),
+    ({"load_spring": {"cubic": True}}, "hardware.nonlinear.load_spring.cubic"),
+    ({"backlash": {}}, "hardware.nonlinear"),
+])
+def test_bad_nonlinear_input_names_the_field(table, field):
+    with pytest.raises(ValidationError) as e:
+        hardware_from_dict(_hw_dict(table))
+    assert e.value.field == field
+
+
+# -- Exudyn: bearing in series, zero friction changes nothing -------------------------------------
+
+@pytest.fixture(scope="module")
+def coarse():
+    hw = load_config("single-engine")
+    return hw, build_structure(hw, maxh=0.3)
+
+
+def _linear(hw, mesh):
+    from multibody.exudyn_model import build_exudyn_model
+    from verification.formulations import linearise
+    return linearise(build_exudyn_model(mesh, hw, n_modes=8))
+
+
+def test_zero_level_friction_leaves_the_linearisation_unchanged(coarse):
+    hw, mesh = coarse
+    off = _linear(hw, mesh)
+    zero = _linear(dataclasses.replace(hw, nonlinear=Nonlinear(friction=GimbalFriction(0.0, 1e-3, 0.0))), mesh)
+    for a, b in zip((off.ss.A, off.ss.B, off.ss.C), (zero.ss.A, zero.ss.B, zero.ss.C)):
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * np.abs(a).max())
+
+
+def test_bearing_in_series_moves_the_notch_by_the_series_law(coarse):
+    from multibody.linearize import static_load_compliance
+    from verification.identify import linear_notch_hz
+
+    hw, mesh = coarse
+    a = hw.actuators[0]
+    off = _linear(hw, mesh)
+    f_off = linear_notch_hz(off.ss, a.name, (2.0, 30.0))
+    r = float(np.linalg.norm(gimbal_torque_arm(hw.engine(a.engine), a)))
+    from multibody.exudyn_model import build_exudyn_model
+    K_L = 1.0 / static_load_compliance(build_exudyn_model(mesh, hw, n_modes=8), off.parts)["C"][0, 0]
+    K_rot = K_L * r ** 2
+    K_b = 0.5 * K_rot                                # the notch frequency drops to sqrt(1/3)
+    bear = Nonlinear(bearing=BearingElasticity(K_b, block_mass=20.0, block_inertia=1.0))
+    f_b = linear_notch_hz(_linear(dataclasses.replace(hw, nonlinear=bear), mesh).ss, a.name, (2.0, 30.0))
+    assert f_b / f_off == pytest.approx(math.sqrt(K_b / (K_b + K_rot)), rel=0.02)
