@@ -97,6 +97,12 @@ def test_coulomb_oscillator_decays_linearly_by_4Fc_over_k():
     assert drops == pytest.approx(4 * Fc / k, rel=0.02)
 
 
+@pytest.fixture(scope="module")
+def coarse():
+    hw = load_config("single-engine")
+    return hw, build_structure(hw, maxh=0.3)
+
+
 # -- hardware description -----------------------------------------------------------------------
 
 def _hw_dict(extra):
@@ -109,12 +115,12 @@ def _hw_dict(extra):
     return data
 
 
-def test_nonlinear_table_parsed_and_off_by_default():
+def test_nonlinear_table_parsed_and_off_by_default(coarse):
     hw = hardware_from_dict(_hw_dict({"friction": {"coulomb_torque": 1e3, "velocity_scale": 1e-3},
                                       "bearing": {"stiffness": 5e7, "block_mass": 50.0, "block_inertia": 5.0}}))
     assert hw.nonlinear.friction == GimbalFriction(1e3, 1e-3, 0.0)
     assert hw.nonlinear.bearing.damping == 0.0 and hw.nonlinear.deadband is None
-    assert load_config("single-engine").nonlinear.off
+    assert coarse[0].nonlinear.off
 
 
 @pytest.mark.parametrize("table, field", [
@@ -132,12 +138,6 @@ def test_bad_nonlinear_input_names_the_field(table, field):
 
 
 # -- Exudyn: bearing in series, zero friction changes nothing -------------------------------------
-
-@pytest.fixture(scope="module")
-def coarse():
-    hw = load_config("single-engine")
-    return hw, build_structure(hw, maxh=0.3)
-
 
 def _linear(hw, mesh):
     from multibody.exudyn_model import build_exudyn_model

@@ -36,5 +36,8 @@ V9_RMS_OF_PEAK = 0.02
 V10_MONOTONE_SLACK = 1e-9
 #: V11: pendulum / load-resonance frequencies against the stored baseline.
 V11_REL = 0.001
+#: V12: apparent notch, MASV with describing-function equivalents vs the notch identified from
+#: Exudyn swept sines (first-harmonic balance + 1 Hz bins of a 1 s sweep fitted by a zero pair).
+V12_REL = 0.03
 
 ALL = {k: v for k, v in globals().items() if k[:1] == "V" and k[1].isdigit()}

@@ -144,12 +144,13 @@ def hardware_from_dict(data: dict, *, where: str = "hardware") -> Hardware:
     if not isinstance(description, str):
         raise ValidationError(f"{where}.description", f"expected a string, got {description!r}")
     gravity = toml_array(f"{where}.gravity", data.get("gravity", list(STANDARD_GRAVITY)), (3,))
+    # the nonlinear options first: cheap, and a bad one is reported before the nozzles are meshed
+    nonlinear = nonlinear_from_dict(f"{where}.nonlinear", data["nonlinear"]) if "nonlinear" in data else Nonlinear()
     engines = tuple(engine_from_dict(_element(where, "engines", i, e), e)
                     for i, e in enumerate(_list(f"{where}.engines", data["engines"])))
     actuators = tuple(actuator_from_dict(_element(where, "actuators", i, a), a)
                       for i, a in enumerate(_list(f"{where}.actuators", data["actuators"])))
     structure = structure_from_dict(f"{where}.structure", data["structure"]) if "structure" in data else None
-    nonlinear = nonlinear_from_dict(f"{where}.nonlinear", data["nonlinear"]) if "nonlinear" in data else Nonlinear()
     with within(where):
         return Hardware(name=name, engines=engines, actuators=actuators, structure=structure,
                         gravity=gravity, description=description, nonlinear=nonlinear)
