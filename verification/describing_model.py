@@ -9,10 +9,14 @@ deflection amplitude ``d`` m, frequency ``w``), each nonlinear option of
   when ``theta w`` is not large against the velocity scale);
 * deadband and load spring -> an equivalent actuator stiffness ``K_ac N(d)`` (the first harmonic
   of the composite law, closed forms in :mod:`masv.describing`);
-* bearing -> its stiffness in series with the actuator's: ``1/K_eq = 1/K_ac + r^2 / K_b`` with
-  ``r`` the actuator's moment arm about its gimbal axis (quasi-static: the gimbal block's inertia
-  is neglected, which holds while the block's own frequency ``sqrt(K_b / J_block)`` is far above
-  the notch).
+* bearing (a linear element, no amplitude) -> a residual stroke flexibility added to MASV's exact
+  residual ``R_res`` (:func:`with_bearing`): the bearing sits between the gimbal block, which
+  carries the actuators, and the engine, so an actuator force ``F_k`` turns the block against the
+  engine by ``K_b^-1 (arm_k F_k)`` and strokes actuator ``j`` by ``arm_j . K_b^-1 arm_k F_k``:
+  ``R_res += A^T A / K_b`` with ``A`` the (2 x m) gimbal-axis torque arms of one engine's actuators.
+  It is in series with the structure's load stiffness: in the notch, ``1/K = 1/(K_L r^2) + 1/K_b``
+  (quasi-static: the gimbal block's inertia is neglected, which holds while the block's own
+  frequency is far above the notch).
 
 Then the MASV notch of ``|x_a / i_c|`` (:func:`masv.analysis.piston_antiresonance_hz`) is the
 describing-function prediction of the apparent load resonance at that amplitude.
@@ -46,10 +50,19 @@ def equivalent_stiffness(hardware, actuator, d: float) -> float:
         else:
             K_eq = describing.numerical(lambda x, v: load_path_force(K, x, nl), d).real
         K = K_eq
-    if nl.bearing is not None:
-        arm = float(np.linalg.norm(gimbal_torque_arm(hardware.engine(actuator.engine), actuator)))
-        K = 0.0 if K <= 0 else 1.0 / (1.0 / K + arm ** 2 / nl.bearing.stiffness)
     return K
+
+
+def with_bearing(modal, hardware, K_b: float):
+    """``modal`` with the bearing's stroke flexibility ``A^T A / K_b`` added to ``R_res`` (module docstring)."""
+    m = len(modal.actuator_names)
+    R = np.zeros((m, m)) if modal.R_res is None else np.array(modal.R_res, float)
+    for e in hardware.engines:
+        idx = [j for j, n in enumerate(modal.actuator_names) if modal.actuator_engine[j] == e.name]
+        acts = {a.name: a for a in hardware.actuators}
+        A = np.column_stack([gimbal_torque_arm(e, acts[modal.actuator_names[j]]) for j in idx])   # (2, k)
+        R[np.ix_(idx, idx)] += A.T @ A / K_b
+    return dataclasses.replace(modal, R_res=R)
 
 
 def equivalent_damping(hardware, theta: float, omega: float) -> float:
@@ -65,6 +78,8 @@ def equivalent_damping(hardware, theta: float, omega: float) -> float:
 
 def equivalent_model(modal, hardware, settings, theta: float, d: float, omega: float):
     """The MASV model with every nonlinear option replaced by its equivalent at these amplitudes."""
+    if hardware.nonlinear.bearing is not None:
+        modal = with_bearing(modal, hardware, hardware.nonlinear.bearing.stiffness)
     c = equivalent_damping(hardware, theta, omega)
     if c > 0:
         engines = []
