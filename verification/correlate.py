@@ -8,14 +8,18 @@ Measured data: the piston transfer ``x_a / i_c`` (m/A) of one actuator, from
 
 Model: MASV of the case with the fitted parameters applied (:func:`apply`):
 
-* ``K_L_scale``: every actuator's load-path stiffness ``K_ac`` times the factor;
+* ``K_L_scale``: the structure's stiffness times the factor, so its load stiffness ``K_L`` too:
+  with the mass unchanged the mass-normalised modes are unchanged, the elastic frequencies scale
+  by ``sqrt(s)`` and the residual flexibilities by ``1/s`` (exact for a uniform scale; the rigid
+  gimbal modes, below ``rigid_tol_hz``, keep theirs);
 * ``bearing_stiffness``: a gimbal-bearing spring ``K_b`` (N m/rad) in series with the structure's
   load stiffness (:func:`verification.describing_model.with_bearing`);
 * ``gimbal_damping``: an equivalent viscous gimbal damping ``c`` (N m s/rad) on both axes (what
   friction becomes at one amplitude: ``4 T_c / (pi theta w)``).
 
-Fit: ``scipy.optimize.least_squares`` on the complex log residual ``log(H_model / H_meas)``
-(real part: log magnitude, imaginary: phase), in log-parameters (positive by construction).
+Fit: ``scipy.optimize.least_squares`` on the relative complex error ``(H_model - H_meas) / |H_meas|``
+(real and imaginary parts; smooth through the notch, where a log-phase residual jumps by 2 pi), in
+log-parameters within :data:`RANGES` (positive by construction).
 Confidence intervals from the Jacobian at the solution: ``cov = s^2 (J^T J)^-1`` with
 ``s^2 = |r|^2 / (n - p)``, 95 % intervals ``x +- t_{0.975, n-p} sqrt(diag cov)`` (in log space,
 mapped back), valid for independent residuals of equal variance near a well-posed minimum.
@@ -131,15 +135,19 @@ def apply(modal, hardware, settings, values: dict):
 
     scale = values.get("K_L_scale", 1.0)
     Kb = values.get("bearing_stiffness")
-    acts = tuple(dataclasses.replace(a, params=dataclasses.replace(a.params, K_ac=a.params.K_ac * scale))
-                 for a in hardware.actuators)
+    if scale != 1.0:
+        elastic = modal.omega >= 2 * np.pi * modal.rigid_tol_hz
+        omega = np.where(elastic, modal.omega * np.sqrt(scale), modal.omega)
+        modal = dataclasses.replace(modal, omega=omega,
+                                    R_res=None if modal.R_res is None else modal.R_res / scale,
+                                    S_res=None if modal.S_res is None else modal.S_res / scale)
     if Kb is not None:
         modal = with_bearing(modal, hardware, Kb)
     c = values.get("gimbal_damping")
     if c is not None:
         modal = dataclasses.replace(modal, engines=tuple(
             dataclasses.replace(e, D_n=e.D_n + c * (np.asarray(e.axes) @ np.asarray(e.axes).T)) for e in modal.engines))
-    return build_masv_model(modal, dataclasses.replace(hardware, actuators=acts), settings)
+    return build_masv_model(modal, hardware, settings)
 
 
 def model_response(modal, hardware, settings, actuator: str, freq_hz, values: dict) -> np.ndarray:
@@ -152,7 +160,7 @@ class Fit:
     names: tuple
     values: dict
     ci95: dict           # name -> (low, high)
-    rms_residual: float  # of the complex log residual
+    rms_residual: float  # of the relative complex error
     n: int
     H_model: np.ndarray
 
@@ -165,8 +173,7 @@ def fit(modal, hardware, settings, actuator: str, meas: Measured, names, x0: dic
 
     def resid(p):
         H = model_response(modal, hardware, settings, actuator, meas.freq_hz, dict(zip(names, np.exp(p))))
-        r = np.log(H / meas.H)
-        r = r.real + 1j * np.angle(np.exp(1j * r.imag))     # phase residual wrapped to (-pi, pi]
+        r = (H - meas.H) / np.abs(meas.H)     # relative complex error: smooth through the notch
         return np.concatenate([r.real, r.imag])
 
     lo = np.log([RANGES[n][0] for n in names])
