@@ -440,6 +440,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--config", help="TOML with [actuator] (preset/overrides or all fields) and [load] (J_n, R, K_L, K_n, D_n)")
     s.add_argument("--json", action="store_true", help="print JSON instead of a table")
     s.set_defaults(func=cmd_simplex)
+
+    from .correlate_command import add_parser as add_correlate   # issue 14
+    add_correlate(sub, case_args)
     return p
 
 
