@@ -101,8 +101,10 @@ def write_uff(path, m: Measured) -> None:
     """Write ``m`` as one UFF type-58 frequency-response set (complex, abscissa Hz)."""
     import pyuff
 
-    ds = pyuff.prepare_58(binary=0, func_type=4, rsp_node=1, rsp_dir=1, ref_node=1, ref_dir=1, data=m.H,
-                          x=m.freq_hz, id1="x_a / i_c", abscissa_spec_data_type=18, ordinate_spec_data_type=8)
+    ds = pyuff.prepare_58(binary=0, func_type=4, rsp_node=1, rsp_dir=1, ref_node=1, ref_dir=1, data=np.asarray(m.H, complex),
+                          x=np.asarray(m.freq_hz, float), id1="x_a / i_c", abscissa_spec_data_type=18,
+                          ordinate_spec_data_type=8, orddenom_spec_data_type=0, ord_data_type=6, abscissa_spacing=0,
+                          abscissa_axis_units_lab="Hz", ordinate_axis_units_lab="m", orddenom_axis_units_lab="A")
     pyuff.UFF(str(path)).write_sets([ds], mode="overwrite")
 
 
