@@ -119,9 +119,15 @@ def all_modes_dynamic(f: Formulations):
 
 
 def build_exudyn(mesh, hardware, settings: Analysis, progress=None):
-    """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7)."""
+    """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7).
+
+    The linear checks (V6-V9) compare this model with MASV: the nonlinear options of issue 14 are
+    switched off here (V12 builds its own model with them, :mod:`verification.suite.nonlinear`)."""
+    from fem_models.hardware.nonlinear import Nonlinear
     from multibody.exudyn_model import build_exudyn_model
 
+    if not hardware.nonlinear.off:
+        hardware = dataclasses.replace(hardware, nonlinear=Nonlinear())
     return build_exudyn_model(mesh, hardware, n_modes=settings.cb_modes, static_modes=settings.static_modes,
                               zeta=settings.zeta, progress=progress)
 

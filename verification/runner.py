@@ -23,7 +23,7 @@ from .baseline import v11
 from .cases import Case
 from .checks import CaseResult
 from .preflight import suspicious
-from .suite import closed_loop, cutoff, fem, geometry, simplex, stability, structure, time_response
+from .suite import closed_loop, cutoff, fem, geometry, nonlinear, simplex, stability, structure, time_response
 
 #: The steps of a FEM case and their typical share of the run (seconds measured on the default
 #: core-stage case, 2-core machine): only used to estimate the time left.
@@ -170,6 +170,9 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         time_response.v9(f, res, progress=say)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_rigid], res)
+    if not f.hardware.nonlinear.off:                       # issue 14: only cases with nonlinear options
+        with step("V12 notch against amplitude"):
+            nonlinear.v12(f, res, progress=say)
     with step("V11 baseline"):
         freqs = fem_frequencies(f.masv)
         _baseline(case, quick, freqs, res, baselines)

@@ -73,11 +73,13 @@ def outside_range(hw, actuator, theta: float, d: float) -> list[str]:
 def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, sweep: dict | None = None,
         band_hz=(3.0, 25.0), progress=None) -> list[dict]:
     """The V12 programme on ``hardware`` (``f``'s mesh, modal data and settings): one row per amplitude."""
-    from ..formulations import build_exudyn
+    from multibody.exudyn_model import build_exudyn_model
 
     sweep = dict(SWEEP, **(sweep or {}))
     act = next(a for a in hardware.actuators if a.name == (actuator or hardware.actuators[0].name))
-    ex = build_exudyn(f.mesh, hardware, f.settings, progress)
+    st = f.settings
+    ex = build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta,
+                            progress=progress)
     rows = []
     for amp in amplitudes:
         t0 = time.perf_counter()
