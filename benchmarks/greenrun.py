@@ -1,0 +1,65 @@
+"""Green Run programme (issue 14): apparent notch against command amplitude, per nonlinear option.
+
+For one case (default single-engine, --quick settings), the V12 programme
+(:mod:`verification.suite.nonlinear`: three swept sines 2-30 Hz of 1 s each per amplitude, the
+first discarded, h = 1e-3 s) with each option alone (off, friction, deadband, bearing, cubic
+spring) and the amplitudes 5e-5, 2e-4, 8e-4 A.  Prints, per row: identified (Exudyn) notch, MASV
+describing-function notch, their relative difference against ``tolerances.V12_REL``, the notch
+amplitudes and the wall time (the baseline for cost: the option "off", and 1 simulated s per wall
+s, the Exudyn rate stated in the issue), then writes the notch-against-amplitude figure.
+
+Usage: python benchmarks/greenrun.py [--case single-engine] [--options off friction ...] [--png out.png]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+
+sys.exudynFast = True
+
+from fem_models.hardware.nonlinear import BearingElasticity, Deadband, GimbalFriction, LoadSpring, Nonlinear  # noqa: E402
+from verification import formulations as F  # noqa: E402
+from verification import tolerances as tol  # noqa: E402
+from verification.cases import load_case  # noqa: E402
+from verification.suite import nonlinear as V  # noqa: E402
+
+OPTIONS = {
+    "off": Nonlinear(),
+    "friction": Nonlinear(friction=GimbalFriction(coulomb_torque=1.0e3, velocity_scale=1.0e-3)),
+    "deadband": Nonlinear(deadband=Deadband(half_width=5.0e-5)),
+    "bearing": Nonlinear(bearing=BearingElasticity(stiffness=5.0e7, block_mass=20.0, block_inertia=1.0)),
+    "cubic": Nonlinear(load_spring=LoadSpring(cubic=1.0e14)),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", default="single-engine")
+    ap.add_argument("--options", nargs="+", default=list(OPTIONS), choices=list(OPTIONS))
+    ap.add_argument("--png", default="greenrun_notch.png")
+    a = ap.parse_args()
+    case = load_case(a.case)
+    t0 = time.perf_counter()
+    f = F.build(case, case.settings(True), exudyn=False, kinematics=False)
+    print(f"build (mesh, modes, MASV): {time.perf_counter() - t0:.1f} s")
+    series = {}
+    for name in a.options:
+        rows = V.run(f, dataclasses.replace(f.hardware, nonlinear=OPTIONS[name]))
+        series[name] = rows
+        for r in rows:
+            err = abs(r["masv_df_notch_hz"] - r["exudyn_notch_hz"]) / r["exudyn_notch_hz"]
+            sim_s = V.SWEEP["repeats"] * V.SWEEP["duration"]
+            print(f"{name:9s} {r['amplitude_A']:8.1e} A  Exudyn {r['exudyn_notch_hz']:7.4f} Hz  MASV-DF "
+                  f"{r['masv_df_notch_hz']:7.4f} Hz  err {err:.4f} (tol {tol.V12_REL})  theta {r['theta_rad']:.3g} rad  "
+                  f"d {r['deflection_m']:.3g} m  {r['wall_s']:.0f} s wall for {sim_s:g} sim s  {'; '.join(r['outside'])}",
+                  flush=True)
+    V.notch_figure(series).savefig(a.png, dpi=110)
+    print(json.dumps({k: [{kk: vv for kk, vv in r.items()} for r in v] for k, v in series.items()}, default=str))
+    print(f"figure: {a.png}")
+
+
+if __name__ == "__main__":
+    main()
