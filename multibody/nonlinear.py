@@ -24,7 +24,8 @@ Laws
 * gimbal bearing: a gimbal block body at the gimbal point on the Cardan joint carries the
   actuators' engine points; the engine hangs on it through a rigid joint in translation and roll
   plus an ``ObjectConnectorRigidBodySpringDamper`` with ``K_b``/``D_b`` on the pitch and yaw
-  rotations (joint frame).
+  rotations (joint frame).  The Cardan joint's rotation sensor (``beta_pitch``/``beta_yaw`` of
+  :func:`multibody.simulate.simulate`) then reads the block's rotation, not the engine's.
 """
 from __future__ import annotations
 
