@@ -169,3 +169,28 @@ def test_bearing_in_series_moves_the_notch_by_the_series_law(coarse):
     bear = Nonlinear(bearing=BearingElasticity(K_b, block_mass=20.0, block_inertia=1.0))
     f_b = linear_notch_hz(_linear(dataclasses.replace(hw, nonlinear=bear), mesh).ss, a.name, (2.0, 30.0))
     assert f_b / f_off == pytest.approx(math.sqrt(K_b / (K_b + K_rot)), rel=0.02)
+
+
+# -- identification: H1 + notch fit on a system with a known zero pair ----------------------------
+
+def test_h1_notch_identifies_a_known_zero_pair_from_repeated_sweeps():
+    from scipy import signal
+
+    from multibody.commands import chirp
+    from verification.identify import h1, notch
+
+    fz, zz, fp, zp = 9.3, 0.02, 3.0, 0.3                 # zero pair 9.3 Hz / 2 %, poles 3 Hz / 30 %
+    wz, wp = 2 * np.pi * fz, 2 * np.pi * fp
+    sys = signal.lti([1 / wz ** 2, 2 * zz / wz, 1.0], [1 / wp ** 2, 2 * zp / wp, 1.0])
+    h, T, reps = 1e-3, 1.0, 4
+    t = np.arange(int(reps * T / h)) * h
+    sweeps = [chirp(1.0, 2.0, 30.0, T, t0=k * T) for k in range(reps)]
+    u = np.array([sweeps[min(int(ti // T), reps - 1)](ti) for ti in t])
+    _, y, _ = signal.lsim(sys, u, t)
+    rng = np.random.default_rng(0)
+    y = y + 1e-3 * np.std(y) * rng.standard_normal(y.size)
+    n = int(T / h)
+    est = h1(u[n:], y[n:], 1 / h, n, window="boxcar", noverlap=0)
+    nt = notch(est, (3.0, 25.0), 0.5)
+    assert nt.freq_hz == pytest.approx(fz, rel=3e-3)
+    assert nt.zeta == pytest.approx(zz, abs=0.01)
