@@ -35,22 +35,23 @@ from masv.analysis import piston_antiresonance_hz
 from .formulations import build_masv_model
 
 
-def equivalent_stiffness(hardware, actuator, d: float) -> float:
-    """Equivalent load-path stiffness of ``actuator`` at deflection amplitude ``d`` (module docstring), N/m."""
+def equivalent_stiffness(hardware, actuator, d: float, bias: float = 0.0) -> float:
+    """Equivalent load-path stiffness of ``actuator`` at deflection amplitude ``d`` about a static
+    deflection ``bias`` (the gravity/thrust preload: a preloaded deadband is not crossed while
+    ``|bias| > b + d``), N/m.  Closed forms without bias, the first harmonic of the law by
+    quadrature with one (the dual-input describing function)."""
     nl = hardware.nonlinear
     K = actuator.params.K_ac
-    if nl.deadband is not None or nl.load_spring is not None:
-        from multibody.nonlinear import load_path_force   # the law the Exudyn model uses
-        if d <= 0:
-            K_eq = 0.0 if nl.deadband is not None else K
-        elif nl.load_spring is None:
-            K_eq = describing.deadband_gain(d, nl.deadband.half_width, K)
-        elif nl.deadband is None:
-            K_eq = describing.cubic_gain(d, K, nl.load_spring.cubic)
-        else:
-            K_eq = describing.numerical(lambda x, v: load_path_force(K, x, nl), d).real
-        K = K_eq
-    return K
+    if nl.deadband is None and nl.load_spring is None:
+        return K
+    from multibody.nonlinear import load_path_force   # the law the Exudyn model uses
+    if d <= 0:
+        return 0.0 if (nl.deadband is not None and abs(bias) <= nl.deadband.half_width) else K
+    if bias == 0.0 and nl.load_spring is None:
+        return describing.deadband_gain(d, nl.deadband.half_width, K)
+    if bias == 0.0 and nl.deadband is None:
+        return describing.cubic_gain(d, K, nl.load_spring.cubic)
+    return describing.numerical(lambda x, v: load_path_force(K, bias + x, nl), d).real
 
 
 def with_bearing(modal, hardware, K_b: float):
@@ -76,8 +77,9 @@ def equivalent_damping(hardware, theta: float, omega: float) -> float:
     return describing.numerical(law, theta, omega).imag / omega
 
 
-def equivalent_model(modal, hardware, settings, theta: float, d: float, omega: float):
-    """The MASV model with every nonlinear option replaced by its equivalent at these amplitudes."""
+def equivalent_model(modal, hardware, settings, theta: float, d: float, omega: float, bias: dict | None = None):
+    """The MASV model with every nonlinear option replaced by its equivalent at these amplitudes
+    (``bias``: static load-path deflection per actuator name, m; default 0)."""
     if hardware.nonlinear.bearing is not None:
         modal = with_bearing(modal, hardware, hardware.nonlinear.bearing.stiffness)
     c = equivalent_damping(hardware, theta, omega)
@@ -87,13 +89,13 @@ def equivalent_model(modal, hardware, settings, theta: float, d: float, omega: f
             a = np.asarray(e.axes)
             engines.append(dataclasses.replace(e, D_n=e.D_n + c * (a @ a.T)))
         modal = dataclasses.replace(modal, engines=tuple(engines))
-    acts = tuple(dataclasses.replace(a, params=dataclasses.replace(a.params, K_ac=equivalent_stiffness(hardware, a, d)))
+    acts = tuple(dataclasses.replace(a, params=dataclasses.replace(a.params, K_ac=equivalent_stiffness(hardware, a, d, (bias or {}).get(a.name, 0.0))))
                  for a in hardware.actuators)
     return build_masv_model(modal, dataclasses.replace(hardware, actuators=acts), settings)
 
 
 def predicted_notch_hz(modal, hardware, settings, actuator: str, theta: float, d: float, omega: float,
-                       band_hz=(1.0, 40.0)) -> float:
+                       band_hz=(1.0, 40.0), bias: dict | None = None) -> float:
     """Describing-function prediction of the apparent load-resonance notch of ``actuator``, Hz."""
-    return piston_antiresonance_hz(equivalent_model(modal, hardware, settings, theta, d, omega), actuator,
+    return piston_antiresonance_hz(equivalent_model(modal, hardware, settings, theta, d, omega, bias), actuator,
                                    band_hz=band_hz)

@@ -6,7 +6,8 @@ the case's nonlinear options* (:class:`fem_models.hardware.nonlinear.Nonlinear`)
 of ``x_a / i_c`` (:mod:`verification.identify`) gives the identified notch.  The response
 amplitudes at the notch (gimbal angle ``theta`` and load-path deflection ``d``: the largest
 excursions while the sweep's instantaneous frequency is within ±15 % of the notch, last sweep)
-enter the describing functions (:mod:`verification.describing_model`) and MASV's notch at those
+enter the describing functions (:mod:`verification.describing_model`), about the static load-path
+deflection (gravity/thrust preload, which can hold a deadband closed), and MASV's notch at those
 amplitudes is the prediction.  Tolerance ``tolerances.V12_REL``.
 
 Limits (stated with every check, SPEC V12): describing functions are first-harmonic balances.  They
@@ -42,7 +43,8 @@ SWEEP = dict(f0_hz=2.0, f1_hz=30.0, duration=1.0, h=1e-3, repeats=3)
 
 def notch_amplitudes(sim, actuator: str, engine: str, f_notch: float, sweep: dict) -> tuple[float, float]:
     """``(theta, d)``: gimbal-angle and load-path-deflection excursions around the notch crossing
-    of the last sweep (module docstring)."""
+    of the last sweep (module docstring).  The static deflection (preload) is
+    :func:`static_deflection`."""
     f0, f1, T = sweep["f0_hz"], sweep["f1_hz"], sweep["duration"]
     t = np.asarray(sim.time)
     t_last = t[-1] - T
@@ -54,6 +56,11 @@ def notch_amplitudes(sim, actuator: str, engine: str, f_notch: float, sweep: dic
     beta = np.asarray(sim.beta_pitch[engine])[w]
     d = (np.asarray(sim.x_i[actuator]) - np.asarray(sim.x_a[actuator]))[w]
     return float(0.5 * (beta.max() - beta.min())), float(0.5 * (d.max() - d.min()))
+
+
+def static_deflection(sim, actuator: str) -> float:
+    """Load-path deflection ``x_i - x_a`` at the static equilibrium (the first sample), m."""
+    return float(np.asarray(sim.x_i[actuator])[0] - np.asarray(sim.x_a[actuator])[0])
 
 
 def outside_range(hw, actuator, theta: float, d: float) -> list[str]:
@@ -87,10 +94,11 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, sweep
                                    repeats=sweep["repeats"])
         n = notch(est, band_hz, min_coherence=0.5)
         theta, d = notch_amplitudes(sim, act.name, act.engine, n.freq_hz, sweep)
+        bias = {a.name: static_deflection(sim, a.name) for a in hardware.actuators}
         pred = predicted_notch_hz(f.modal, hardware, f.settings, act.name, theta, d, 2 * math.pi * n.freq_hz,
-                                  band_hz=band_hz)
+                                  band_hz=band_hz, bias=bias)
         rows.append({"amplitude_A": amp, "exudyn_notch_hz": n.freq_hz, "exudyn_zeta": n.zeta, "masv_df_notch_hz": pred,
-                     "theta_rad": theta, "deflection_m": d, "outside": outside_range(hardware, act, theta, d),
+                     "theta_rad": theta, "deflection_m": d, "preload_deflection_m": bias[act.name], "outside": outside_range(hardware, act, theta, d),
                      "wall_s": time.perf_counter() - t0, "actuator": act.name})
     return rows
 
