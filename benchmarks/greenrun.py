@@ -19,6 +19,9 @@ import sys
 import time
 
 sys.exudynFast = True
+# benchmarks/multibody.py is named like the package: drop this directory so `import multibody` finds the package
+from pathlib import Path  # noqa: E402
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from fem_models.hardware.nonlinear import BearingElasticity, Deadband, GimbalFriction, LoadSpring, Nonlinear  # noqa: E402
 from verification import formulations as F  # noqa: E402

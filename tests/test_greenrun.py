@@ -194,3 +194,15 @@ def test_h1_notch_identifies_a_known_zero_pair_from_repeated_sweeps():
     nt = notch(est, (3.0, 25.0), 0.5)
     assert nt.freq_hz == pytest.approx(fz, rel=3e-3)
     assert nt.zeta == pytest.approx(zz, abs=0.01)
+
+
+def test_preloaded_deadband_is_not_crossed_and_unbiased_matches_closed_form(coarse):
+    from verification.describing_model import equivalent_stiffness
+
+    hw = dataclasses.replace(coarse[0], nonlinear=Nonlinear(deadband=Deadband(1e-4)))
+    a = hw.actuators[0]
+    K = a.params.K_ac
+    assert equivalent_stiffness(hw, a, 2e-4, bias=5e-4) == pytest.approx(K, rel=1e-9)   # |bias| > b + d
+    assert equivalent_stiffness(hw, a, 2e-4) == pytest.approx(describing.deadband_gain(2e-4, 1e-4, K))
+    # a bias only partly closing the gap: between the two
+    assert describing.deadband_gain(2e-4, 1e-4, K) < equivalent_stiffness(hw, a, 2e-4, bias=1.5e-4) < K
