@@ -48,8 +48,8 @@ from masv.validation import (ValidationError, as_array, finite, matrix_3x3_psd, 
 
 from .generators import GENERATOR_PARAMETERS
 from .mass import MassProperties
-from .nozzle import NozzleGeometry, nozzle_mass_properties
 from .nonlinear import Nonlinear
+from .nozzle import NozzleGeometry, nozzle_mass_properties
 
 STANDARD_GRAVITY = (0.0, 0.0, -9.80665)
 

@@ -38,7 +38,7 @@ from ..identify import notch, swept_sine_test
 
 #: Default test programme (single-engine scale: notch near 10 Hz).
 AMPLITUDES_A = (5e-5, 2e-4, 8e-4)
-SWEEP = dict(f0_hz=2.0, f1_hz=30.0, duration=1.0, h=1e-3, repeats=3)
+SWEEP = {"f0_hz": 2.0, "f1_hz": 30.0, "duration": 1.0, "h": 1e-3, "repeats": 3}
 
 
 def notch_amplitudes(sim, actuator: str, engine: str, f_notch: float, sweep: dict) -> tuple[float, float]:
