@@ -28,7 +28,8 @@ def setup():
     st = dataclasses.replace(case.settings(True), maxh=0.3, cb_modes=8)
     f = F.build(case, st, exudyn=False, kinematics=False)
     hw = dataclasses.replace(f.hardware, nonlinear=Nonlinear(bearing=BearingElasticity(K_B, 20.0, 1.0)))
-    ss = F.linearise(F.build_exudyn(f.mesh, hw, st)).ss
+    from multibody.exudyn_model import build_exudyn_model   # (formulations.build_exudyn switches the options off)
+    ss = F.linearise(build_exudyn_model(f.mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta)).ss
     return f, ss
 
 
@@ -67,8 +68,8 @@ def test_csv_and_uff_round_trip(tmp_path, setup):
     u = tmp_path / "m.uff"
     C.write_uff(u, m)
     back = C.read_measured(u)
-    np.testing.assert_allclose(back.freq_hz, m.freq_hz, rtol=1e-6)
-    np.testing.assert_allclose(back.H, m.H, rtol=1e-5)
+    np.testing.assert_allclose(back.freq_hz, m.freq_hz, rtol=5e-6)     # ASCII UFF 58: %13.5e, 6 digits
+    np.testing.assert_allclose(np.abs(back.H / m.H - 1), 0, atol=1e-5)
 
 
 @pytest.mark.parametrize("argv, field", [
