@@ -450,6 +450,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .sweep.command import add_parser as add_sweep_parser
     add_sweep_parser(sub, case_args)
+    from .correlate_command import add_parser as add_correlate   # issue 14
+    add_correlate(sub, case_args)
     return p
 
 
