@@ -45,25 +45,33 @@ def _modes(K: np.ndarray, gamma: np.ndarray, names, n: int | None, project=None)
 
 
 def pendulum_modes(model: MasvModel, n: int | None = None) -> ModeSet:
-    """Modes with the actuators frozen (``x_i = 0``): ``Omega^2 + K_tilde + Gamma K_0 Gamma^T`` (SPEC 4.3).
+    """Modes with the actuators frozen (``x_i = 0``): ``Omega^2 + K_tilde + Gamma K_0 Gamma^T`` (SPEC 4.3);
+    with the loaded condensation ``Omega_d^2 + K_tilde_dd - K_tilde_ds A^-1 K_tilde_sd + Gamma_in K_0 Gamma_out^T``
+    (SPEC 4.5).
 
     With ``n=None`` all J modes; the pendulum modes are the ``n_rigid`` lowest.
     """
-    G = model.gamma
-    K = np.diag(model.omega**2) + model.stiffness_tilde() + G @ model.K_0 @ G.T
-    return _modes(K, G, model.actuator_names, n)
+    G_in, G_out = model.gamma_in, model.gamma_out
+    K = model.stiffness_condensed() + G_in @ model.K_0 @ G_out.T
+    return _modes(K, G_out, model.actuator_names, n)
 
 
 def load_resonance_modes(model: MasvModel, n: int | None = None, *, rtol: float = 1e-12) -> ModeSet:
     """Modes with rigid actuators (``K_ac -> inf``): stiffness ``Gamma C_s^-1 Gamma^T``, or the
     constraint ``Gamma^T eta = 0`` on directions where ``C_s`` vanishes (SPEC 4.3)."""
-    G = model.gamma
-    K = np.diag(model.omega**2) + model.stiffness_tilde()
-    lam, U = np.linalg.eigh(model.C_s)
+    G, G_in = model.gamma_out, model.gamma_in
+    K = model.stiffness_condensed()
+    C = model.C_s
+    if np.array_equal(C, C.T):
+        lam, U = np.linalg.eigh(C)
+        V = U
+    else:                                 # loaded condensation (SPEC 4.5): C_s = U diag(lam) V^T
+        U, lam, Vt = np.linalg.svd(C)
+        V = Vt.T
     big = lam > rtol * max(lam.max(initial=0.0), 1e-300)
     if np.any(big):
-        Ub = U[:, big]
-        K = K + G @ Ub @ np.diag(1 / lam[big]) @ Ub.T @ G.T
+        # x_a = Gamma_out^T eta + C_s f = 0  ->  f = -C_s^+ Gamma_out^T eta, load Gamma_in f
+        K = K + G_in @ V[:, big] @ np.diag(1 / lam[big]) @ U[:, big].T @ G.T
     project = None
     if np.any(~big):
         Gc = G @ U[:, ~big]               # constraint Gc^T eta = 0

@@ -24,6 +24,12 @@ Port equations (SPEC 4.2; paper Eqs. 38, 41-43, 55-61 with SPEC's sign fixes)::
     beta_e = psi_tilde_e eta + S_e f                      (Eq. 61)
 
 so that ``eta'' = Gamma f - D_eff eta' - (Omega^2 + K_tilde) eta + sum_e psi_beta_e^T tau_ext,e`` (Eq. 59).
+
+With the loaded static condensation (SPEC 4.5, :mod:`masv.partition`) the modal slopes are those of
+the whole displacement ``eta_d + eta_s``: ``E_pos`` holds ``Gamma_out^T`` and ``psi - psi_s P`` in place
+of ``Gamma^T`` and ``psi``, and the port adds the static slopes ``psi_s A^-1 Gamma_s f`` to the engine
+slopes before the load terms (``S_load``), so that the loads projected on the dynamic modes give
+``Gamma_in f`` and the condensed stiffness ``Omega_d^2 + K_tilde_dd - K_tilde_ds A^-1 K_tilde_sd``.
 """
 from __future__ import annotations
 
@@ -120,6 +126,33 @@ class MasvModel:
     def gamma(self) -> np.ndarray:
         """Gamma of the dynamic set, (J, m)."""
         return self.modal.gamma[self.partition.dynamic]
+
+    @property
+    def condensation(self) -> str:
+        """``"paper"`` (Eqs. 52-61) or ``"loaded"`` (SPEC 4.5)."""
+        return self.partition.condensation
+
+    @property
+    def gamma_in(self) -> np.ndarray:
+        """Input map of the actuator forces on the dynamic modes, (J, m): ``Gamma_d`` (paper) or
+        ``Gamma_d - K_tilde_ds A^-1 Gamma_s`` (loaded, SPEC 4.5)."""
+        return self.partition.Gamma_in
+
+    @property
+    def gamma_out(self) -> np.ndarray:
+        """Stroke map, (J, m): ``x_a = Gamma_out^T eta + C_s f``; ``Gamma_d`` (paper) or
+        ``Gamma_d - (A^-1 K_tilde_sd)^T Gamma_s`` (loaded, SPEC 4.5)."""
+        return self.partition.Gamma_out
+
+    def stiffness_condensed(self) -> np.ndarray:
+        """Stiffness of the dynamic modes with the actuators removed (J x J):
+        ``Omega_d^2 + K_tilde_dd`` (paper), ``- K_tilde_ds A^-1 K_tilde_sd`` added (loaded, SPEC 4.5)."""
+        K = np.diag(self.omega**2) + self.stiffness_tilde()
+        part = self.partition
+        if part.condensation == "loaded" and part.static.size:
+            K_ds = modal_load_stiffness(self.modal.engines, self.modal.gravity, slice(None))[np.ix_(part.dynamic, part.static)]
+            K = K - K_ds @ part.P
+        return K
 
     @property
     def K_ac(self) -> np.ndarray:
@@ -221,9 +254,12 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
         W_rel = W_eng[6 * i:6 * i + 3]
         W_abs = W_eng[6 * i + 3:6 * i + 6]
         W_rv = W_vel[3 * i:3 * i + 3]
-        v_rows.append(-e.K_n @ W_rel - e.D_n @ W_rv)
-        v_rows.append(-gravity_stiffness(e.mass, g, e.r_cg) @ W_abs + TAU[3 * i:3 * i + 3])   # Eq. 27
-        v_rows.append(-follower_thrust_stiffness(e.thrust, e.u0) @ W_abs)                     # Eq. 30
+        # engine slopes of the whole displacement: the static modes' share (loaded condensation, SPEC 4.5)
+        L_rel, L_abs = (W_rel, W_abs) if part.S_load is None else (W_rel + part.S_load[i, 0] @ F,
+                                                                   W_abs + part.S_load[i, 1] @ F)
+        v_rows.append(-e.K_n @ L_rel - e.D_n @ W_rv)
+        v_rows.append(-gravity_stiffness(e.mass, g, e.r_cg) @ L_abs + TAU[3 * i:3 * i + 3])   # Eq. 27
+        v_rows.append(-follower_thrust_stiffness(e.thrust, e.u0) @ L_abs)                     # Eq. 30
         beta_xyz = W_rel + part.S[i] @ F
         # gimbal-axis components: pinv(axes) = (A^T A)^-1 A^T is a left inverse of A = [a_pitch a_yaw],
         # so for a rotation in span(axes) (the roll about the third Cardan direction is locked, as in the
@@ -244,15 +280,24 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
     )
 
 
-def modal_maps(modal: ModalData, dyn: np.ndarray):
-    """``E_in`` (J, n_v), ``E_pos`` (m + 6 n_e, J), ``E_vel`` (3 n_e, J) over the dynamic modes."""
+def modal_maps(modal: ModalData, dyn: np.ndarray, part: Partition | None = None):
+    """``E_in`` (J, n_v), ``E_pos`` (m + 6 n_e, J), ``E_vel`` (3 n_e, J) over the dynamic modes.
+
+    With a loaded partition (SPEC 4.5) the output slopes are those of ``eta_d + eta_s`` with
+    ``eta_s = -P eta_d`` (the force share is the port's): ``Gamma_out^T``, ``psi_d - psi_s P``."""
     G = modal.gamma[dyn]
-    ins, pos, vel = [G], [G.T], []
+    loaded = part is not None and part.condensation == "loaded" and part.static.size
+    sta = part.static if loaded else None
+
+    def out(x):                      # (3 or m, K) -> slope of the dynamic coordinates
+        return x[:, dyn] - x[:, sta] @ part.P if loaded else x[:, dyn]
+
+    ins, pos, vel = [G], [out(modal.gamma.T)], []
     for e in modal.engines:
         pt, pb, p0 = e.psi_tilde[:, dyn], e.psi_beta[:, dyn], e.phi_0[:, dyn]
         ins += [pt.T, pb.T, p0.T]
-        pos += [pt, pb]
-        vel += [pt]
+        pos += [out(e.psi_tilde), out(e.psi_beta)]
+        vel += [out(e.psi_tilde)]
     return np.hstack(ins), np.vstack(pos), np.vstack(vel)
 
 
@@ -277,7 +322,7 @@ def assemble_dense(omega, damping, E_in, E_pos, E_vel, port: PortSystem):
 
 
 def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, residual: bool = True,
-               zeta: float | None = None) -> MasvModel:
+               zeta: float | None = None, condensation: str = "paper") -> MasvModel:
     """Assemble the MASV model of ``modal`` with the given actuators (SPEC 4.2).
 
     Parameters
@@ -293,13 +338,16 @@ def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, r
         Add the exact residual flexibility of the modes not in the data (SPEC 6.4), if present.
     zeta : float or None
         Override every modal damping ratio (default: the data's ``zeta``).
+    condensation : {"paper", "loaded"}
+        Static condensation of the modes above ``f_c``: the paper's Eqs. 52-61 (static modes
+        unloaded) or SPEC 4.5's, with ``K_tilde`` (thrust, gravity, gimbal springs) on them.
 
     Returns
     -------
     MasvModel
     """
     acts = _as_actuator_list(modal, actuators)
-    part = partition_modes(modal, cutoff_hz, residual=residual)
+    part = partition_modes(modal, cutoff_hz, residual=residual, condensation=condensation)
     K_0 = effective_stiffness([a.K_ac for a in acts], part.C_s)
     dyn = part.dynamic
     omega = modal.omega[dyn]
@@ -307,7 +355,7 @@ def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, r
     if np.any(z < 0):
         raise ValidationError("zeta", "modal damping must be >= 0")
     damping = 2 * z * omega
-    E_in, E_pos, E_vel = modal_maps(modal, dyn)
+    E_in, E_pos, E_vel = modal_maps(modal, dyn, part)
     port = port_system(modal, acts, part, K_0)
     A, B, C, D = assemble_dense(omega, damping, E_in, E_pos, E_vel, port)
     names = modal.actuator_names

@@ -26,6 +26,18 @@ are differentiated the same way from the Exudyn item outputs.
 The static equilibrium is solved with the actuators frozen (``x_i = 0``, springs ``K_ac``) under
 gravity and thrust; the DPF state is set to its steady value ``z_d = tau_d f0 / A_p``.  The actuator
 equations are linear, so this choice of ``x_i`` does not change the Jacobians.
+
+The linearisation point (issue 10 item 2): ``point="reference"`` (what the verification compares)
+takes every Jacobian at the reference configuration ``q = 0`` (the undeformed geometry MASV and
+its FE modes are built on) with the preload of the loaded equilibrium, i.e. its joint reactions
+``lambda0`` in ``H`` and the loads themselves in ``K = -dF/dq``.  That is the linearisation SPEC 4.2
+assumes: the load terms of ``K_tilde`` (gravity torque on the engine, follower thrust at the gimbal,
+gimbal springs) are the loads' stiffness at the reference geometry.  ``point="equilibrium"``
+linearises about the loaded static equilibrium ``q0`` instead (gravity sag and thrust deflection
+of the structure, the engines and the actuator lines of action moved); its difference from the
+reference linearisation is second order in the loads (the load stiffness times the deformation
+it causes) and is measured and reported separately by the verification ("preload effect"), never
+mixed into the MASV comparison.
 """
 from __future__ import annotations
 
@@ -223,12 +235,23 @@ def _outputs(model: ExudynTVCModel) -> tuple[list, np.ndarray]:
     return names, np.array(vals, float)
 
 
+#: Linearisation points of :func:`linearized_parts` (module docstring).
+POINTS = ("reference", "equilibrium")
+
+
 def linearized_parts(model: ExudynTVCModel, eps_q: float = 1e-7, eps_v: float = 1e-5,
-                     eps_y: float | None = None, recompute_equilibrium: bool = True) -> LinearizedParts:
-    """Central-difference linearisation about the static equilibrium (module docstring)."""
+                     eps_y: float | None = None, recompute_equilibrium: bool = True,
+                     point: str = "reference") -> LinearizedParts:
+    """Central-difference linearisation (module docstring) at ``point``: ``"reference"`` (undeformed
+    geometry ``q = 0`` with the equilibrium's preload: joint reactions and loads) or
+    ``"equilibrium"`` (the loaded static equilibrium ``q0``)."""
+    if point not in POINTS:
+        raise ValueError(f"point: expected one of {POINTS}, got {point!r}")
     eq = static_equilibrium(model) if recompute_equilibrium or "equilibrium" not in model.metadata \
         else model.metadata["equilibrium"]
     q0, lam0, y0 = eq["q0"], eq["lambda0"], eq["y0"]
+    if point == "reference":
+        q0 = np.zeros_like(q0)
     ev = _Evaluator(model)
     n2, n1 = ev.n2, ev.n1
     v0 = np.zeros(n2)

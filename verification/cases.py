@@ -66,6 +66,8 @@ class Analysis:
     step_h: float = 2.5e-4              # V9: s, Exudyn step size (~50 steps per 80 Hz valve period)
     cutoffs_hz: tuple = (45.0, 60.0, 100.0, 200.0)   # V10 cutoff study
     maxh: float | None = None           # mesh size override (m); None: the hardware's
+    condensation: str | None = None     # MASV static condensation "loaded" (SPEC 4.5) or "paper" (Eqs. 52-61);
+    #                                     None: "loaded" when any engine has thrust, else "paper"
 
     def __post_init__(self):
         # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
@@ -102,8 +104,19 @@ class Analysis:
             raise ValidationError("analysis.cutoffs_hz",
                                   f"expected at least two strictly increasing finite positive cutoffs in Hz, got {_shown(c)}")
         object.__setattr__(self, "cutoffs_hz", tuple(float(x) for x in c))
+        if self.condensation is not None and (not isinstance(self.condensation, str)
+                                              or self.condensation not in ("loaded", "paper")):
+            raise ValidationError("analysis.condensation", f"expected 'loaded' or 'paper', got {_shown(self.condensation)}")
         if self.maxh is not None and (not _is_number(self.maxh) or not math.isfinite(self.maxh) or not self.maxh > 0):
             raise ValidationError("analysis.maxh", f"expected a finite positive mesh size in m, got {_shown(self.maxh)}")
+
+
+def condensation_of(settings: Analysis, hardware) -> str:
+    """The MASV static condensation of a run: the case's ``[analysis] condensation``, or by default
+    ``"loaded"`` (SPEC 4.5) when any engine has thrust, else the paper's (Eqs. 52-61)."""
+    if settings.condensation is not None:
+        return settings.condensation
+    return "loaded" if any(e.thrust != 0 for e in hardware.engines) else "paper"
 
 
 def _is_int(v) -> bool:

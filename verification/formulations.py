@@ -39,7 +39,8 @@ STAGES = ("FEM mesh", "FEM modes + exact residual", "MASV", "Exudyn model", "Exu
 
 @dataclass(frozen=True)
 class ExudynLinear:
-    """The Exudyn model linearised about its static equilibrium (``multibody.linearize``).
+    """The Exudyn model linearised at the reference configuration with the equilibrium's preload
+    (``multibody.linearize``, ``point="reference"``: the linearisation point MASV assumes).
 
     ``parts`` holds the second-order pieces (mass, stiffness, damping on the constraint null
     space, the ODE1 blocks) that V6/V7 use directly; ``ss`` is the named first-order
@@ -47,6 +48,9 @@ class ExudynLinear:
 
     parts: object
     ss: object
+    #: the same model linearised about its loaded static equilibrium (``point="equilibrium"``): only
+    #: for the separately reported preload effect; ``parts``/``ss`` are at the reference configuration
+    ss_equilibrium: object = None
 
 
 @dataclass(frozen=True)
@@ -100,16 +104,21 @@ def without_loads(hardware):
                                engines=tuple(dataclasses.replace(e, thrust=0.0) for e in hardware.engines))
 
 
-def build_masv_model(modal, hardware, settings: Analysis, *, cutoff_hz="settings", residual=None):
+def build_masv_model(modal, hardware, settings: Analysis, *, cutoff_hz="settings", residual=None,
+                     condensation=None):
     """The MASV model of ``modal`` with the hardware's actuators at the case's cutoff (SPEC 4.2).
 
     ``cutoff_hz`` overrides the case's ``f_c`` (``None``: every computed mode dynamic, only the
-    exact residual static: the diagnosis model); ``residual`` overrides the case's flag."""
+    exact residual static: the diagnosis model); ``residual`` overrides the case's flag;
+    ``condensation`` the case's static condensation (:func:`verification.cases.condensation_of`)."""
     from masv.model import build_masv
+
+    from .cases import condensation_of
 
     return build_masv(modal, {a.name: a.params for a in hardware.actuators},
                       cutoff_hz=settings.cutoff_hz if cutoff_hz == "settings" else cutoff_hz,
-                      residual=settings.residual if residual is None else residual)
+                      residual=settings.residual if residual is None else residual,
+                      condensation=condensation or condensation_of(settings, hardware))
 
 
 def all_modes_dynamic(f: Formulations):
@@ -126,12 +135,17 @@ def build_exudyn(mesh, hardware, settings: Analysis, progress=None):
                               zeta=settings.zeta, progress=progress)
 
 
-def linearise(exudyn_model) -> ExudynLinear:
-    """Full linearisation of an Exudyn model (``multibody.linearize``): parts and the state space."""
+def linearise(exudyn_model, equilibrium: bool = True) -> ExudynLinear:
+    """Full linearisation of an Exudyn model (``multibody.linearize``): parts and the state space at
+    the reference configuration (what MASV assumes), and with ``equilibrium`` also the state space
+    about the loaded equilibrium (the preload effect, reported on its own)."""
     from multibody.linearize import linearized_parts, state_space
 
-    parts = linearized_parts(exudyn_model)
-    return ExudynLinear(parts, state_space(parts))
+    parts = linearized_parts(exudyn_model, point="reference")
+    ss_eq = None
+    if equilibrium:
+        ss_eq = state_space(linearized_parts(exudyn_model, point="equilibrium", recompute_equilibrium=False))
+    return ExudynLinear(parts, state_space(parts), ss_eq)
 
 
 def kinematics_of(case: Case):
@@ -199,7 +213,7 @@ def unloaded(f: Formulations) -> Formulations:
                               engines=tuple(dataclasses.replace(e, thrust=0.0) for e in f.modal.engines))
     ex0 = build_exudyn(f.mesh, hw0, f.settings) if f.exudyn is not None else None
     return dataclasses.replace(f, hardware=hw0, modal=md0, masv=build_masv_model(md0, hw0, f.settings),
-                               exudyn=ex0, linear=linearise(ex0) if ex0 is not None else None)
+                               exudyn=ex0, linear=linearise(ex0, False) if ex0 is not None else None)
 
 
 # -- provenance -----------------------------------------------------------------------------------

@@ -46,7 +46,8 @@ def stability_findings(model, res: CaseResult, ss_ex=None) -> None:
         md = model.modal
         if np.all(md.zeta[md.n_rigid:] == 0) and md.n_modes > md.n_rigid:
             damped = build_masv(md, list(model.actuators), cutoff_hz=model.cutoff_hz,
-                                residual=model.partition.residual, zeta=PAPER_MODAL_DAMPING)
+                                residual=model.partition.residual, zeta=PAPER_MODAL_DAMPING,
+                                condensation=model.condensation)
             n_d = len(unstable_eigenvalues(damped))
             msg += (f"; with the paper's {100 * PAPER_MODAL_DAMPING:g} % modal damping MASV has {n_d}: "
                     + ("an undamped elastic mode coupled to the servo loop (a finding of the zeta = 0 "
