@@ -23,14 +23,15 @@ from .baseline import v11
 from .cases import Case
 from .checks import CaseResult
 from .preflight import suspicious
-from .suite import closed_loop, cutoff, fem, geometry, simplex, stability, structure, time_response
+from .suite import closed_loop, condensation, cutoff, fem, geometry, simplex, stability, structure, time_response
 
 #: The steps of a FEM case and their typical share of the run (seconds measured on the default
 #: core-stage case, 2-core machine): only used to estimate the time left.
 FEM_STEPS = {"FEM mesh": 7.4, "FEM modes + exact residual": 3.8, "MASV": 0.1, "Exudyn model": 8.1,
              "Exudyn linearisation": 4.7, "V3 FEM vs analytic": 1.4, "V4 residual vs all modes": 18.7,
              "V5 geometry": 3.0, "V6 spring eigenfrequencies": 0.7, "V7 load stiffness": 0.1,
-             "V8 closed loop": 13.3, "V9 step response": 19.9, "V10 cutoff convergence": 0.1,
+             "V8 closed loop": 13.3,
+             "V8 preload and condensation": 5.0, "V9 step response": 19.9, "V10 cutoff convergence": 0.1,
              "V11 baseline": 0.5, "plots": 0.1}
 SIMPLEX_STEPS = {"models": 0.1, "V1 simplex vs MASV": 0.5, "V2 closed forms": 0.5, "V11 baseline": 0.1,
                  "plots": 1.0}
@@ -166,6 +167,9 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         structure.v7(f, res)
     with step("V8 closed loop"):
         closed_loop.v8(f, res, progress=say, unloaded=lambda: unloaded(f))
+    with step("V8 preload and condensation"):
+        condensation.preload_effect(f, res)
+        condensation.condensation_cost(f, res, f_fem[: f.modal.n_rigid])
     with step("V9 step response"):
         time_response.v9(f, res, progress=say)
     with step("V10 cutoff convergence"):

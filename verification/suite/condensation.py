@@ -1,0 +1,107 @@
+"""What the modelling choices cost, reported beside V8 (informational, issue 10 items 2 and 3).
+
+* **Preload effect**: the Exudyn model linearised about its loaded static equilibrium (gravity sag,
+  thrust deflection) against the same model linearised at the reference configuration with the
+  equilibrium's preload (what V8 compares with MASV, ``multibody.linearize``): the largest change
+  of each V8 response.  It is second order in the loads and no formulation error: MASV and
+  Exudyn are compared at the same point, this says how much the point matters.
+* **Static condensation**: MASV with the loaded condensation (SPEC 4.5), with the paper's
+  (Eqs. 52-61) and with every computed mode dynamic (the reference of both), per V8 path and per
+  pendulum frequency: what the paper's simplification costs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from masv.analysis import pendulum_modes
+from masv.frequency import frequency_response
+
+from .. import tolerances as tol
+from ..checks import CaseResult
+from ..compare import response_differences
+from .closed_loop import exudyn_response, response_pairs
+
+
+def _grid(st) -> np.ndarray:
+    return np.geomspace(st.band_hz[0], st.band_hz[1], st.n_freq)
+
+
+def preload_effect(f, res: CaseResult) -> None:
+    """Table ``preload_effect``: per V8 path, the largest magnitude (dB) and phase (deg) change
+    between the loaded-equilibrium and the reference linearisation of Exudyn, where the reference
+    response is within ``V8_DYNAMIC_RANGE_DB`` of its peak."""
+    if f.linear is None or f.linear.ss_equilibrium is None:
+        return
+    freqs = _grid(f.settings)
+    pairs, _ = response_pairs(f.hardware)
+    ins, outs = sorted({p[0] for p in pairs}), sorted({p[1] for p in pairs})
+    H_ref = exudyn_response(f.linear.ss, freqs, ins, outs)
+    H_eq = exudyn_response(f.linear.ss_equilibrium, freqs, ins, outs)
+    rows = []
+    for i_name, o_name in pairs:
+        i, o = ins.index(i_name), outs.index(o_name)
+        if not np.any(np.abs(H_ref[:, o, i]) > 0):
+            continue
+        db, deg, _ = response_differences(H_ref[:, o, i], H_eq[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+        rows.append([f"{o_name}/{i_name}", float(db), float(deg)])
+    res.tables["preload_effect"] = {
+        "columns": ["V8 path (Exudyn)", "largest magnitude change, dB", "largest phase change, deg"], "rows": rows}
+    if rows:
+        w = max(rows, key=lambda r: r[1])
+        res.add_finding(f"preload effect (informational, not a check): linearising Exudyn about the loaded equilibrium "
+                        f"instead of the reference configuration changes the V8 responses by at most {w[1]:.3g} dB "
+                        f"({w[0]}; phase {max(r[2] for r in rows):.3g} deg at most); V8 compares both models at the "
+                        "reference configuration with the loads' stiffness (SPEC 4.2), table preload_effect", "info", "V8")
+
+
+def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
+    """Tables ``condensation_responses`` (per V8 path: loaded and paper condensation against the
+    all-dynamic MASV model, dB) and ``condensation_pendulum`` (per pendulum mode, Hz; the full FEM
+    with the actuators as springs when ``f_fem`` is given)."""
+    from ..formulations import all_modes_dynamic, build_masv_model
+
+    st = f.settings
+    models = {c: build_masv_model(f.modal, f.hardware, st, condensation=c) for c in ("loaded", "paper")}
+    full = all_modes_dynamic(f)
+    freqs = _grid(st)
+    pairs, _ = response_pairs(f.hardware)
+    ins, outs = sorted({p[0] for p in pairs}), sorted({p[1] for p in pairs})
+    H_full = frequency_response(full, freqs, ins, outs)
+    H = {c: frequency_response(m, freqs, ins, outs) for c, m in models.items()}
+    H_ex = exudyn_response(f.linear.ss, freqs, ins, outs) if f.linear is not None else None
+    rows = []
+    for i_name, o_name in pairs:
+        i, o = ins.index(i_name), outs.index(o_name)
+        if not np.any(np.abs(H_full[:, o, i]) > 0):
+            continue
+        row = [f"{o_name}/{i_name}"]
+        for c in ("loaded", "paper"):
+            row.append(float(response_differences(H_full[:, o, i], H[c][:, o, i], tol.V8_DYNAMIC_RANGE_DB)[0]))
+        if H_ex is not None:
+            for c in ("loaded", "paper"):
+                row.append(float(response_differences(H[c][:, o, i], H_ex[:, o, i], tol.V8_DYNAMIC_RANGE_DB)[0]))
+        rows.append(row)
+    cols = ["V8 path", "loaded vs all-dynamic, dB", "paper vs all-dynamic, dB"]
+    if H_ex is not None:
+        cols += ["loaded vs Exudyn, dB", "paper vs Exudyn, dB"]
+    res.tables["condensation_responses"] = {"columns": cols, "rows": rows}
+    n = f.modal.n_rigid
+    fp = {c: pendulum_modes(m, n).frequencies_hz for c, m in models.items()}
+    fp["all"] = pendulum_modes(full, n).frequencies_hz
+    prow = []
+    for k in range(n):
+        r = [f"pendulum mode {k + 1}", float(fp["all"][k]), float(fp["loaded"][k]), float(fp["paper"][k])]
+        if f_fem is not None and k < len(f_fem):
+            r.append(float(f_fem[k]))
+        prow.append(r)
+    pcols = ["mode", "all-dynamic MASV, Hz", "loaded condensation, Hz", "paper condensation, Hz"]
+    if f_fem is not None:
+        pcols.append("full FEM (actuators as springs), Hz")
+    res.tables["condensation_pendulum"] = {"columns": pcols, "rows": prow}
+    if rows:
+        wl, wp = max(r[1] for r in rows), max(r[2] for r in rows)
+        used = f.masv.condensation
+        res.add_finding(f"static condensation at f_c = {st.cutoff_hz:g} Hz (informational): against MASV with every "
+                        f"computed mode dynamic, the loaded condensation (SPEC 4.5) differs by at most {wl:.3g} dB on "
+                        f"the V8 paths, the paper's (Eqs. 52-61) by {wp:.3g} dB; this run uses the {used} condensation "
+                        "(tables condensation_responses, condensation_pendulum)", "info", "V8")
