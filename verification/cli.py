@@ -244,6 +244,34 @@ def cmd_convergence(args) -> int:
     return 0
 
 
+def cmd_figures(args) -> int:
+    """``masv figures``: the paper's Figs. 5-7 of one FEM case (MASV; no Exudyn), one PNG each."""
+    from pathlib import Path
+
+    from masv.files import atomic_path
+
+    from .paper_figures import paper_figures
+    from .preflight import single_case
+
+    single_case(args)
+    case = _cases(args)[0]
+    if case.kind != "fem":
+        raise ValidationError("--case", f"case {case.name!r} is a {case.kind!r} case; the paper's figures need a FEM case")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValidationError("--out", f"expected a directory, {str(out)!r} is a file")
+    say = _progress(args)
+    f = _formulations(case, args.quick, say)
+    out.mkdir(parents=True, exist_ok=True)
+    label = f"{case.name}{'-quick' if args.quick else ''}"
+    for name, (fig, _) in paper_figures(f).items():
+        path = out / f"{label}-{name}.png"
+        with atomic_path(path, suffix=".png") as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+        print(path)
+    return 0
+
+
 def cmd_geometry(args) -> int:
     from .formulations import kinematics_of
 
@@ -421,6 +449,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="write the plot to this PNG file")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_convergence)
+
+    s = sub.add_parser("figures", help="the paper's Figs. 5-7 (loop break Nichols, K_s against cutoff, piston x_a/i_c) as PNG files")
+    case_args(s)
+    s.add_argument("--out", default=".", help="directory the PNG files are written into (created if missing; "
+                                              "nothing in it is deleted, files of the same name are replaced)")
+    s.set_defaults(func=cmd_figures)
 
     s = sub.add_parser("baseline", help="check or update the stored V11 baselines (found by content, not by name)")
     s.add_argument("action", choices=["check", "update", "rekey"],

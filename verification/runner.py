@@ -22,6 +22,7 @@ from masv.validation import ValidationError
 from .baseline import v11
 from .cases import Case
 from .checks import CaseResult
+from .paper_figures import paper_figures
 from .preflight import suspicious
 from .suite import closed_loop, condensation, cutoff, fem, geometry, simplex, stability, structure, time_response
 
@@ -179,6 +180,8 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         _baseline(case, quick, freqs, res, baselines)
     with step("plots"):
         cutoff.ks_figure(f, res)
+        for name, (fig, check_id) in paper_figures(f).items():      # the paper's Figs. 5-7
+            res.add_figure(name, fig, check_id)
     stability.stability_findings(f.masv, res, f.linear.ss)
     res.tables["frequencies"] = {
         "columns": ["quantity"] + [f"mode {k + 1}" for k in range(f.modal.n_rigid)],
