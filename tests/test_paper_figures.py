@@ -24,8 +24,8 @@ def test_figures_refuses_two_cases(capsys):
 
 @pytest.mark.filterwarnings("ignore")
 def test_figures_write_three_pngs_and_keep_other_files(tmp_path):
-    """Single engine, --quick: three PNG files beside a file of the user's, which stays; the
-    PNG signatures, no temporaries left."""
+    """Single engine, --quick: three PNG files beside a file of the user's, which stays;
+    valid PNG signatures, no temporaries left."""
     keep = tmp_path / "notes.txt"
     keep.write_text("mine")
     assert main(["figures", "--case", "single-engine", "--quick", "--out", str(tmp_path)]) == 0
