@@ -34,10 +34,11 @@ its FE modes are built on) with the preload of the loaded equilibrium, i.e. its 
 assumes: the load terms of ``K_tilde`` (gravity torque on the engine, follower thrust at the gimbal,
 gimbal springs) are the loads' stiffness at the reference geometry.  ``point="equilibrium"``
 linearises about the loaded static equilibrium ``q0`` instead (gravity sag and thrust deflection
-of the structure, the engines and the actuator lines of action moved); its difference from the
-reference linearisation is second order in the loads (the load stiffness times the deformation
-it causes) and is measured and reported separately by the verification ("preload effect"), never
-mixed into the MASV comparison.
+of the structure, the engines and the actuator lines of action moved, the frozen actuators carrying
+their preload forces ``f0`` with its geometric stiffness ``~ f0 / L``), terms SPEC 4.2 does not have.
+Their difference from the reference linearisation is linear in the loads (the deformation and ``f0``
+are), vanishes without loads, and is measured and reported separately by the verification
+("preload effect"), never mixed into the MASV comparison.
 """
 from __future__ import annotations
 

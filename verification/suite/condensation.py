@@ -3,8 +3,9 @@
 * **Preload effect**: the Exudyn model linearised about its loaded static equilibrium (gravity sag,
   thrust deflection) against the same model linearised at the reference configuration with the
   equilibrium's preload (what V8 compares with MASV, ``multibody.linearize``): the largest change
-  of each V8 response.  It is second order in the loads and no formulation error: MASV and
-  Exudyn are compared at the same point, this says how much the point matters.
+  of each V8 response.  It is linear in the loads (the deformation, the actuators' preload) and
+  no formulation error: MASV and Exudyn are compared at the same point, this says how much the
+  point matters.
 * **Static condensation**: MASV with the loaded condensation (SPEC 4.5), with the paper's
   (Eqs. 52-61) and with every computed mode dynamic (the reference of both), per V8 path and per
   pendulum frequency: what the paper's simplification costs.
