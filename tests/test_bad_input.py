@@ -136,6 +136,8 @@ ROWS = [
     cfg("an-residual-int", "F", [(AN + ("residual",), 0)], "[analysis].residual"),
     cfg("an-static_modes-unknown", "F", [(AN + ("static_modes",), "RBE1")], "[analysis].static_modes"),
     cfg("an-static_modes-int", "F", [(AN + ("static_modes",), 2)], "[analysis].static_modes"),
+    cfg("an-condensation-unknown", "F", [(AN + ("condensation",), "Loaded")], "[analysis].condensation"),
+    cfg("an-condensation-bool", "F", [(AN + ("condensation",), True)], "[analysis].condensation"),
     cfg("an-band-reversed", "F", [(AN + ("band_hz",), [30.0, 0.5])], "[analysis].band_hz"),
     cfg("an-band-zero", "F", [(AN + ("band_hz",), [0.0, 30.0])], "[analysis].band_hz"),
     cfg("an-band-one-value", "F", [(AN + ("band_hz",), [0.5])], "[analysis].band_hz"),
