@@ -1,5 +1,4 @@
 """`masv figures`: the paper's Figs. 5-7 written as PNG files; bad input refused before any work."""
-import numpy as np
 import pytest
 
 from verification.cli import main

@@ -19,14 +19,18 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from masv.analysis import load_resonance_modes, loop_break_response, piston_antiresonance_hz
+from masv import signals as sig
+from masv.analysis import (
+    load_resonance_modes,
+    loop_break_response,
+    piston_antiresonance_hz,
+)
 from masv.frequency import balanced_frequency_response, frequency_response
 from masv.grid import adaptive_response
 from masv.model import build_masv
 from masv.params import RigidLoad
 from masv.partition import load_stiffness, load_stiffness_convergence
 from masv.physics import gravity_stiffness
-from masv import signals as sig
 from masv.simplex import simplex_modal_data
 
 #: Fig. 5: the dynamic set of the "dynamic modes" curve (Hz), and a cutoff below every elastic mode.
