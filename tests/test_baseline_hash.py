@@ -3,17 +3,16 @@ determine the baseline values, not the case name."""
 from __future__ import annotations
 
 import json
-import tomllib
 
 import pytest
 
 from verification import cli
 from verification.baseline import BASELINE_DIR, baseline_key, find_baseline, key_document, v11
-from verification.cases import CASE_DIR, case_from_dict, case_names, load_case
+from verification.cases import case_from_dict, case_names, load_case
 
-from tests.toml_text import dumps, mutate
+from tests.toml_text import dumps, embedded_case_doc, mutate
 
-DOCS = {n: tomllib.loads((CASE_DIR / f"{n}.toml").read_text(encoding="utf-8")) for n in case_names()}
+DOCS = {n: embedded_case_doc(n) for n in case_names()}
 A0, A1, E0 = ("hardware", "actuators", 0), ("hardware", "actuators", 1), ("hardware", "engines", 0)
 
 

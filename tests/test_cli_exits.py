@@ -68,7 +68,7 @@ def test_bad_input_found_inside_a_case_exits_2_and_keeps_the_earlier_report(monk
     out = tmp_path / "report"
     assert cli.main(["verify", "--case", "rs25-simplex", "--out", str(out)]) == 0
     before = _snapshot(out)
-    import verification.runner as runner
+    import verification.suite.simplex as runner      # where the simplex formulations are built
 
     def late(*a, **k):
         raise ValidationError("simplex.load.K_L", "found late")
@@ -82,7 +82,7 @@ def test_bad_input_found_inside_a_case_exits_2_and_keeps_the_earlier_report(monk
 
 def test_a_model_error_inside_a_case_is_still_a_case_error(monkeypatch, tmp_path):
     """Errors of the models (not of the input) stay findings of the case: exit 1, report written."""
-    import verification.runner as runner
+    import verification.suite.simplex as runner      # where the simplex formulations are built
 
     def fails(*a, **k):
         raise RuntimeError("model failure")
