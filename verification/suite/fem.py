@@ -28,6 +28,11 @@ BEAM_MAXH = (0.1, 0.05)
 V4_MAX_DENSE_DOFS = 3500
 #: Coarsening factors of the case's mesh size tried for V4, in order.
 V4_COARSENING = (1.5, 2.0, 3.0, 4.0)
+#: A coarsening is meshed only if its estimated FE DoF (``fem_models.structures.estimate_mesh``,
+#: good to a factor 1.5; the coupled system has fewer DoF than the mesh, its rigid patches
+#: condensed) are below this multiple of :data:`V4_MAX_DENSE_DOFS`: the others would be meshed and
+#: assembled only to be refused (on the core stage all four: 15,000 DoF each, 15 s).
+V4_ESTIMATE_SLACK = 2.0
 #: The fallback when even the coarsest mesh of the case is too large: the embedded single engine.
 V4_FALLBACK = ("single-engine", 0.3)
 #: Elastic modes computed (beyond the gimbal modes) in the V4 model: the residual covers the rest.
@@ -74,18 +79,24 @@ def _v4_model(hw):
 
     Returns ``(hardware, system, why, fallback)``: ``why`` says which model was solved and why,
     ``fallback`` is true when it is not the case's own structure (a finding, never silent)."""
-    from fem_models.structures import build_structure
+    from fem_models.structures import build_structure, estimate_mesh
     from fem_models.system import assemble_system
 
     maxh = hw.structure.maxh
+    sizes = []
     for factor in V4_COARSENING:
+        est = estimate_mesh(hw, maxh * factor).n_dofs
+        if est > V4_ESTIMATE_SLACK * V4_MAX_DENSE_DOFS:
+            sizes.append(f"about {est} (estimated)")
+            continue                          # far too large: not worth meshing
         system = assemble_system(build_structure(hw, maxh=maxh * factor), hw)
         if system.M.shape[0] <= V4_MAX_DENSE_DOFS:
             return hw, system, f"the case's structure at maxh {maxh * factor:.3g} m ({factor:g} x the case's)", False
+        sizes.append(str(system.M.shape[0]))
     from fem_models.configs import load_config
     name, fb_maxh = V4_FALLBACK
     small = load_config(name)
-    why = (f"the case's structure has {system.M.shape[0]} DoF even at {V4_COARSENING[-1]:g} x its mesh size, above "
+    why = (f"the case's structure has {sizes[-1]} DoF even at {V4_COARSENING[-1]:g} x its mesh size, above "
            f"the {V4_MAX_DENSE_DOFS} DoF of a dense all-mode solve: V4 runs on the embedded {name!r} structure "
            f"(maxh {fb_maxh} m) instead, which tests the same residual code, not this case's structure")
     return small, assemble_system(build_structure(small, maxh=fb_maxh), small), why, True
