@@ -185,3 +185,58 @@ def balanced_frequency_response(A, B, C, D, freqs_hz) -> np.ndarray:
     for i, fi in enumerate(f):
         out[i] = Cb @ np.linalg.solve(2j * np.pi * fi * np.eye(n) - Ab, Bb) + D
     return out
+
+
+#: :func:`eigen_frequency_response` falls back to :func:`balanced_frequency_response` when its
+#: check against direct solves shows a relative error above this (or the eigenvector matrix has a
+#: condition number above :data:`EIGEN_MAX_COND`).
+EIGEN_RTOL = 1e-9
+EIGEN_MAX_COND = 1e10
+#: Frequencies of the grid checked by a direct solve: the ones closest (relative to the pole's
+#: modulus) to a pole, where an eigenvalue error matters most, and as many spread over the grid.
+EIGEN_CHECKS = 4
+
+
+def eigen_frequency_response(A, B, C, D, freqs_hz, rtol: float = EIGEN_RTOL) -> tuple[np.ndarray, dict]:
+    """``C (sI - A)^-1 B + D`` from ONE eigendecomposition of the balanced state matrix.
+
+    ``A_b = T^-1 A T = V diag(lambda) V^-1`` (``T`` as in :func:`balanced_frequency_response`), so
+    ``H(s) = (C T V) diag(1/(s - lambda)) (V^-1 T^-1 B) + D``: O(n^3) once, then O(n n_out n_in)
+    per frequency instead of an O(n^3) LU per frequency.  The result is checked against the
+    balanced direct solve at ``2 EIGEN_CHECKS`` grid frequencies (the ones nearest a pole relative
+    to its modulus, where an eigenvalue error is amplified by ``|lambda| / |s - lambda|``, and as
+    many spread over the grid); above ``rtol`` (largest entry error over the largest entry at that
+    frequency) or with ``cond(V) > EIGEN_MAX_COND`` (a nearly defective matrix) every frequency is
+    solved directly instead.
+
+    Returns ``(H, info)``: ``H`` of shape (n_f, n_out, n_in); ``info`` with ``method``
+    ("eigen" or "direct"), ``cond_V``, ``check_rel_error`` and ``check_hz``.
+    """
+    import scipy.linalg as sla
+
+    f = _frequencies(freqs_hz)
+    A, B, C, D = (np.asarray(x, float) for x in (A, B, C, D))
+    Ab, T = sla.matrix_balance(A, permute=False, separate=True)
+    t = T[0]
+    Bb, Cb = B / t[:, None], C * t[None, :]
+    lam, V = np.linalg.eig(Ab)
+    cond = float(np.linalg.cond(V))
+    s = 2j * np.pi * f
+    info = {"cond_V": cond, "check_hz": [], "check_rel_error": float("nan")}
+    if np.isfinite(cond) and cond <= EIGEN_MAX_COND:
+        Bm = np.linalg.solve(V, Bb.astype(complex))
+        Cm = Cb @ V
+        G = 1.0 / (s[:, None] - lam[None, :])                      # (n_f, n)
+        H = np.einsum("ok,fk,ki->foi", Cm, G, Bm, optimize=True) + D
+        near = np.min(np.abs(s[:, None] - lam[None, :]) / np.maximum(np.abs(lam[None, :]), 1e-300), axis=1)
+        pick = set(np.argsort(near)[:EIGEN_CHECKS].tolist())
+        pick |= set(np.linspace(0, f.size - 1, EIGEN_CHECKS).round().astype(int).tolist())
+        pick = sorted(pick)
+        Hd = balanced_frequency_response(A, B, C, D, f[pick])
+        err = max(float(np.abs(H[k] - Hd[j]).max() / max(np.abs(Hd[j]).max(), 1e-300)) for j, k in enumerate(pick))
+        info.update(check_hz=[float(f[k]) for k in pick], check_rel_error=err)
+        if err <= rtol:
+            info["method"] = "eigen"
+            return H, info
+    info["method"] = "direct"
+    return balanced_frequency_response(A, B, C, D, f), info

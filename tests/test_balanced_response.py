@@ -62,3 +62,30 @@ def test_transmission_zeros_of_a_mass_spring_chain():
     z1 = transmission_zeros(A, b, np.array([1.0, 0, 0, 0]))
     assert np.allclose(np.sort(z1.imag), [-2.0, 2.0]) and np.allclose(z1.real, 0, atol=1e-12)
     assert transmission_zeros(A, b, np.array([0, 1.0, 0, 0])).size == 0
+
+
+def test_eigen_response_of_a_badly_scaled_model_equals_the_closed_form():
+    """One eigendecomposition (the V8 loop break) gives the closed form on the same badly scaled
+    model, on a grid that passes within 0.01 % of the lightly damped pole."""
+    from masv.frequency import eigen_frequency_response
+
+    f = np.unique(np.concatenate([np.geomspace(0.5, 300.0, 400), 9.5 * np.sqrt(1 - 0.02**2) * np.array([0.9999, 1.0001])]))
+    (A, B, C), (As, Bs, Cs) = _scaled_oscillators([1e-7, 1e3, 1e10, 1e-2])
+    H, info = eigen_frequency_response(As, Bs, Cs, np.zeros((3, 2)), f)
+    assert info["method"] == "eigen" and info["check_rel_error"] < 1e-9
+    He = _exact(A, B, C, f)
+    assert np.abs(H - He).max() / np.abs(He).max() < 1e-10
+
+
+def test_eigen_response_falls_back_to_direct_solves_on_a_defective_matrix():
+    """A Jordan block has no eigenvector basis: the check refuses the eigen form and the direct
+    solve gives the closed form 1 / (s - a)^2."""
+    from masv.frequency import eigen_frequency_response
+
+    a = -3.0
+    A = np.array([[a, 1.0], [0.0, a]])
+    f = np.geomspace(0.1, 10.0, 50)
+    H, info = eigen_frequency_response(A, np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1)), f)
+    assert info["method"] == "direct"
+    s = 2j * np.pi * f
+    assert np.allclose(H[:, 0, 0], 1.0 / (s - a) ** 2, rtol=1e-12, atol=0)

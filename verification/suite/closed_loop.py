@@ -18,7 +18,7 @@ import numpy as np
 from masv import plots
 from masv import signals as sig
 from masv.analysis import loop_break_margins, loop_break_response
-from masv.frequency import balanced_frequency_response, frequency_response
+from masv.frequency import balanced_frequency_response, eigen_frequency_response, frequency_response
 
 from .. import figures
 from .. import tolerances as tol
@@ -60,10 +60,17 @@ def feedback_output(ss_ex, name, params) -> np.ndarray:
 
 def exudyn_loop_break(ss_ex, name, params, freqs_hz) -> np.ndarray:
     """Exudyn loop break of actuator ``name`` from its closed loop: ``L = T/(1 - T)`` with
-    ``T = (k_fb x_a + k_d z_d') / (k_tm i_c)`` (one dense solve per frequency)."""
+    ``T = (k_fb x_a + k_d z_d') / (k_tm i_c)``.
+
+    ``T`` comes from one eigendecomposition of the balanced state matrix
+    (``masv.frequency.eigen_frequency_response``, checked against the balanced direct solve at
+    grid frequencies nearest the poles; it falls back to one dense solve per frequency when the
+    check fails): the 3,000-point grid of :data:`LOOP_BREAK_GRID` costs one O(n^3) decomposition
+    instead of 3,000."""
     b = ss_ex.B[:, [ss_ex.input_labels.index(sig.command(name))]]
     c = feedback_output(ss_ex, name, params)[None, :]
-    T = balanced_frequency_response(ss_ex.A, b, c, np.zeros((1, 1)), freqs_hz)[:, 0, 0] / params.k_tm
+    H, _ = eigen_frequency_response(ss_ex.A, b, c, np.zeros((1, 1)), freqs_hz)
+    T = H[:, 0, 0] / params.k_tm
     return T / (1 - T)
 
 
