@@ -1,12 +1,23 @@
 """FEM benchmark: DoF, eigen-solution time and memory for default and fine core_stage meshes;
 exact residual (one factorisation) vs summing computed modes for K_s (time and accuracy).
 
+Size sweep (``--sweep``): the core stage at four mesh sizes up to at least 200,000 FE DoF, each
+size in its own process (so its peak memory is its own max RSS): DoF, mesh and assembly time, the
+modes to 100 Hz (``compute_modal_data(f_max_hz=100)``) with the exact residual, time and peak
+memory per size, and the fitted growth exponent ``t ~ DoF^p`` (least squares in log-log) of each
+phase.  Target (issue 12): the 200,000-DoF model under 90 s and 8 GB.
+
 Run: python benchmarks/fem.py [--fine-maxh 0.2] [--modes 200]
+     python benchmarks/fem.py --sweep [--sweep-maxh 0.2 0.14 0.11 0.082] [--out sweep.json]
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
+import subprocess
+import sys
 import time
 import tracemalloc
 
@@ -63,11 +74,99 @@ def run(maxh, n_modes_list):
     print(f"exact residual alone (LU + solves): {time.perf_counter() - t0:.2f} s")
 
 
+#: Mesh sizes of the sweep (m): about 25k, 50k, 100k and 210k FE DoF on the core stage.
+SWEEP_MAXH = (0.2, 0.14, 0.11, 0.082)
+#: Modes kept: every mode up to this frequency (Hz).
+SWEEP_F_MAX_HZ = 100.0
+#: Issue 12 target at 200,000 DoF.
+TARGET_S, TARGET_GB, TARGET_DOFS = 90.0, 8.0, 200_000
+
+
+def one_size(maxh: float) -> dict:
+    """One size of the sweep, in this process: the figures as a dict (printed as JSON by the child)."""
+    from fem_models.structures import estimate_mesh
+
+    hw = load_config("core-stage-ambient")
+    t0 = time.perf_counter()
+    mesh = build_structure(hw, maxh=maxh)
+    t_mesh = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    system = assemble_system(mesh, hw)
+    t_sys = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    md = compute_modal_data(system, f_max_hz=SWEEP_F_MAX_HZ, residual=True)
+    t_md = time.perf_counter() - t0
+    nr = md.n_rigid
+    C_exact = np.diag(md.R_res + md.gamma[nr:].T @ (md.gamma[nr:] / md.omega[nr:, None] ** 2))
+    return {"maxh": maxh, "fe_dofs": int(mesh.n_dofs), "system_dofs": int(system.n_dofs),
+            "estimated_dofs": int(estimate_mesh(hw, maxh).n_dofs), "estimated_gb": estimate_mesh(hw, maxh).bytes / 1e9,
+            "modes": int(md.n_modes), "highest_mode_hz": float(md.frequencies_hz[-1]),
+            "mesh_s": t_mesh, "assembly_s": t_sys, "modal_s": t_md,
+            "eigen_s": float(md.provenance["t_eigen_s"]), "residual_s": float(md.provenance["t_residual_s"]),
+            "total_s": t_mesh + t_sys + t_md, "peak_rss_gb": rss_mb() / 1024.0,
+            "K_s_MN_per_m": [float(x) for x in 1e-6 / C_exact],
+            "pendulum_hz": [float(x) for x in rigid_frequencies_hz(md, [a.params.K_ac for a in hw.actuators])[0]]}
+
+
+def growth_exponent(n, t) -> float:
+    """Least-squares slope of log t against log n."""
+    return float(np.polyfit(np.log(np.asarray(n, float)), np.log(np.asarray(t, float)), 1)[0])
+
+
+def sweep(maxhs, out=None) -> list:
+    rows = []
+    for h in maxhs:
+        t0 = time.perf_counter()
+        p = subprocess.run([sys.executable, __file__, "--one", repr(h)], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+        if p.returncode != 0:
+            print(f"maxh {h}: failed after {time.perf_counter() - t0:.0f} s (exit {p.returncode}): "
+                  f"{p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ''}")
+            continue
+        r = json.loads(p.stdout.strip().splitlines()[-1])
+        rows.append(r)
+        print(f"maxh {h}: {r['fe_dofs']} FE DoF, {r['total_s']:.1f} s, {r['peak_rss_gb']:.2f} GB", flush=True)
+    print(f"\n1-min load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (times are wall clock)")
+    print("| maxh m | FE DoF (estimate) | modes to 100 Hz | mesh s | assembly s | eigen s | exact residual s | "
+          "total s | peak RSS GB | K_s[0] MN/m | pendulum[0] Hz |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['maxh']:g} | {r['fe_dofs']} ({r['estimated_dofs']}) | {r['modes']} ({r['highest_mode_hz']:.1f} Hz) | "
+              f"{r['mesh_s']:.1f} | {r['assembly_s']:.1f} | {r['eigen_s']:.1f} | {r['residual_s']:.1f} | "
+              f"{r['total_s']:.1f} | {r['peak_rss_gb']:.2f} | {r['K_s_MN_per_m'][0]:.4f} | {r['pendulum_hz'][0]:.4f} |")
+    if len(rows) >= 2:
+        n = [r["fe_dofs"] for r in rows]
+        print("growth exponents t ~ DoF^p: " + ", ".join(
+            f"{k} {growth_exponent(n, [max(r[k + '_s'], 1e-3) for r in rows]):.2f}"
+            for k in ("mesh", "assembly", "eigen", "residual", "total"))
+              + f"; memory {growth_exponent(n, [r['peak_rss_gb'] for r in rows]):.2f}")
+        big = max(rows, key=lambda r: r["fe_dofs"])
+        ok = big["fe_dofs"] >= TARGET_DOFS and big["total_s"] <= TARGET_S and big["peak_rss_gb"] <= TARGET_GB
+        print(f"target at {TARGET_DOFS} DoF: under {TARGET_S:.0f} s and {TARGET_GB:.0f} GB; largest size "
+              f"{big['fe_dofs']} DoF: {big['total_s']:.1f} s ({big['total_s'] / TARGET_S:.2f} of the time target), "
+              f"{big['peak_rss_gb']:.2f} GB ({big['peak_rss_gb'] / TARGET_GB:.2f} of the memory target): "
+              + ("met" if ok else "NOT met"))
+    if out:
+        from masv.files import atomic_write_text
+        atomic_write_text(out, json.dumps(rows, indent=2))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--fine-maxh", type=float, default=0.2)
     ap.add_argument("--modes", type=int, nargs="*", default=[50, 200, 800])
+    ap.add_argument("--sweep", action="store_true", help="the size sweep instead of the default/fine comparison")
+    ap.add_argument("--sweep-maxh", type=float, nargs="+", default=list(SWEEP_MAXH))
+    ap.add_argument("--one", type=float, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--out", default=None)
     args = ap.parse_args()
+    if args.one is not None:
+        print(json.dumps(one_size(args.one)))
+        return
+    if args.sweep:
+        sweep(args.sweep_maxh, args.out)
+        return
     run(load_config("core-stage-ambient").structure.maxh, args.modes)
     run(args.fine_maxh, args.modes[:2])
 

@@ -485,6 +485,15 @@ def _internal_error(exc: BaseException) -> int:
     return 3
 
 
+def _fast_exudyn() -> None:
+    """Use Exudyn's fast module (no range checks, the same numbers, ~1.7x faster: notes/exudyn.md)
+    for the command line's runs, unless Exudyn is already imported (a caller chose) or
+    ``MASV_EXUDYN_CHECKED=1`` asks for the checked module.  It must be decided before the first
+    ``import exudyn``."""
+    if "exudyn" not in sys.modules and os.environ.get("MASV_EXUDYN_CHECKED", "") != "1":
+        sys.exudynFast = True
+
+
 def main(argv=None) -> int:
     """Exit codes: 0 success, 1 a check failed / a case errored / unstable, 2 bad input (before any
     work: the message names the field), 3 internal error (traceback in a log file), 130 SIGINT,
@@ -492,6 +501,7 @@ def main(argv=None) -> int:
     import signal
     import threading
 
+    _fast_exudyn()
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
