@@ -246,6 +246,54 @@ def _compute_static_modes(fem, clamp, interfaces, weights, n_modes: int, static_
     fem.eigenValues = sub.eigenValues
 
 
+# -- marker node subsets (speed) ---------------------------------------------------------------
+
+#: Nodes kept in a patch marker when the patch is rigid (RBE2).  A marker evaluates every one of its
+#: mesh nodes from the mode basis at each residual (O(nodes x modes)): on core-stage-ambient the
+#: patch markers were most of the flexible body's cost per step.
+MARKER_NODES_RBE2 = 8
+#: A patch counts as rigid when its mode-basis rows are affine in the node positions to this
+#: relative accuracy (least-squares fit, every mode).
+RIGID_PATCH_RTOL = 1e-9
+
+
+def marker_nodes(nodes: np.ndarray, w: np.ndarray, P: np.ndarray, basis: np.ndarray, static_modes: str):
+    """``(nodes, weights)`` of a patch marker: all the patch's nodes, or for an RBE2 patch a
+    spread subset with the same weighted centroid.
+
+    In the RBE2 Craig-Bampton basis a patch moves rigidly: every mode displaces its nodes by an
+    affine field ``u_i = t + Theta x_i`` (checked here to :data:`RIGID_PATCH_RTOL`, else the patch is
+    kept whole).  The weighted average of an affine field is its value at the weighted centroid, so
+    any node subset with positive weights, the same centroid and not collinear gives the same
+    position, and the same rotation (the least-squares rotation of a rigid field is exact), to
+    round-off.  Subset: :data:`MARKER_NODES_RBE2` nodes by farthest-point sampling, weights
+    nearest to uniform with ``sum w = 1`` and ``sum w x = centroid``; kept only if all positive.
+    """
+    nodes = np.asarray(nodes)
+    if static_modes != "RBE2" or len(nodes) <= MARKER_NODES_RBE2:
+        return nodes, w
+    X = P[nodes] - w @ P[nodes]
+    Phi = basis[_interleaved(nodes)].reshape(len(nodes), 3, -1)           # (nodes, xyz, modes)
+    A1 = np.hstack([np.ones((len(nodes), 1)), X])
+    coef, *_ = np.linalg.lstsq(A1, Phi.reshape(len(nodes), -1), rcond=None)
+    fit = np.abs(A1 @ coef - Phi.reshape(len(nodes), -1)).max()
+    if not fit <= RIGID_PATCH_RTOL * max(np.abs(Phi).max(), 1e-300):
+        return nodes, w                                                    # not rigid: keep every node
+    pick = [int(np.argmax(np.einsum("ij,ij->i", X, X)))]
+    d = np.linalg.norm(X - X[pick[0]], axis=1)
+    while len(pick) < MARKER_NODES_RBE2:
+        k = int(np.argmax(d))
+        pick.append(k)
+        d = np.minimum(d, np.linalg.norm(X - X[k], axis=1))
+    Xs = X[pick]
+    A = np.vstack([np.ones(len(pick)), Xs.T])                              # sum w = 1, sum w x = 0
+    u = np.full(len(pick), 1.0 / len(pick))
+    ws = u + A.T @ np.linalg.lstsq(A @ A.T, np.array([1.0, 0.0, 0.0, 0.0]) - A @ u, rcond=None)[0]
+    if np.any(ws <= 0) or np.abs(ws @ Xs).max() > 1e-12 * np.abs(X).max() or np.linalg.matrix_rank(Xs, 1e-6 * np.abs(X).max()) < 2:
+        return nodes, w
+    return nodes[pick], ws
+
+
 # -- model -----------------------------------------------------------------------------------
 
 def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str = "RBE2", commands=None,
@@ -320,8 +368,9 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     for e in hardware.engines:
         nodes, w = patches[f"gimbal:{e.name}"]
         centroid = w @ P[nodes]
-        mGim = mbs.AddMarker(eii.MarkerSuperElementRigid(bodyNumber=oF, meshNodeNumbers=list(map(int, nodes)),
-                                                         weightingFactors=list(w), offset=list(e.gimbal - centroid),
+        m_nodes, m_w = marker_nodes(nodes, w, P, fem.modeBasis["matrix"], static_modes)
+        mGim = mbs.AddMarker(eii.MarkerSuperElementRigid(bodyNumber=oF, meshNodeNumbers=list(map(int, m_nodes)),
+                                                         weightingFactors=list(m_w), offset=list(e.gimbal - centroid),
                                                          useAlternativeApproach=True, rotationsExponentialMap=2,
                                                          visualization=eii.VMarkerSuperElementRigid(show=False)))
         mp = engine_mass_properties(e)
@@ -347,8 +396,9 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         nodes, w = patches[f"attach:{a.name}"]
         centroid = w @ P[nodes]
         mismatch[a.name] = float(np.linalg.norm(centroid - a.structure_point))
-        mS = mbs.AddMarker(eii.MarkerSuperElementPosition(bodyNumber=oF, meshNodeNumbers=list(map(int, nodes)),
-                                                          weightingFactors=list(w),
+        m_nodes, m_w = marker_nodes(nodes, w, P, fem.modeBasis["matrix"], static_modes)
+        mS = mbs.AddMarker(eii.MarkerSuperElementPosition(bodyNumber=oF, meshNodeNumbers=list(map(int, m_nodes)),
+                                                          weightingFactors=list(m_w),
                                                           visualization=eii.VMarkerSuperElementPosition(show=False)))
         mE = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=eng.body,
                                                   localPosition=list(a.engine_point - eng.gimbal - eng.cg)))
