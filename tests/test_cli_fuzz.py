@@ -22,11 +22,14 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from masv.validation import ValidationError
 from verification import cli, preflight
 from verification.cases import CASE_DIR, load_case_file
+from fem_models.configs import CONFIG_DIR
 
 from tests.toml_text import DELETE, dumps, mutate
 
 BASES = {"simplex": tomllib.loads((CASE_DIR / "rs25-simplex.toml").read_text(encoding="utf-8")),
          "geometry": tomllib.loads((CASE_DIR / "single-engine.toml").read_text(encoding="utf-8"))}
+# the case names its shipped hardware: embed that configuration as a table, so its fields mutate too
+BASES["geometry"]["hardware"] = tomllib.loads((CONFIG_DIR / "single-engine.toml").read_text(encoding="utf-8"))
 BASES["geometry"]["hardware"]["engines"][0]["nozzle"] = {"sections": 64}
 FIELD_NAMES = ["K_ac", "A_p", "zeta_v", "tau_d", "J_n", "K_L", "R", "maxh", "fem_modes", "zeta", "residual",
                "step_h", "mass", "cg", "gimbal", "thrust", "sections", "params", "nozzle", "bogus"]
