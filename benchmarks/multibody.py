@@ -31,6 +31,11 @@ from multibody.exudyn_model import build_exudyn_model  # noqa: E402
 from multibody.simulate import simulate, suggest_step  # noqa: E402
 
 
+#: Core-stage simulated seconds per wall second at h = 1e-4 s: target of issue 12 and the figure
+#: before it (idle machine), with the stroke error against h = 2.5e-5 s then (fraction of peak).
+TARGET_RATE, BASELINE_RATE, BASELINE_ERR = 0.1, 0.025, 2e-4
+
+
 def run_case(name: str, t_end: float, n_modes: int, steps=(1e-3, None, 1e-4), h_ref=2.5e-5) -> dict:
     """``None`` in ``steps`` is ``suggest_step`` of the fastest servovalve (omega_v / 2 pi)."""
     hw = load_config(name)
@@ -83,6 +88,14 @@ def main(argv=None):
     text = json.dumps(results, indent=2)
     print(f"t_end = {args.t_end} s, error = RMS(x_a - x_a[h_ref]) / peak, h_ref = {results[0]['h_ref']} s")
     print(table(results))
+    for c in results:
+        for r in c["runs"]:
+            if c["case"].startswith("core-stage") and abs(r["h"] - 1e-4) < 1e-12:
+                print(f"{c['case']} at h = 1e-4 s: {r['sim_s_per_wall_s']:.3f} sim-s per wall-s; target "
+                      f"{TARGET_RATE:g} (issue 12), baseline {BASELINE_RATE:g} (main before issue 12, idle machine): "
+                      f"{r['sim_s_per_wall_s'] / BASELINE_RATE:.2f}x the baseline, stroke error "
+                      f"{100 * r['rms_err_over_peak_x_a']:.3f} % of peak (baseline {100 * BASELINE_ERR:.2f} %); "
+                      f"1-min load average {__import__('os').getloadavg()[0]:.1f}")
     print(text)
     if args.out:
         atomic_write_text(args.out, text)
