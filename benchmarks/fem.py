@@ -117,7 +117,7 @@ def sweep(maxhs, out=None) -> list:
     rows = []
     for h in maxhs:
         t0 = time.perf_counter()
-        p = subprocess.run([sys.executable, __file__, "--one", repr(h)], capture_output=True, text=True,
+        p = subprocess.run([sys.executable, __file__, "--one", repr(h)], capture_output=True, text=True, check=False,
                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
         if p.returncode != 0:
             print(f"maxh {h}: failed after {time.perf_counter() - t0:.0f} s (exit {p.returncode}): "

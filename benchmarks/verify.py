@@ -80,8 +80,8 @@ def run(case_name: str, quick: bool, say) -> dict:
 
 def table(r: dict) -> str:
     mode = r["mode"]
-    rows = [f"{r['case']} ({mode}): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, {r['passed']}/{r['checks']} "
-            f"checks pass, 1-min load average {r['load_average_1min']:.1f} on {os.cpu_count()} cores",
+    rows = [(f"{r['case']} ({mode}): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, {r['passed']}/{r['checks']} "
+             f"checks pass, 1-min load average {r['load_average_1min']:.1f} on {os.cpu_count()} cores"),
             "| step | wall s | CPU s | share of run | baseline s (idle) | baseline / now (wall) |",
             "|---|---|---|---|---|---|"]
     for s in sorted(r["steps"], key=lambda s: -s["wall_s"]):

@@ -19,10 +19,10 @@ import tomllib
 
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from fem_models.configs import CONFIG_DIR
 from masv.validation import ValidationError
 from verification import cli, preflight
 from verification.cases import CASE_DIR, load_case_file
-from fem_models.configs import CONFIG_DIR
 
 from tests.toml_text import DELETE, dumps, mutate
 
