@@ -509,12 +509,12 @@ def _preflight(args) -> None:
         preflight.check_simplex(*(load_simplex_config(args.config) if args.config else rs25_reference()),
                                 where=f"{args.config}:simplex" if args.config else "simplex")
         return
-    if args.command == "cases":
+    if args.command in ("cases", "diff", "import"):     # no case: their own arguments are checked
         return
     cases = _load_cases(args, default_all=args.command == "baseline")
     for case in cases:
         if args.command != "geometry":            # geometry meshes nothing and runs nothing
-            preflight.check_case(case, args.quick)
+            preflight.check_case(case, getattr(args, "quick", False))
         if args.command == "frf":
             preflight.check_frf_signals(case, args)
     args.loaded_cases = cases
