@@ -356,7 +356,7 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         R = np.column_stack([a1, a2, np.cross(a1, a2)])
         joint = mbs.CreateGenericJoint(itemNumbers=[mGim, body], rotationMatrixAxes=R,
                                        constrainedAxes=[1, 1, 1, 0, 0, 1], useGlobalFrame=True, show=False)
-        add_gimbal_spring_damper(mbs, mGim, body, -mp.cg, R, e.K_n, e.D_n)
+        add_gimbal_spring_damper(mbs, mGim, body, -mp.cg, e.K_n, e.D_n)
         load = None
         if e.thrust > 0:
             load = mbs.CreateForce(itemNumber=body, localPosition=list(-mp.cg),
