@@ -80,15 +80,17 @@ def load_results(path, field: str) -> dict:
     return doc
 
 
-def _check_key(case: str, c: dict) -> tuple:
-    return (case, c["id"], c["quantity"], tuple(c.get("signals", [])))
+def _check_key(case: str, c: dict, with_signals: bool = True) -> tuple:
+    return (case, c["id"], c["quantity"], tuple(c.get("signals", [])) if with_signals else ())
 
 
-def _keyed_checks(doc: dict) -> dict:
+def _keyed_checks(doc: dict, with_signals: bool = True) -> dict:
+    """Checks by (case, id, quantity, signals, occurrence); without signals when either document
+    is version 1 (it has none), so a version-1 run is compared with a version-2 run check by check."""
     out, seen = {}, defaultdict(int)
     for case in doc["cases"]:
         for c in case["checks"]:
-            k = _check_key(case["name"], c)
+            k = _check_key(case["name"], c, with_signals)
             out[k + (seen[k],)] = c
             seen[k] += 1
     return out
@@ -148,7 +150,8 @@ def diff_documents(a: dict, b: dict, rel_tol: float = 0.1) -> dict:
         "checks_added": [], "checks_removed": [], "flipped": [], "tolerance_changed": [], "moved": [],
         "findings_added": [], "findings_removed": [],
     }
-    ka, kb = _keyed_checks(a), _keyed_checks(b)
+    with_signals = a.get("version") != 1 and b.get("version") != 1
+    ka, kb = _keyed_checks(a, with_signals), _keyed_checks(b, with_signals)
     both_cases = set(ca) & set(cb)
     for k, c in kb.items():
         if k not in ka and k[0] in both_cases:
