@@ -89,8 +89,12 @@ def canonical_hardware(hw) -> dict:
     actuators = [dict({k: _canon(getattr(a, k)) for k in _ACTUATOR_FIELDS}, params=_canon(a.params))
                  for a in hw.actuators]
     s = hw.structure
-    structure = None if s is None else {"generator": s.generator, "maxh": _canon(s.maxh), "patch_model": s.patch_model,
-                                        "material": _canon(s.material), "params": _canon(dict(s.params))}
+    if s is not None and s.imported:                  # the model's content, wherever the file lies
+        from fem_models.io.assemble import imported_content_sha256
+        structure = {"imported_sha256": imported_content_sha256(s.file), "patch_model": s.patch_model}
+    else:
+        structure = None if s is None else {"generator": s.generator, "maxh": _canon(s.maxh), "patch_model": s.patch_model,
+                                            "material": _canon(s.material), "params": _canon(dict(s.params))}
     return {"gravity": _canon(hw.gravity), "structure": structure, "engines": engines, "actuators": actuators}
 
 
@@ -102,7 +106,7 @@ def key_document(case, quick: bool) -> dict:
     st = case.settings(quick)
     hw = canonical_hardware(case.hardware)
     maxh = st.maxh if st.maxh is not None else case.hardware.structure.maxh
-    hw["structure"].pop("maxh")             # the effective mesh size is in the settings
+    hw["structure"].pop("maxh", None)       # the effective mesh size is in the settings
     settings = {k: _canon(getattr(st, k)) for k in KEY_SETTINGS if k != "maxh"}
     settings["maxh"] = _canon(maxh)
     return {"kind": "fem", "hardware": hw, "settings": settings}

@@ -27,6 +27,13 @@ The hardware of a ``fem`` case (layout of :mod:`fem_models.hardware.description`
 * a full ``[hardware]`` table embedded in the case file (``[hardware.structure]``,
   ``[[hardware.engines]]``, ``[[hardware.actuators]]``), for a self-contained user case.
 
+The structure is generated (``generator`` + ``maxh``) or imported: ``[hardware.structure] file =
+"vehicle.npz"`` (a ``masv-femesh`` file written by ``masv import``) or ``file = "interface.toml"``
+(an interface description, imported on the fly), relative to the file the table is in.  An
+imported structure has no mesh size: ``maxh`` in ``[analysis]`` or ``[quick]`` is an error, and
+V4 runs on the model itself when it is small enough for a dense all-mode solve, else it is reported
+as not applicable (no generator to coarsen the mesh with).
+
 Errors name the field in the file where it is written (``core-stage-ambient.toml:hardware.engines[E2].thrust``).
 """
 from __future__ import annotations
@@ -194,6 +201,11 @@ def case_from_dict(data: dict, source: str = "") -> Case:
         hardware = case_hardware(data["hardware"], Path(source).parent if source else Path.cwd())
         if hardware.structure is None:
             raise ValidationError("hardware.structure", "a 'fem' case needs a [hardware.structure] table")
+        if hardware.structure.imported:
+            for where, table in (("[analysis]", data.get("analysis", {})), ("[quick]", quick)):
+                if "maxh" in table:
+                    raise ValidationError(f"{where}.maxh", "the structure is an imported model "
+                                                           f"({Path(hardware.structure.file).name}): it has no mesh size to set")
         for where, step in (("[analysis]", analysis.step_actuator), ("[quick]", quick.get("step_actuator", ""))):
             if step and step not in hardware.actuator_names:
                 raise ValidationError(f"{where}.step_actuator",
@@ -219,7 +231,7 @@ def case_hardware(value, base_dir: Path) -> Hardware:
         path = Path(f) if Path(f).is_absolute() else base_dir / f
         return load_hardware(path)
     if isinstance(value, dict):
-        return hardware_from_dict(value, where="hardware")
+        return hardware_from_dict(value, where="hardware", base=base_dir)
     raise ValidationError("hardware", "expected a configuration name (string), {file = \"...\"} or a [hardware] table, "
                                       f"got {value!r}")
 

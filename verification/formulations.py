@@ -191,7 +191,11 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
     step = step or _no_step
     hw = case.hardware
     with step(STAGES[0]):
-        mesh = build_structure(hw, maxh=settings.maxh, progress=progress)
+        if hw.structure.imported:                         # issue 11: the user's own model
+            from fem_models.io.assemble import imported_structure
+            mesh = imported_structure(hw.structure.file, hw)
+        else:
+            mesh = build_structure(hw, maxh=settings.maxh, progress=progress)
         system = assemble_system(mesh, hw)
     with step(STAGES[1]):
         modal = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + settings.fem_modes, zeta=settings.zeta,

@@ -70,7 +70,13 @@ def cmd_export(args) -> int:
         raise ValidationError("case", f"case {case.name!r} has no FE model (kind {case.kind!r})")
     if args.maxh is not None and not args.maxh > 0:
         raise ValidationError("maxh", f"expected a positive mesh size in m, got {args.maxh}")
-    mesh = build_structure(case.hardware, maxh=args.maxh)
+    if case.hardware.structure.imported:          # an imported model goes out as it came in
+        from fem_models.io.assemble import imported_structure
+        if args.maxh is not None:
+            raise ValidationError("maxh", "the case's structure is an imported model: it has no mesh size to set")
+        mesh = imported_structure(case.hardware.structure.file, case.hardware)
+    else:
+        mesh = build_structure(case.hardware, maxh=args.maxh)
     if args.format == "nastran":
         paths = write_nastran(mesh, args.out, units=args.units, field=args.field)
     else:

@@ -68,6 +68,8 @@ def _check_structure(hw) -> None:
     netgen grading must lie in (0, 1]."""
     spec = hw.structure
     where = "hardware.structure"
+    if spec.imported:
+        return
     if spec.generator == "cantilever_box":
         raise ValidationError(f"{where}.generator", "'cantilever_box' builds no gimbal or actuator patches; "
                                                     "a case with engines needs 'single_engine' or 'core_stage'")
@@ -115,6 +117,12 @@ def check_case(case: Case, quick: bool) -> None:
     _check_structure(hw)
     for a in hw.actuators:
         check_actuator_rates(a.params, f"hardware.actuators[{a.name}]")
+    if hw.structure.imported:                  # the file's size, not an estimate
+        from fem_models.io.assemble import imported_dofs
+        n = imported_dofs(hw.structure.file)
+        if n is not None:
+            _check_mode_counts(st, src, hw, n, f"the imported model ({n:,} DoF)")
+        return
     maxh = st.maxh if st.maxh is not None else hw.structure.maxh
     where_h = f"{src('maxh')}.maxh" if st.maxh is not None else "hardware.structure.maxh"
     est = estimate_mesh(hw, maxh)
@@ -123,13 +131,17 @@ def check_case(case: Case, quick: bool) -> None:
                                        f"and {est.bytes / 1e9:,.1f} GB for the FEM matrices and their factorisation "
                                        f"(estimated from the structure's parts without meshing, good to a factor 1.5); "
                                        f"the limit is {MAX_FE_DOFS:,} DoF: expected a larger maxh")
+    _check_mode_counts(st, src, hw, est.n_dofs, f"a mesh of about {est.n_dofs:,} DoF at maxh = {maxh:g} m")
+
+
+def _check_mode_counts(st, src, hw, n_dofs: int, what: str) -> None:
     n_rigid = 2 * len(hw.engines)
     for name in ("fem_modes", "cb_modes"):
         v = getattr(st, name)
-        if v + n_rigid > est.n_dofs // 4:
+        if v + n_rigid > n_dofs // 4:
             raise ValidationError(f"{src(name)}.{name}",
-                                  f"{v} modes (plus {n_rigid} gimbal modes) are too many for a mesh of about "
-                                  f"{est.n_dofs:,} DoF at maxh = {maxh:g} m: expected at most {max(est.n_dofs // 4 - n_rigid, 0)}")
+                                  f"{v} modes (plus {n_rigid} gimbal modes) are too many for {what}: "
+                                  f"expected at most {max(n_dofs // 4 - n_rigid, 0)}")
 
 
 #: Characteristic angular frequencies (rad/s) of a TVC actuator and its load outside this range

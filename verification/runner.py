@@ -160,7 +160,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
     with step("V3 FEM vs analytic"):
         fem.v3(f.mesh, res)
     with step("V4 residual vs all modes"):
-        fem.v4(f.hardware, res)
+        fem.v4(f.hardware, res, f.system)
     with step("V5 geometry"):
         geometry.v5(f, res)
     with step("V6 spring eigenfrequencies"):

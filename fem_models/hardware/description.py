@@ -18,6 +18,9 @@ The same description drives the FEM (``fem_models``), the Pinocchio kinematics a
     patch_model = "rigid"            # "rigid" (RBE2 fittings) or "rbe3" (weighted average)
     material = { E = 2.0e11, nu = 0.3, rho = 7850.0 }
     params = { ... }                 # generator-specific section sizes
+    # or, for an imported FE model (`masv import`), instead of generator/maxh/material/params:
+    # file = "vehicle.npz"           # masv-femesh file, or "interface.toml" (imported on the fly);
+    #                                # relative to the file this table is written in
 
     [[engines]]
     name = "E1"
@@ -46,6 +49,7 @@ length, moment arm, torque on the gimbal axes, independent axes), with the relat
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -208,29 +212,53 @@ class Actuator:
         return (self.engine_point - self.structure_point) / self.length
 
 
+#: What ``[structure] file`` may name: a masv-femesh file or an interface description.
+IMPORTED_SUFFIXES = (".npz", ".toml")
+
+
 @dataclass(frozen=True)
 class StructureSpec:
-    """Thrust structure: generator name, mesh size ``maxh`` (m), patch model, material, parameters.
+    """Thrust structure: generator name, mesh size ``maxh`` (m), patch model, material, parameters;
+    or an imported FE model ``file``.
 
     ``generator`` is a name of :data:`.generators.GENERATOR_PARAMETERS` and ``params`` a subset of
     its parameters (positive numbers, m; the generator's defaults fill the rest): a misspelt name
     is rejected here, when the hardware is loaded, not when meshing.
+
+    ``file`` (an absolute path; then no ``generator``, ``maxh``, ``params`` or ``material``: the
+    file carries the mesh and its material) names an imported model: a ``masv-femesh`` ``.npz``
+    written by ``masv import``, or an interface description ``.toml`` imported on the fly
+    (:func:`fem_models.io.assemble.imported_structure`).
     """
 
-    generator: str
-    maxh: float
+    generator: str = ""
+    maxh: float | None = None
     material: MaterialParams = field(default_factory=MaterialParams)
     patch_model: str = "rigid"
     params: dict = field(default_factory=dict)
+    file: str = ""
+
+    @property
+    def imported(self) -> bool:
+        """The structure comes from a file (no generator, no mesh size)."""
+        return bool(self.file)
 
     def __post_init__(self):
-        if not isinstance(self.generator, str) or self.generator not in GENERATOR_PARAMETERS:
-            raise ValidationError("structure.generator", f"unknown generator {self.generator!r}; known: {sorted(GENERATOR_PARAMETERS)}")
-        object.__setattr__(self, "maxh", positive("structure.maxh", self.maxh))
         if self.patch_model not in ("rigid", "rbe3"):
             raise ValidationError("structure.patch_model", f"expected 'rigid' or 'rbe3', got {self.patch_model!r}")
         if not isinstance(self.material, MaterialParams):
             raise ValidationError("structure.material", "expected MaterialParams")
+        if self.file:
+            if not isinstance(self.file, str) or Path(self.file).suffix not in IMPORTED_SUFFIXES:
+                raise ValidationError("structure.file", f"expected a masv-femesh '.npz' (from `masv import`) or an "
+                                                        f"interface description '.toml', got {self.file!r}")
+            if self.generator or self.maxh is not None or self.params:
+                raise ValidationError("structure.file", "an imported structure takes no 'generator', 'maxh' or "
+                                                        "'params': the file is the mesh")
+            return
+        if not isinstance(self.generator, str) or self.generator not in GENERATOR_PARAMETERS:
+            raise ValidationError("structure.generator", f"unknown generator {self.generator!r}; known: {sorted(GENERATOR_PARAMETERS)}")
+        object.__setattr__(self, "maxh", positive("structure.maxh", self.maxh))
         if not isinstance(self.params, dict):
             raise ValidationError("structure.params", "expected a table of generator parameters")
         known = GENERATOR_PARAMETERS[self.generator]

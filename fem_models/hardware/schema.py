@@ -113,9 +113,23 @@ def actuator_from_dict(where: str, table) -> Actuator:
         return Actuator(name, engine, a, b, params)
 
 
-def structure_from_dict(where: str, table) -> StructureSpec:
-    """The ``[structure]`` table; ``where`` is its path (``hardware.structure``)."""
-    check_keys(where, table, _fields(StructureSpec), {"generator", "maxh"})
+def structure_from_dict(where: str, table, base: Path | None = None) -> StructureSpec:
+    """The ``[structure]`` table; ``where`` is its path (``hardware.structure``).
+
+    Either ``generator`` + ``maxh`` (+ ``material``, ``params``), or ``file`` (+ ``patch_model``):
+    an imported model, relative to ``base`` (the directory of the file the table is written in;
+    default the working directory), which must exist."""
+    if isinstance(table, dict) and "file" in table:
+        check_keys(where, table, {"file", "patch_model"}, {"file"})
+        f = toml_string(f"{where}.file", table["file"])
+        p = Path(f) if Path(f).is_absolute() else Path(base or ".") / f
+        if not p.is_file():
+            raise ValidationError(f"{where}.file", f"no such file {str(p)!r} (an imported model: a masv-femesh '.npz' "
+                                                   "written by `masv import`, or an interface description '.toml')")
+        pm = toml_string(f"{where}.patch_model", table.get("patch_model", "rigid"))
+        with within(where.rsplit(".", 1)[0]):
+            return StructureSpec(file=str(p.resolve()), patch_model=pm)
+    check_keys(where, table, _fields(StructureSpec) - {"file"}, {"generator", "maxh"})
     s = dict(table)
     s["generator"] = toml_string(f"{where}.generator", s["generator"])
     s["maxh"] = toml_number(f"{where}.maxh", s["maxh"])
@@ -135,9 +149,9 @@ def structure_from_dict(where: str, table) -> StructureSpec:
 HARDWARE_KEYS = {"name", "description", "gravity", "structure", "engines", "actuators", "nonlinear"}
 
 
-def hardware_from_dict(data: dict, *, where: str = "hardware") -> Hardware:
+def hardware_from_dict(data: dict, *, where: str = "hardware", base: Path | None = None) -> Hardware:
     """Build a :class:`Hardware` from the TOML layout of :mod:`.description` (engine mass
-    properties resolved here, once)."""
+    properties resolved here, once); ``base``: the directory relative file names are taken from."""
     check_keys(where, data, HARDWARE_KEYS, {"name", "engines", "actuators"})
     name = toml_string(f"{where}.name", data["name"])
     description = data.get("description", "")
@@ -150,7 +164,7 @@ def hardware_from_dict(data: dict, *, where: str = "hardware") -> Hardware:
                     for i, e in enumerate(_list(f"{where}.engines", data["engines"])))
     actuators = tuple(actuator_from_dict(_element(where, "actuators", i, a), a)
                       for i, a in enumerate(_list(f"{where}.actuators", data["actuators"])))
-    structure = structure_from_dict(f"{where}.structure", data["structure"]) if "structure" in data else None
+    structure = structure_from_dict(f"{where}.structure", data["structure"], base) if "structure" in data else None
     with within(where):
         return Hardware(name=name, engines=engines, actuators=actuators, structure=structure,
                         gravity=gravity, description=description, nonlinear=nonlinear)
@@ -161,6 +175,6 @@ def load_hardware(path) -> Hardware:
     path = Path(path)
     data = read_toml(path)
     try:
-        return hardware_from_dict(data)
+        return hardware_from_dict(data, base=path.resolve().parent)
     except ValidationError as exc:
         raise exc.in_file(path) from exc

@@ -227,6 +227,32 @@ def _sha(path: Path) -> str:
     return h.hexdigest()
 
 
+def imported_content_sha256(path) -> str:
+    """SHA-256 of what an imported structure file is made of: the ``.npz`` itself, or an interface
+    ``.toml`` and every model file it names (in key order), so a moved file keeps its hash and an
+    edited one changes it."""
+    path = Path(path)
+    h = hashlib.sha256(_sha(path).encode())
+    if path.suffix == ".toml":
+        for k, v in sorted(load_interface(path).model.items()):
+            h.update(k.encode())
+            h.update(_sha(Path(v)).encode() if Path(v).is_file() else b"missing")
+    return h.hexdigest()
+
+
+def imported_dofs(path) -> int | None:
+    """FE DoF of an imported structure file without loading its matrices (``.npz``: the node
+    array's header), or None for an interface ``.toml`` (known only once it is read)."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            return 3 * int(d["nodes"].shape[0])
+    except Exception as exc:                    # zip, key or header errors: not a masv-femesh file
+        raise ValidationError(str(path), f"not a readable masv-femesh file ({type(exc).__name__}: {exc})") from exc
+
+
 def import_model(interface, *, hardware=None) -> StructureMesh:
     """Read the model an interface (an :class:`Interface` or a TOML path) describes -> StructureMesh."""
     if not isinstance(interface, Interface):
@@ -260,21 +286,25 @@ def import_model(interface, *, hardware=None) -> StructureMesh:
 
 
 def imported_structure(path, hardware) -> StructureMesh:
-    """The structure of a case whose ``[hardware.structure]`` names an imported model file.
+    """The structure of a case whose ``[hardware.structure]`` names an imported model ``file``.
 
-    Loads the ``masv-femesh`` file (``fem_models.mesh.load_mesh``: shapes, symmetry, patches) and
-    checks it against the case's hardware: a ``gimbal:<engine>`` patch per engine and an
+    ``path`` is a ``masv-femesh`` ``.npz`` file (written by ``masv import``; loaded and validated by
+    ``fem_models.mesh.load_mesh``: shapes, symmetry, patches) or an interface description ``.toml``
+    imported on the fly (:func:`import_model`, every check of the module docstring).  Either way
+    the mesh is checked against the case's hardware: a ``gimbal:<engine>`` patch per engine and an
     ``attach:<actuator>`` patch per actuator, centred on the hardware points to 1e-9 m
     (:func:`fem_models.structures.check_node_sets`).  The drop-in for
     ``build_structure(hardware, maxh=...)`` in ``verification.formulations.build``."""
     from ..mesh import load_mesh
     from ..structures import check_node_sets
 
-    mesh = load_mesh(path)
+    path = Path(path)
+    mesh = import_model(path, hardware=hardware) if path.suffix == ".toml" else load_mesh(path)
     points = {f"gimbal:{e.name}": e.gimbal for e in hardware.engines}
     points.update({f"attach:{a.name}": a.structure_point for a in hardware.actuators})
     try:
         check_node_sets(mesh.node_sets, mesh.nodes, points)
     except ValidationError as exc:
         raise exc.in_file(path) from exc
+    mesh.provenance.setdefault("imported_from", f"{path.name} sha256 {_sha(path)}")
     return mesh

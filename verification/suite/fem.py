@@ -49,8 +49,16 @@ def v3(mesh, res: CaseResult):
     from fem_models.structures import cantilever_box
 
     rho = mesh.material.rho
-    V = tet10_volume(mesh.nodes, mesh.elements["Tet10"])
-    res.checks.append(relative_check("V3", "structure mass", "kg", rho * V, "rho x isoparametric Tet10 volume",
+    V, kinds = 0.0, []
+    for typ, conn in sorted(mesh.elements.items()):    # an imported model may have Tet4 (CTETRA/C3D4)
+        if typ == "Tet10":
+            V += tet10_volume(mesh.nodes, conn)
+        else:
+            X = mesh.nodes[conn[:, :4]]
+            V += float(np.abs(np.einsum("ij,ij->i", X[:, 1] - X[:, 0],
+                                        np.cross(X[:, 2] - X[:, 0], X[:, 3] - X[:, 0]))).sum() / 6.0)
+        kinds.append(typ)
+    res.checks.append(relative_check("V3", "structure mass", "kg", rho * V, f"rho x isoparametric {'+'.join(kinds)} volume",
                                      mesh.total_mass(), "FE mass matrix e^T M e", tol.V3_MASS_REL))
     L, b, h, E, nu, rho_b = (BEAM[k] for k in ("L", "b", "h", "E", "nu", "rho"))
     lam = cantilever_root()
@@ -74,15 +82,19 @@ def v3(mesh, res: CaseResult):
                                  f"{errs[1]:.2%} at {BEAM_MAXH[1]} m)", errs[1] < errs[0], "Euler-Bernoulli", "FEM Tet10"))
 
 
-def _v4_model(hw):
+def _v4_model(hw, system=None):
     """The FE system V4 solves densely: the case's structure at the finest coarsening that fits
     :data:`V4_MAX_DENSE_DOFS`, else the fallback structure.
 
     Returns ``(hardware, system, why, fallback)``: ``why`` says which model was solved and why,
-    ``fallback`` is true when it is not the case's own structure (a finding, never silent)."""
+    ``fallback`` is true when it is not the case's own structure (a finding, never silent).  An
+    imported structure (``system``: its FE system) has no generator to coarsen it with: it is
+    solved as it is (:func:`v4` reports V4 as not applicable when it is too large)."""
     from fem_models.structures import build_structure, estimate_mesh
     from fem_models.system import assemble_system
 
+    if hw.structure.imported:
+        return hw, system, f"the imported model itself ({system.M.shape[0]} DoF)", False
     maxh = hw.structure.maxh
     sizes = []
     for factor in V4_COARSENING:
@@ -103,11 +115,19 @@ def _v4_model(hw):
     return small, assemble_system(build_structure(small, maxh=fb_maxh), small), why, True
 
 
-def v4(hw, res: CaseResult):
-    """Exact residual + computed modes against the dense sum over all modes, on a coarse model."""
+def v4(hw, res: CaseResult, system=None):
+    """Exact residual + computed modes against the dense sum over all modes, on a coarse model.
+
+    ``system``: the case's FE system, needed when the structure is imported (then V4 runs on it if
+    it has at most :data:`V4_MAX_DENSE_DOFS` DoF, else V4 is reported not applicable, with why)."""
     from fem_models.modes import compute_modal_data
 
-    hw, system, why, fallback = _v4_model(hw)
+    if hw.structure.imported and system.M.shape[0] > V4_MAX_DENSE_DOFS:
+        res.add_finding(f"V4 not applicable: the imported model has {system.M.shape[0]} DoF, above the "
+                        f"{V4_MAX_DENSE_DOFS} DoF of a dense all-mode solve, and an imported model has no generator "
+                        "to coarsen it with; the residual code is tested by V4 on the embedded cases", "warning", "V4")
+        return
+    hw, system, why, fallback = _v4_model(hw, system)
     if fallback:
         res.add_finding(f"V4: {why}", "warning", "V4")
     n_e = len(hw.engines)
