@@ -34,7 +34,8 @@ def imported_case_file(name: str, structure_file, path, *, quick: bool) -> objec
 
 
 def _key(c):
-    return (c.id, c.quantity, c.value_source, c.reference_source)
+    # V11's reference names its baseline's date: the shipped one natively, the native values here
+    return (c.id, c.quantity, c.value_source, c.reference_source if c.id != "V11" else "baseline")
 
 
 def _elastic_modes_agree(native, imported, rel=1e-9):
