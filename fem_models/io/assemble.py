@@ -265,7 +265,13 @@ def import_model(interface, *, hardware=None) -> StructureMesh:
         from .nastran import read_bulk, read_matrices, translational_dofs
         bulk = read_bulk(interface.model["bulk"])
         M, K = read_matrices(interface.model["matrices"], interface.names["mass"], interface.names["stiffness"])
-        M, K, dof_map = translational_dofs(bulk.ids, M, K)
+        if "dofmap" in interface.model:                      # the rows named by USET / EQEXIN / CSV
+            from .dofmap import read_dof_map, solid_translations
+            dmap = read_dof_map(interface.model["dofmap"], interface.names["dofmap_set"])
+            M, K = solid_translations(M, K, dmap, bulk.ids)
+            dof_map = f"{dmap.source}: {dmap.size} rows"
+        else:
+            M, K, dof_map = translational_dofs(bulk.ids, M, K)
         if not bulk.elements:
             raise ValidationError("model.bulk", "no CTETRA cards: the importer takes solid tetrahedral models "
                                                 "(CTETRA with 4 or 10 grids)")

@@ -14,6 +14,9 @@ Layout (paths relative to the interface file)::
     mass = "MGG"                      # their names in the OP4 (defaults MGG, KGG)
     stiffness = "KGG"
     # modes = "vehicle.op2"           # optional: SOL 103 eigenvalues/vectors (modal route)
+    # dofmap = "vehicle_uset.op2"     # optional: the matrices' rows (USET or EQEXIN OP2, or a
+    # dofmap_set = "a"                #   grid,component CSV; fem_models.io.dofmap); without it the
+    #                                 #   rows are the g-set (6 per grid) or 3 per grid, ids ascending
 
     [model]                           # abaqus
     input = "vehicle.inp"             # *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET
@@ -63,7 +66,8 @@ from masv.validation import ValidationError
 from .units import UnitSystem, unit_system
 
 FORMATS = ("nastran", "abaqus")
-MODEL_KEYS = {"nastran": ({"bulk", "matrices"}, {"bulk", "matrices", "mass", "stiffness", "modes"}),
+MODEL_KEYS = {"nastran": ({"bulk", "matrices"}, {"bulk", "matrices", "mass", "stiffness", "modes", "dofmap",
+                                                  "dofmap_set"}),
               "abaqus": ({"input", "mass", "stiffness"}, {"input", "mass", "stiffness"})}
 WEIGHT_MODES = ("uniform", "area")
 
@@ -179,7 +183,7 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
     for k, v in data["model"].items():
         if not isinstance(v, str) or not v:
             raise ValidationError(f"model.{k}", f"expected a string, got {v!r}")
-        if fmt == "nastran" and k in ("mass", "stiffness"):
+        if fmt == "nastran" and k in ("mass", "stiffness", "dofmap_set"):
             names[k] = v.lower()
             continue
         p = Path(v)
@@ -187,6 +191,9 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
     if fmt == "nastran":
         names.setdefault("mass", "mgg")
         names.setdefault("stiffness", "kgg")
+        if "dofmap_set" in names and "dofmap" not in model:
+            raise ValidationError("model.dofmap_set", "names the set of a DoF map: give the map too (model.dofmap)")
+        names.setdefault("dofmap_set", "g")
     material = None
     if "material" in data:
         _keys("material", data["material"], {"E", "nu", "rho"}, {"E", "nu", "rho"})
