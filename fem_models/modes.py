@@ -159,9 +159,7 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         Compute the exact residual flexibility ``R_res``, ``S_res``.
     """
     system = _as_system(system_or_mesh, hardware, patch_model)
-    hw = system.hardware
-    n_e = len(system.engines)
-    n_r = 2 * n_e
+    n_r = 2 * len(system.engines)
     t0 = time.perf_counter()
     if f_max_hz is not None:
         k = max(n_r + 10, n_modes or 0)
@@ -177,6 +175,20 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         k = n_r + 20 if n_modes is None else int(n_modes)
         w2, V = solve_modes(system, k, progress=progress)
     t_eig = time.perf_counter() - t0
+    return modal_data_from_modes(system, w2, V, zeta=zeta, residual=residual, progress=progress,
+                                 provenance={"solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + SuperLU residual",
+                                             "t_eigen_s": f"{t_eig:.3f}"})
+
+
+def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, zeta: float = 0.005,
+                          residual: bool = True, progress=None, provenance: dict | None = None) -> ModalData:
+    """Modal data (SPEC 4.1, 6.4) from given eigenpairs ``K V = M V diag(w2)`` of the system, sorted,
+    M-orthonormal: computed here (:func:`compute_modal_data`) or imported (the modal route,
+    :mod:`fem_models.io.modal`).  The ``2 n_e`` zero modes are replaced by the exact gimbal null
+    space (:func:`rigid_basis`); the residual flexibility covers every mode not in ``V``."""
+    n_e = len(system.engines)
+    n_r = 2 * n_e
+    hw = system.hardware
     tol = (2 * np.pi * RIGID_TOL_HZ) ** 2
     n_zero = int(np.sum(np.abs(w2) < tol))
     if n_zero != n_r:
@@ -210,8 +222,8 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         t_res = time.perf_counter() - t1
     zetas = np.where(omega > 0, float(zeta), 0.0)
     prov = dict(system.provenance)
-    prov.update({"n_modes": f"{omega.size}", "solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + SuperLU residual",
-                 "t_eigen_s": f"{t_eig:.3f}", "t_residual_s": f"{t_res:.3f}", "residual": f"{residual}",
+    prov.update(provenance or {})
+    prov.update({"n_modes": f"{omega.size}", "t_residual_s": f"{t_res:.3f}", "residual": f"{residual}",
                  "rigid_basis": "exact gimbal null space, M-orthonormal per engine"})
     return ModalData(omega=omega, zeta=zetas, gamma=gamma, actuator_names=system.actuator_names,
                      actuator_engine=system.actuator_engine, engines=tuple(engines), R_res=R_res, S_res=S_res,
