@@ -24,8 +24,8 @@ from .cases import Case
 from .checks import CaseResult
 from .paper_figures import paper_figures
 from .preflight import suspicious
-from .suite import (closed_loop, condensation, cutoff, fem, geometry, nonlinear, simplex, stability, structure,
-                    time_response)
+from .suite import (closed_loop, condensation, cutoff, fem, geometry, modal_route, nonlinear, simplex, stability,
+                    structure, time_response)
 
 #: The steps of a FEM case and their typical share of the run (seconds measured on the default
 #: core-stage case, 2-core machine): only used to estimate the time left.
@@ -176,6 +176,9 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         time_response.v9(f, res, progress=say)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_rigid], res)
+    if f.hardware.structure.imported:                      # issue 11: modes given beside the matrices
+        with step("V13 modal route"):
+            modal_route.v13(f, res)
     if not f.hardware.nonlinear.off:                       # issue 14: only cases with nonlinear options
         with step("V12 notch against amplitude"):
             nonlinear.v12(f, res, progress=say)

@@ -39,5 +39,18 @@ V11_REL = 0.001
 #: V12: apparent notch, MASV with describing-function equivalents vs the notch identified from
 #: Exudyn swept sines (first-harmonic balance + 1 Hz bins of a 1 s sweep fitted by a zero pair).
 V12_REL = 0.03
+#: V13 (modal route, issue 11): modes given beside the matrices (Nastran SOL 103) against the
+#: project's modes of the same matrices.  Two converged eigensolvers of one matrix pair agree to
+#: far better than these; the slack is for what Nastran writes: eigenvalues printed or stored to 7
+#: digits and OUGV1 eigenvectors in single precision (pyYeti's inboard OP2 matches its f06 to 5e-7)
+#: give frequency errors of a few 1e-7 and MAC defects of about 1e-7 (squared shape errors).
+V13_FREQ_REL = 1e-6
+#: V13: least MAC (mass-weighted) of each project mode with its paired imported mode.
+V13_MAC_MIN = 0.9999
+#: V13: stroke participation gamma (SPEC 4.1), largest difference / largest |gamma| (signs aligned).
+V13_GAMMA_REL = 1e-4
+#: V13: MASV built from the imported modes against MASV from the project's modes: pendulum and
+#: load-resonance frequencies (each set includes every mode below the cutoff and the exact residual).
+V13_MASV_REL = 1e-6
 
 ALL = {k: v for k, v in globals().items() if k[:1] == "V" and k[1].isdigit()}

@@ -13,7 +13,9 @@ Layout (paths relative to the interface file)::
     matrices = "vehicle.op4"          # OP4 with the mass and stiffness matrices
     mass = "MGG"                      # their names in the OP4 (defaults MGG, KGG)
     stiffness = "KGG"
-    # modes = "vehicle.op2"           # optional: SOL 103 eigenvalues/vectors (modal route)
+    # modes = "vehicle.op2"           # optional: SOL 103 eigenvalues/vectors (modal route):
+    #                                 #   OP2 (OUGV1) or OP4 with PHG + LAMA (fem_models.io.modal)
+    # modes_dofmap = "modes.csv"      # the PHG rows (as dofmap; needed for OP4 modes)
     # dofmap = "vehicle_uset.op2"     # optional: the matrices' rows (USET or EQEXIN OP2, or a
     # dofmap_set = "a"                #   grid,component CSV; fem_models.io.dofmap); without it the
     #                                 #   rows are the g-set (6 per grid) or 3 per grid, ids ascending
@@ -42,6 +44,7 @@ Layout (paths relative to the interface file)::
     weights = [0.25, 0.25, 0.25, 0.25]
     pitch_axis = [0.0, 1.0, 0.0]      # optional: checked against the hardware's axes
     yaw_axis = [1.0, 0.0, 0.0]
+    angle_points = [9001, 9002]       # with model.modes: the scalar points of (pitch, yaw)
 
     [[attach]]
     actuator = "E1-pitch"
@@ -67,7 +70,7 @@ from .units import UnitSystem, unit_system
 
 FORMATS = ("nastran", "abaqus")
 MODEL_KEYS = {"nastran": ({"bulk", "matrices"}, {"bulk", "matrices", "mass", "stiffness", "modes", "dofmap",
-                                                  "dofmap_set"}),
+                                                  "dofmap_set", "modes_dofmap", "modes_dofmap_set"}),
               "abaqus": ({"input", "mass", "stiffness"}, {"input", "mass", "stiffness"})}
 WEIGHT_MODES = ("uniform", "area")
 
@@ -99,6 +102,7 @@ class Interface:
     representation: str = "rigid"
     source: str = ""
     names: dict = field(default_factory=dict)   # nastran: {"mass": "MGG", "stiffness": "KGG"}
+    angle_points: dict = field(default_factory=dict)   # engine -> (pitch, yaw) scalar-point ids (modal route)
 
     def patch(self, name: str) -> PatchSpec:
         for p in self.patches:
@@ -183,7 +187,7 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
     for k, v in data["model"].items():
         if not isinstance(v, str) or not v:
             raise ValidationError(f"model.{k}", f"expected a string, got {v!r}")
-        if fmt == "nastran" and k in ("mass", "stiffness", "dofmap_set"):
+        if fmt == "nastran" and k in ("mass", "stiffness", "dofmap_set", "modes_dofmap_set"):
             names[k] = v.lower()
             continue
         p = Path(v)
@@ -194,6 +198,10 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
         if "dofmap_set" in names and "dofmap" not in model:
             raise ValidationError("model.dofmap_set", "names the set of a DoF map: give the map too (model.dofmap)")
         names.setdefault("dofmap_set", "g")
+        if "modes" in model and model["modes"].suffix.lower() == ".op4" and "modes_dofmap" not in model:
+            raise ValidationError("model.modes_dofmap", "OP4 modes (PHG) carry no row labels: give their DoF map "
+                                                        "(USET/EQEXIN OP2 or grid,component CSV)")
+        names.setdefault("modes_dofmap_set", "g")
     material = None
     if "material" in data:
         _keys("material", data["material"], {"E", "nu", "rho"}, {"E", "nu", "rho"})
@@ -215,6 +223,7 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
             raise ValidationError("engines.hardware", f"expected a path, got {eng['hardware']!r}")
         hardware = Path(eng["hardware"]) if Path(eng["hardware"]).is_absolute() else Path(base) / eng["hardware"]
     patches = [_patch("clamp", "clamp", data["clamp"], set())]
+    angle_points = {}
     for key, who, extra in (("gimbal", "engine", {"pitch_axis", "yaw_axis"}), ("attach", "actuator", set())):
         tables = data[key]
         if not isinstance(tables, list) or not tables:
@@ -223,13 +232,27 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
             where = f"{key}[{i}]"
             if not isinstance(t, dict) or not isinstance(t.get(who), str) or not t.get(who):
                 raise ValidationError(f"{where}.{who}", f"expected the {who} name")
-            patches.append(_patch(where, f"{key}:{t[who]}", {k: v for k, v in t.items() if k != who}, extra))
+            if key == "gimbal" and "angle_points" in t:
+                ap = t["angle_points"]
+                if (not isinstance(ap, list) or len(ap) != 2 or len(set(ap)) != 2
+                        or not all(isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in ap)):
+                    raise ValidationError(f"{where}.angle_points", f"expected two distinct positive scalar-point ids "
+                                                                   f"[pitch, yaw], got {ap!r}")
+                angle_points[t[who]] = tuple(ap)
+            patches.append(_patch(where, f"{key}:{t[who]}",
+                                  {k: v for k, v in t.items() if k not in (who, "angle_points")}, extra))
+    if "modes" in model:
+        engines = [p.name.split(":", 1)[1] for p in patches if p.name.startswith("gimbal:")]
+        for i, e in enumerate(engines):
+            if e not in angle_points:
+                raise ValidationError(f"gimbal[{i}].angle_points", "the modes (model.modes) hold the gimbal angles as "
+                                                                   "scalar points: give their ids [pitch, yaw]")
     seen = set()
     for p in patches:
         if p.name in seen:
             raise ValidationError("interface", f"patch {p.name!r} defined twice")
         seen.add(p.name)
-    return Interface(fmt, units, model, tuple(patches), material, hardware, rep, source, names)
+    return Interface(fmt, units, model, tuple(patches), material, hardware, rep, source, names, angle_points)
 
 
 def load_interface(path) -> Interface:

@@ -189,3 +189,36 @@ def write_abaqus(mesh: StructureMesh, out_dir, *, units: str = "SI", interface_e
     lines += _patch_tables(mesh, "nodes")
     atomic_write_text(paths["interface"], "\n".join(lines) + "\n")
     return paths
+
+
+def write_modes_op4(out_dir, system, w2: np.ndarray, V: np.ndarray, *, units: str = "SI",
+                    angle_points: dict | None = None, first_spoint: int = 900001) -> dict:
+    """Write modes of the system (``w2`` (k,) omega^2, ``V`` (nq, k) M-orthonormal, SI) as Nastran
+    would for the modal route (:mod:`fem_models.io.modal`): ``modes.op4`` with ``PHG`` (g-set
+    rows: 6 per grid, ids ``1..n`` as :func:`write_nastran` numbers them, rotations zero; then one
+    scalar point per gimbal angle) and ``LAMA`` (k x 1), and ``modes_dofmap.csv`` naming the rows.
+
+    ``angle_points``: engine -> (pitch, yaw) scalar-point ids (default consecutive from
+    ``first_spoint``).  Returns ``{"modes": path, "dofmap": path, "angle_points": {...}}``."""
+    from .op4 import write_bigmat
+
+    u = unit_system(units)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n = system.mesh.n_nodes
+    k = V.shape[1]
+    us = (system.S @ V) * np.sqrt(u.f_m)                   # model units (mass-normalised shapes)
+    if angle_points is None:
+        angle_points = {e.name: (first_spoint + 2 * i, first_spoint + 2 * i + 1) for i, e in enumerate(system.engines)}
+    sps = sorted((sp_id, e.beta_index[j]) for e in system.engines for j, sp_id in enumerate(angle_points[e.name]))
+    phg = np.zeros((6 * n + len(sps), k))
+    for c in range(3):
+        phg[c:6 * n:6] = us[c::3]
+    for r, (_, qi) in enumerate(sps):
+        phg[6 * n + r] = V[qi] * np.sqrt(u.f_m) * u.f_L
+    paths = {"modes": out / "modes.op4", "dofmap": out / "modes_dofmap.csv"}
+    write_bigmat(paths["modes"], {"PHG": (sp.csr_matrix(phg), 2), "LAMA": (sp.csr_matrix(np.asarray(w2, float)[:, None]), 2)})
+    rows = [f"{g},{c}" for g in range(1, n + 1) for c in range(1, 7)] + [f"{s},0" for s, _ in sps]
+    atomic_write_text(paths["dofmap"], "grid,component\n" + "\n".join(rows) + "\n")
+    paths["angle_points"] = dict(angle_points)
+    return paths
