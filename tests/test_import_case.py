@@ -1,5 +1,7 @@
 """Issue 11 target: a verification engineer's own Nastran / Abaqus model verified end to end.
 
+The Nastran variant also gives modes beside the matrices (the modal route, V13).
+
 The embedded FE model is exported (``masv export``), imported again (on the fly through an
 interface TOML named by the case, or through ``masv import`` to a ``.npz``), and ``run_case`` on
 the case naming it gives the same checks passing as the native run, with the native run's modes
@@ -17,20 +19,8 @@ from verification.cases import load_case, load_case_file
 from verification.cli import main
 from verification.runner import run_case
 
+from .import_helpers import add_modes, imported_case_file
 from .toml_text import dumps, embedded_case_doc
-
-
-def imported_case_file(name: str, structure_file, path, *, quick: bool) -> object:
-    """Write the embedded case ``name`` with its structure replaced by ``structure_file`` (and the
-    mesh-size overrides removed: an imported model has none); returns the loaded case."""
-    doc = embedded_case_doc(name)
-    doc["quick"].pop("maxh", None)
-    doc.get("analysis", {}).pop("maxh", None)
-    doc["hardware"]["structure"] = {"file": str(structure_file),
-                                    "patch_model": doc["hardware"]["structure"].get("patch_model", "rigid")}
-    doc["name"] = f"{name}-imported"
-    path.write_text(dumps(doc), encoding="utf-8")
-    return load_case_file(path)
 
 
 def _key(c):
@@ -51,7 +41,7 @@ def _same_checks(native, imported):
     """Every check of the native run is in the imported run with the same verdict (V4 by id)."""
     assert native.error is None and imported.error is None, (native.error, imported.error)
     a = {_key(c): c for c in native.checks if c.id != "V4"}
-    b = {_key(c): c for c in imported.checks if c.id != "V4"}
+    b = {_key(c): c for c in imported.checks if c.id not in ("V4", "V13")}   # V13: the modal route only
     assert sorted(a) == sorted(b)
     for k, c in a.items():
         assert b[k].passed == c.passed, k
@@ -83,6 +73,13 @@ def test_single_engine_imported_verifies_like_native(single_engine_native, fmt, 
     assert main(["export", fmt, "--case", "single-engine", "--maxh", str(maxh), "--units", units,
                  "-o", str(tmp_path / "model")]) == 0
     structure = tmp_path / "model" / "interface.toml"
+    if route == "interface":               # and the modal route: modes beside the matrices (V13)
+        from fem_models.io.assemble import import_model
+        from fem_models.system import assemble_system
+        hw = load_case("single-engine").hardware
+        system = assemble_system(import_model(structure, hardware=hw), hw)
+        structure = add_modes(tmp_path / "model", system, 2 + load_case("single-engine").settings(True).fem_modes,
+                              units=units)
     if route == "npz":
         assert main(["import", fmt, "--interface", str(structure), "-o", str(tmp_path / "model.npz")]) == 0
         structure = tmp_path / "model.npz"
@@ -94,6 +91,11 @@ def test_single_engine_imported_verifies_like_native(single_engine_native, fmt, 
     assert _same_checks(native, imported) >= 30
     assert imported.passed == native.passed
     assert imported.provenance.get("mesh_sha256")
+    v13 = [c for c in imported.checks if c.id == "V13"]
+    if route == "interface":
+        assert len(v13) == 5 and all(c.passed for c in v13)
+    else:
+        assert not v13 and any(f.check_id == "V13" and "not applicable" in f.text for f in imported.findings)
 
 
 def test_imported_case_cli_runs_verify_config(tmp_path):

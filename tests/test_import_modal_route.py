@@ -11,11 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from fem_models.io.assemble import import_model, imported_structure
 from fem_models.io.modal import imported_modal_data, read_op4_modes
-from fem_models.io.writers import write_modes_op4, write_nastran
+from fem_models.io.writers import write_nastran
 from fem_models.modes import compute_modal_data
 from fem_models.structures import build_structure
 from fem_models.system import assemble_system
@@ -25,39 +24,9 @@ from verification.checks import CaseResult
 from verification.formulations import build_masv_model
 from verification.suite import modal_route
 
-from .test_import_case import imported_case_file
+from .import_helpers import add_modes, imported_case_file
 
 DATA = Path(__file__).parent / "data"
-
-
-def independent_modes(system, k, sigma=-25.0 * (2 * np.pi) ** 2, seed=7):
-    """k lowest eigenpairs by eigsh with its own shift and a random start (not the project's)."""
-    K, M = system.K.tocsc(), system.M.tocsc()
-    v0 = np.random.default_rng(seed).standard_normal(K.shape[0])
-    w2, V = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", v0=v0)
-    o = np.argsort(w2)
-    w2, V = w2[o], V[:, o]
-    V /= np.sqrt(np.einsum("ij,ij->j", V, M @ V))
-    w2[np.abs(w2) < 1e-6] = 0.0          # the gimbal modes: exactly zero, as Nastran prints ~1e-9
-    return w2, V
-
-
-def add_modes(directory, system, k, *, units, scale_E=1.0, scale_phi=1.0, angle_points=True):
-    """Write modes of ``system`` (optionally of a stiffer structure, or mis-normalised) beside the
-    exported matrices and an interface ``interface_modes.toml`` naming them."""
-    d = Path(directory)
-    sysm = system
-    if scale_E != 1.0:
-        sysm = types.SimpleNamespace(K=system.K * scale_E, M=system.M)
-    w2, V = independent_modes(sysm, k)
-    p = write_modes_op4(d, system, w2, V * scale_phi, units=units)
-    text = (d / "interface.toml").read_text()
-    text = text.replace('stiffness = "KGG"', 'stiffness = "KGG"\nmodes = "modes.op4"\nmodes_dofmap = "modes_dofmap.csv"')
-    if angle_points:
-        for e, ap in p["angle_points"].items():
-            text = text.replace(f'engine = "{e}"', f'engine = "{e}"\nangle_points = [{ap[0]}, {ap[1]}]')
-    (d / "interface_modes.toml").write_text(text)
-    return d / "interface_modes.toml"
 
 
 @pytest.fixture(scope="module")
