@@ -18,6 +18,7 @@ from verification.baseline import store_baseline
 from verification.cases import load_case, load_case_file
 from verification.cli import main
 from verification.runner import run_case
+from verification.suite.fem import V4_MAX_DENSE_DOFS
 
 from .import_helpers import add_modes, imported_case_file
 from .toml_text import dumps, embedded_case_doc
@@ -50,7 +51,11 @@ def _same_checks(native, imported):
             assert abs(b[k].error - c.error) <= 1e-3 * c.tolerance, (k, b[k].error, c.error)
     v4a = [c.passed for c in native.checks if c.id == "V4"]
     v4b = [c.passed for c in imported.checks if c.id == "V4"]
-    assert v4a and v4b and all(v4a) == all(v4b)
+    assert v4a and all(v4a)
+    if imported.settings["system_dofs"] <= V4_MAX_DENSE_DOFS:        # V4 on the imported model itself
+        assert v4b and all(v4b)
+    else:                                                            # too large: said, not dropped
+        assert not v4b and any(f.check_id == "V4" and "not applicable" in f.text for f in imported.findings)
     assert any("V11" == c.id for c in imported.checks)
     return len(b)
 
