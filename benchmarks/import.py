@@ -41,20 +41,44 @@ def rss_gb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0 ** 2
 
 
+#: Where the import's time goes: (label, function) pairs whose cumulative time is reported.
+STAGES = [("bulk data (pyyeti rdcards/rdgrids)", "read_bulk"), ("OP4 M, K", "read_matrices"),
+          ("g-set -> translations", "translational_dofs"), ("boundary faces + patches + units", "build_mesh"),
+          ("  rigid-body check K r", "check_rigid_body"), ("  semi-definite check (LU of K_ff)", "check_semidefinite")]
+
+
 def read_and_solve(d: str, case: str) -> None:
     """The timed part, in its own process so that its peak RSS is its own."""
+    import cProfile
+    import pstats
+
     hw = load_case(case).hardware
+    prof = cProfile.Profile()
     t0 = time.perf_counter()
+    prof.enable()
     back = import_model(f"{d}/interface.toml", hardware=hw)
+    prof.disable()
     t_import = time.perf_counter() - t0
+    rss_import = rss_gb()
+    st = pstats.Stats(prof).stats
+    cum = {}
+    for (_, _, name), (_, _, _, ct, _) in st.items():
+        cum[name] = max(cum.get(name, 0.0), ct)
+    print(f"import (bulk + OP4 + units + rigid-body and inertia checks): {back.n_dofs} DoF in {t_import:.1f} s "
+          f"(peak RSS {rss_import:.2f} GB)")
+    for label, fn in STAGES:
+        print(f"  {label:40s} {cum.get(fn, float('nan')):7.1f} s")
     t0 = time.perf_counter()
     md = compute_modal_data(back, hw, f_max_hz=100.0, zeta=0.0, residual=True)
     t_modes = time.perf_counter() - t0
-    print(f"import (bulk + OP4 + units + rigid-body and inertia checks): {back.n_dofs} DoF in {t_import:.1f} s")
+    pv = md.provenance
     print(f"modes to 100 Hz + exact residual: {md.omega.size} modes (highest {md.omega[-1] / 6.283185307179586:.1f} Hz) "
-          f"in {t_modes:.1f} s")
+          f"in {t_modes:.1f} s (eigensolution {float(pv.get('t_eigen_s', 'nan')):.1f} s, residual "
+          f"{float(pv.get('t_residual_s', 'nan')):.1f} s, system assembly the rest)")
     print(f"import + modes + residual: {t_import + t_modes:.1f} s (target < 120 s); peak RSS {rss_gb():.2f} GB "
           f"(target < 8 GB)")
+    with open("/proc/loadavg") as fh:
+        print(f"load average at the end: {fh.read().split()[:3]}")
 
 
 def main(argv=None):

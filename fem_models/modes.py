@@ -79,8 +79,12 @@ def spd_lu(A):
                      options={"SymmetricMode": True})
 
 
-def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None):
-    """The lowest ``n_modes`` eigenpairs ``(omega2 (k,), Phi (nq, k))`` by shift-invert Lanczos."""
+def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None, factors=None):
+    """The lowest ``n_modes`` eigenpairs ``(omega2 (k,), Phi (nq, k))`` by shift-invert Lanczos.
+
+    ``factors``: a dict kept by the caller across calls on the same system; the factorisation of
+    ``K - sigma M`` is stored in it and reused (the ``f_max_hz`` loop of :func:`compute_modal_data`
+    asks for more modes of the same matrices: one LU instead of one per attempt)."""
     nq = system.n_dofs
     n_modes = int(n_modes)
     if not 1 <= n_modes < nq - 1:
@@ -92,7 +96,11 @@ def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, p
         progress(f"eigsh: {n_modes} modes of {nq} DoF (shift {sigma:.3g})")
     t0 = time.perf_counter()
     K, M = system.K.tocsc(), system.M.tocsc()
-    lu = spd_lu(K - sigma * M)                         # the shift-invert operator, one factorisation
+    lu = factors.get(sigma) if factors is not None else None
+    if lu is None:
+        lu = spd_lu(K - sigma * M)                     # the shift-invert operator, one factorisation
+        if factors is not None:
+            factors[sigma] = lu
     OPinv = spla.LinearOperator((nq, nq), matvec=lu.solve, dtype=float)
     w, V = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", v0=arpack_start(nq), OPinv=OPinv)
     del lu, OPinv
@@ -163,11 +171,13 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
     t0 = time.perf_counter()
     if f_max_hz is not None:
         k = max(n_r + 10, n_modes or 0)
+        factors = {}                                   # one shift-invert LU for every attempt
         while True:
-            w2, V = solve_modes(system, min(k, system.n_dofs - 2), progress=progress)
+            w2, V = solve_modes(system, min(k, system.n_dofs - 2), progress=progress, factors=factors)
             if np.sqrt(max(w2[-1], 0.0)) > 2 * np.pi * f_max_hz or k >= system.n_dofs - 2:
                 break
             k = 2 * k
+        del factors
         keep = np.sqrt(np.maximum(w2, 0)) <= 2 * np.pi * f_max_hz
         keep[:n_r] = True
         w2, V = w2[keep], V[:, keep]
