@@ -165,6 +165,17 @@ def test_imported_structure_field_is_strict(tmp_path):
         load_case_file(p)
 
 
+def test_bad_interface_exits_2_before_any_work(tmp_path, capsys):
+    assert main(["export", "nastran", "--case", "single-engine", "--maxh", "0.3", "-o", str(tmp_path / "m")]) == 0
+    text = (tmp_path / "m" / "interface.toml").read_text()
+    (tmp_path / "m" / "interface.toml").write_text(text.replace('matrices = "model.op4"', 'matrices = "gone.op4"'))
+    imported_case_file("single-engine", "m/interface.toml", tmp_path / "case.toml", quick=True)
+    assert main(["verify", "--config", str(tmp_path / "case.toml"), "--quick", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "interface.toml:model.matrices" in err and "gone.op4" in err
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("fmt, units", [("nastran", "in-lbf-s")])
 def test_core_stage_imported_verifies_like_native(fmt, units, tmp_path):

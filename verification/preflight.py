@@ -119,6 +119,12 @@ def check_case(case: Case, quick: bool) -> None:
         check_actuator_rates(a.params, f"hardware.actuators[{a.name}]")
     if hw.structure.imported:                  # the file's size, not an estimate
         from fem_models.io.assemble import imported_dofs
+        from fem_models.io.interface import load_interface
+        if hw.structure.file.endswith(".toml"):   # the interface and the files it names, before any work
+            interface = load_interface(hw.structure.file)
+            for key, path in interface.model.items():
+                if not path.is_file():
+                    raise ValidationError(f"{hw.structure.file}:model.{key}", f"file not found: {path}")
         n = imported_dofs(hw.structure.file)
         if n is not None:
             _check_mode_counts(st, src, hw, n, f"the imported model ({n:,} DoF)")
