@@ -55,6 +55,10 @@ def rebuilt_case(case, settings, variant: Variant, params, values):
         load = case.simplex[1]
         return dataclasses.replace(case, simplex=(acts[modal.actuator_names[0]], load.replace(K_L=load.K_L * s))), settings
     hw = case.hardware
+    if hw.structure.imported and s != 1.0:     # its stiffness is in the file: never rebuilt silently unscaled
+        from masv.validation import ValidationError
+        raise ValidationError("load_stiffness_scale", "the structure is an imported model: its FEM cannot be rebuilt "
+                                                      "with E scaled; sweep the load stiffness on the modal data only")
     thrust = {e.name: e.thrust for e in modal.engines}
     mat = hw.structure.material
     hw2 = dataclasses.replace(
