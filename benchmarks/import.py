@@ -18,6 +18,22 @@ DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
 20,202     16.6              113.8 s (22 modes)       130 s     0.53 GB
 64,692     124.3             371.3 s (22 modes)       496 s     1.09 GB
 =========  ================  =======================  ========  =========
+Measured again 14 Dec 2026 14:28 with the machine nearly idle (load average 2.4-2.8: one other
+job), after the f_max loop reuses its LU:
+
+=========  ================  =======================  ========  =========
+DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
+=========  ================  =======================  ========  =========
+20,202     3.0               2.9 s (22 modes)         6.0 s     0.54 GB
+=========  ================  =======================  ========  =========
+
+So the 130 s above was mostly load, not the code. Where the 3.0 s import goes: the bulk data
+2.0 s (pyyeti ``rdcards``: a Python loop per card, linear in the model), OP4 0.3 s, patches, faces and
+units 0.5 s, of which the semi-definite check's LU of ``K_ff`` is 0.4 s. The modes' 2.3 s are one
+shift-invert LU and two Lanczos runs (18 modes reach 47 Hz, so 36 are asked for), and the residual
+is 0.4 s (one more LU). At 2e5 DoF the three LUs (import check, shift-invert, residual) grow fastest
+(3-D fill, about n^2 in time). The bulk reader grows linearly (about 20 s). The 2e5 run was not
+made: the heavy-job queue did not reach it before the deadline.
 The timed part runs in a child process (its peak RSS is its own, not the mesher's).
 The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """
