@@ -18,22 +18,25 @@ DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
 20,202     16.6              113.8 s (22 modes)       130 s     0.53 GB
 64,692     124.3             371.3 s (22 modes)       496 s     1.09 GB
 =========  ================  =======================  ========  =========
-Measured again 14 Dec 2026 14:28 with the machine nearly idle (load average 2.4-2.8: one other
+Measured again 14 Dec 2026 14:31 with the machine nearly idle (load average 2.9-3.1: one other
 job), after the f_max loop reuses its LU:
 
 =========  ================  =======================  ========  =========
 DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
 =========  ================  =======================  ========  =========
-20,202     3.0               2.9 s (22 modes)         6.0 s     0.54 GB
+20,202     2.3               3.4 s (22 modes)         5.7 s     0.54 GB
 =========  ================  =======================  ========  =========
 
-So the 130 s above was mostly load, not the code. Where the 3.0 s import goes: the bulk data
-2.0 s (pyyeti ``rdcards``: a Python loop per card, linear in the model), OP4 0.3 s, patches, faces and
-units 0.5 s, of which the semi-definite check's LU of ``K_ff`` is 0.4 s. The modes' 2.3 s are one
-shift-invert LU and two Lanczos runs (18 modes reach 47 Hz, so 36 are asked for), and the residual
-is 0.4 s (one more LU). At 2e5 DoF the three LUs (import check, shift-invert, residual) grow fastest
-(3-D fill, about n^2 in time). The bulk reader grows linearly (about 20 s). The 2e5 run was not
-made: the heavy-job queue did not reach it before the deadline.
+So the 130 s above was mostly load, not the code.  Where the import goes (each stage timed on its
+own; the first import also loads pyyeti): bulk data 0.39 s, OP4 0.33 s, g-set to translations
+0.04 s, faces, patches and units 0.54 s, rigid-body check 0.03 s, and the semi-definite check's LU
+of ``K_ff`` 0.58 s.  The LU is the largest stage and the only one that grows faster than the
+model.  (A cProfile breakdown put the bulk data first at 2.0 s.  That was the profiler's per-call
+overhead on pyyeti's Python card loop: a vectorised GRID/CTETRA reader was only 1.2-3x faster, so
+it was not kept.)  The modes' 2.8 s are one shift-invert LU and two Lanczos runs (18 modes reach
+47 Hz, so 36 are asked for); the residual is 0.3 s (one more LU).  At 2e5 DoF the three LUs
+(import check, shift-invert, residual) dominate: 3-D fill, about n^2 in time.  The 2e5 run was not
+made because the heavy-job queue (13 jobs) did not reach it before the deadline.
 The timed part runs in a child process (its peak RSS is its own, not the mesher's).
 The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """
@@ -57,33 +60,47 @@ def rss_gb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0 ** 2
 
 
-#: Where the import's time goes: (label, function) pairs whose cumulative time is reported.
-STAGES = [("bulk data (pyyeti rdcards/rdgrids)", "read_bulk"), ("OP4 M, K", "read_matrices"),
-          ("g-set -> translations", "translational_dofs"), ("boundary faces + patches + units", "build_mesh"),
-          ("  rigid-body check K r", "check_rigid_body"), ("  semi-definite check (LU of K_ff)", "check_semidefinite")]
+def import_stages(d: str, hw) -> dict:
+    """The stages of ``import_model`` for a Nastran interface, timed one by one (no profiler: its
+    per-call overhead inflates pyyeti's Python card loop several times)."""
+    from fem_models.io.assemble import build_mesh, check_rigid_body, check_semidefinite
+    from fem_models.io.interface import load_interface
+    from fem_models.io.nastran import read_bulk, read_matrices, translational_dofs
+
+    t = {}
+    interface = load_interface(f"{d}/interface.toml")
+    t0 = time.perf_counter()
+    b = read_bulk(interface.model["bulk"])
+    t["bulk data (pyyeti rdcards/rdgrids)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    M, K = read_matrices(interface.model["matrices"], interface.names["mass"], interface.names["stiffness"])
+    t["OP4 M, K"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    M, K, _ = translational_dofs(b.ids, M, K)
+    t["g-set -> translations"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    mesh = build_mesh(interface, b.ids, b.xyz, b.elements, M, K, next(iter(b.materials.values())), None, {}, hw)
+    t["faces, patches, units + both checks"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    check_rigid_body(mesh.K, mesh.nodes)
+    t["  of which rigid-body check K r"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    check_semidefinite(mesh.K, mesh.node_sets["clamp"].nodes)
+    t["  of which semi-definite check (LU)"] = time.perf_counter() - t0
+    return t
 
 
 def read_and_solve(d: str, case: str) -> None:
     """The timed part, in its own process so that its peak RSS is its own."""
-    import cProfile
-    import pstats
-
     hw = load_case(case).hardware
-    prof = cProfile.Profile()
     t0 = time.perf_counter()
-    prof.enable()
     back = import_model(f"{d}/interface.toml", hardware=hw)
-    prof.disable()
     t_import = time.perf_counter() - t0
     rss_import = rss_gb()
-    st = pstats.Stats(prof).stats
-    cum = {}
-    for (_, _, name), (_, _, _, ct, _) in st.items():
-        cum[name] = max(cum.get(name, 0.0), ct)
     print(f"import (bulk + OP4 + units + rigid-body and inertia checks): {back.n_dofs} DoF in {t_import:.1f} s "
           f"(peak RSS {rss_import:.2f} GB)")
-    for label, fn in STAGES:
-        print(f"  {label:40s} {cum.get(fn, float('nan')):7.1f} s")
+    for label, dt in import_stages(d, hw).items():
+        print(f"  {label:40s} {dt:7.2f} s")
     t0 = time.perf_counter()
     md = compute_modal_data(back, hw, f_max_hz=100.0, zeta=0.0, residual=True)
     t_modes = time.perf_counter() - t0
