@@ -67,9 +67,12 @@ def v13(f, res: CaseResult) -> None:
     system = f.system
     md, w2, V, info = imported_modal_data(system, f.hardware.structure.file, zeta=f.settings.zeta, residual=True)
     n_r = md.n_rigid
-    k = w2.size
-    w2p, Vp = solve_modes(system, k)                 # the project's modes of the same matrices
-    ea, eb = slice(n_r, k), slice(n_r, k)
+    # the project's modes of the same matrices: as many as the case computes (a Nastran file may
+    # hold thousands); each is paired with the best of ALL imported modes, so a mode at the edge
+    # of the set still finds its partner
+    k = min(w2.size, f.modal.omega.size)
+    w2p, Vp = solve_modes(system, k)
+    ea, eb = slice(n_r, k), slice(n_r, w2.size)
     j, mac, sgn = mac_pairs(Vp[:, ea], V[:, eb], system.M)
     one_to_one = np.unique(j).size == j.size
     fp = np.sqrt(w2p[ea]) / (2 * np.pi)
