@@ -174,6 +174,11 @@ def test_bad_interface_exits_2_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "interface.toml:model.matrices" in err and "gone.op4" in err
     assert not (tmp_path / "out").exists()
+    # a .npz that is not a masv-femesh file: exit 2 from the preflight, naming the file
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    imported_case_file("single-engine", "bad.npz", tmp_path / "case2.toml", quick=True)
+    assert main(["verify", "--config", str(tmp_path / "case2.toml"), "--quick", "--out", str(tmp_path / "out")]) == 2
+    assert "bad.npz" in capsys.readouterr().err
 
 
 @pytest.mark.slow
