@@ -1,12 +1,13 @@
 """Green Run programme (issue 14): apparent notch against command amplitude, per nonlinear option.
 
 For one case (default single-engine, --quick settings), the V12 programme
-(:mod:`verification.suite.nonlinear`: three swept sines 2-30 Hz of 1 s each per amplitude, the
-first discarded, h = 1e-3 s) with each option alone (off, friction, deadband, bearing, cubic
+(:mod:`verification.suite.nonlinear`: a stepped sine of 9 dwells over ±20 % of the linear notch per
+amplitude, 10 cycles each, 100 steps per period of the highest dwell frequency) with each option alone (off, friction, deadband, bearing, cubic
 spring) and the amplitudes 5e-5, 2e-4, 8e-4 A.  Prints, per row: identified (Exudyn) notch, MASV
 describing-function notch, their relative difference against ``tolerances.V12_REL``, the notch
-amplitudes and the wall time (the baseline for cost: the option "off", and 1 simulated s per wall
-s, the Exudyn rate stated in the issue), then writes the notch-against-amplitude figure.
+amplitudes and the wall time for the simulated time (the baseline for cost: the option "off"),
+then writes the notch-against-amplitude figure.  The whole programme on the core stage, ambient
+against hot fire term by term, is ``masv greenrun`` (:mod:`verification.greenrun`).
 
 Usage: python benchmarks/greenrun.py [--case single-engine] [--options off friction ...] [--png out.png]
 """
@@ -54,7 +55,7 @@ def main() -> None:
         series[name] = rows
         for r in rows:
             err = abs(r["masv_df_notch_hz"] - r["exudyn_notch_hz"]) / r["exudyn_notch_hz"]
-            sim_s = V.SWEEP["repeats"] * V.SWEEP["duration"]
+            sim_s = r["sim_s"]
             print(f"{name:9s} {r['amplitude_A']:8.1e} A  Exudyn {r['exudyn_notch_hz']:7.4f} Hz  MASV-DF "
                   f"{r['masv_df_notch_hz']:7.4f} Hz  err {err:.4f} (tol {tol.V12_REL})  theta {r['theta_rad']:.3g} rad  "
                   f"d {r['deflection_m']:.3g} m  {r['wall_s']:.0f} s wall for {sim_s:g} sim s  {'; '.join(r['outside'])}",

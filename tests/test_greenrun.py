@@ -139,10 +139,10 @@ def test_bad_nonlinear_input_names_the_field(table, field):
 
 # -- Exudyn: bearing in series, zero friction changes nothing -------------------------------------
 
-def _linear(hw, mesh):
+def _linear(hw, mesh, n_modes=8):
     from multibody.exudyn_model import build_exudyn_model
     from verification.formulations import linearise
-    return linearise(build_exudyn_model(mesh, hw, n_modes=8))
+    return linearise(build_exudyn_model(mesh, hw, n_modes=n_modes))
 
 
 def test_zero_level_friction_leaves_the_linearisation_unchanged(coarse):
@@ -206,3 +206,86 @@ def test_preloaded_deadband_is_not_crossed_and_unbiased_matches_closed_form(coar
     assert equivalent_stiffness(hw, a, 2e-4) == pytest.approx(describing.deadband_gain(2e-4, 1e-4, K))
     # a bias only partly closing the gap: between the two
     assert describing.deadband_gain(2e-4, 1e-4, K) < equivalent_stiffness(hw, a, 2e-4, bias=1.5e-4) < K
+
+
+# -- stepped-sine dwells: the steady-state first harmonic (what V12 compares) ---------------------
+
+def test_first_harmonic_is_exact_on_whole_periods_with_a_trend():
+    from verification.identify import first_harmonic
+
+    f, h = 7.3, 1e-3
+    t = np.arange(0, 4 / f, h)
+    Y = 0.7 * np.exp(-0.4j)
+    y = 0.2 + 0.05 * t + np.real(Y * np.exp(2j * np.pi * f * t))
+    got, rms = first_harmonic(t, y, f)
+    assert got == pytest.approx(Y, abs=1e-12) and rms < 1e-12
+
+
+def test_notch_from_dwell_points_recovers_a_known_zero_pair():
+    from verification.identify import notch_from_points
+
+    fz, zz, fp, zp = 9.3, 0.03, 3.0, 0.3                  # zero pair 9.3 Hz / 3 %, poles 3 Hz / 30 %
+    f = 9.0 * np.linspace(0.8, 1.2, 9)                    # dwell grid not centred on the zero
+
+    def H(f):
+        s = 2j * np.pi * f
+        return (s ** 2 / (2 * np.pi * fz) ** 2 + 2 * zz * s / (2 * np.pi * fz) + 1) / \
+            (s ** 2 / (2 * np.pi * fp) ** 2 + 2 * zp * s / (2 * np.pi * fp) + 1)
+
+    rng = np.random.default_rng(1)
+    n = notch_from_points(f, H(f) * (1 + 0.002 * rng.standard_normal(f.size)))
+    assert n.freq_hz == pytest.approx(fz, rel=2e-3)       # 1/25 of the 5 % point spacing
+    assert n.zeta == pytest.approx(zz, abs=0.005)
+    with pytest.raises(ValidationError):                   # the notch outside the dwells: said, not guessed
+        notch_from_points(f * 1.5, H(f * 1.5))
+
+
+def test_dwells_on_the_linear_exudyn_model_find_the_linearisation_notch(coarse):
+    from multibody.exudyn_model import build_exudyn_model
+    from verification.identify import dwell_test, linear_notch_hz, notch_from_points
+
+    hw, mesh = coarse
+    a = hw.actuators[0]
+    f_lin = linear_notch_hz(_linear(hw, mesh).ss, a.name, (2.0, 30.0))
+    f = f_lin * np.linspace(0.85, 1.15, 7)
+    dw, _ = dwell_test(build_exudyn_model(mesh, hw, n_modes=8), a.name, a.engine, 2e-4, f, 1 / (100 * f[-1]),
+                       settle_cycles=6, measure_cycles=4)
+    assert notch_from_points(dw.freq_hz, dw.H).freq_hz == pytest.approx(f_lin, rel=2e-3)
+    away = np.abs(f - f_lin) > 0.04 * f_lin               # away from the notch the transient is gone
+    assert dw.drift[away].max() < 0.01
+
+
+def test_gimbal_damping_enters_masv_where_exudyn_has_it(coarse):
+    """The describing function of friction is a gimbal damper: the same damper c in the Exudyn
+    model (a linear friction law) and in MASV (D_n += c) move the notch alike.
+
+    With every FE mode dynamic in MASV (cutoff above all of them).  At the case's 100 Hz cutoff
+    MASV's shift is 0.72 of Exudyn's at every c from 2e4 to 2e5 N m s/rad: the quasi-static
+    residual flexibility carries no gimbal damping (the damping finding of issue 10); for the
+    dampers V12 meets (c < 1e5) that is below 0.3 % of the notch."""
+    from masv.analysis import piston_antiresonance_hz
+    from verification.describing_model import equivalent_model
+    from verification.identify import linear_notch_hz
+
+    hw, mesh = coarse
+    a = hw.actuators[0]
+    c = 1.0e5                                         # N m s/rad
+    visc = dataclasses.replace(hw, nonlinear=Nonlinear(friction=GimbalFriction(0.0, 1e-3, c)))
+    f_ex0 = linear_notch_hz(_linear(hw, mesh, 16).ss, a.name, (2.0, 30.0))
+    f_ex = linear_notch_hz(_linear(visc, mesh, 16).ss, a.name, (2.0, 30.0))
+    modal, settings = _masv_inputs(hw, mesh)
+    f_m0 = piston_antiresonance_hz(equivalent_model(modal, hw, settings, 1.0, 1.0, 1.0), a.name, (2.0, 30.0))
+    f_m = piston_antiresonance_hz(equivalent_model(modal, visc, settings, 1.0, 1.0, 1.0), a.name, (2.0, 30.0))
+    assert f_m0 == pytest.approx(f_ex0, rel=2e-4)      # all modes dynamic: the same linear notch
+    assert f_ex / f_ex0 - 1 > 0.005                   # the damper does move the notch
+    assert f_m / f_m0 - 1 == pytest.approx(f_ex / f_ex0 - 1, rel=0.1)
+
+
+def _masv_inputs(hw, mesh):
+    from fem_models.modes import compute_modal_data
+    from fem_models.system import assemble_system
+    from verification.cases import Analysis
+
+    modal = compute_modal_data(assemble_system(mesh, hw), hw, n_modes=2 * len(hw.engines) + 60, zeta=0.0,
+                               residual=True)
+    return modal, Analysis(fem_modes=60, cutoff_hz=5000.0)

@@ -486,6 +486,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep_parser(sub, case_args)
     from .correlate_command import add_parser as add_correlate   # issue 14
     add_correlate(sub, case_args)
+    from .greenrun_command import add_parser as add_greenrun     # issue 14 target
+    add_greenrun(sub, case_args)
     return p
 
 

@@ -99,3 +99,20 @@ def predicted_notch_hz(modal, hardware, settings, actuator: str, theta: float, d
     """Describing-function prediction of the apparent load-resonance notch of ``actuator``, Hz."""
     return piston_antiresonance_hz(equivalent_model(modal, hardware, settings, theta, d, omega, bias), actuator,
                                    band_hz=band_hz)
+
+
+def predicted_dwell_response(modal, hardware, settings, actuator: str, freqs_hz, theta, d,
+                             bias: dict | None = None) -> np.ndarray:
+    """Describing-function prediction of a stepped-sine test: at each dwell frequency ``f_k`` the
+    MASV ``x_a / i_c`` of ``actuator`` with the equivalent elements at that dwell's own response
+    amplitudes ``theta_k`` (rad) and ``d_k`` (m), complex.  A first-harmonic balance point by point:
+    what the describing functions claim a steady-state dwell measures."""
+    from masv import signals
+    from masv.frequency import frequency_response
+
+    out = np.empty(len(freqs_hz), complex)
+    for k, (fk, th, dk) in enumerate(zip(freqs_hz, theta, d)):
+        m = equivalent_model(modal, hardware, settings, float(th), float(dk), 2 * math.pi * float(fk), bias)
+        out[k] = frequency_response(m, np.atleast_1d(float(fk)), [signals.command(actuator)],
+                                    [signals.actuator_signal("x_a", actuator)])[0, 0, 0]
+    return out

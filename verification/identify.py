@@ -13,6 +13,7 @@
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,3 +142,107 @@ def linear_notch_hz(ss, actuator: str, band_hz=(1.0, 40.0), n: int = 1500) -> fl
         raise ValidationError("band_hz", f"no interior minimum of |x_a/i_c| in {band_hz} Hz")
     return float(minimize_scalar(mag, bounds=(f[k - 1], f[k + 1]), method="bounded",
                                  options={"xatol": 1e-9 * f[k]}).x)
+
+
+# -- stepped-sine dwells: the first harmonic at steady state (what a describing function predicts) --
+
+@dataclass(frozen=True)
+class Dwell:
+    """A stepped-sine test: per dwell frequency (Hz) the steady-state first harmonic ``H`` of
+    ``x_a / i_c``, the first-harmonic amplitudes of the gimbal rotation ``theta`` (rad) and of the
+    load-path deflection (m), and two quality measures: ``distortion`` (RMS of ``x_a`` beyond its
+    first harmonic, relative to it) and ``drift`` (``|H_1 - H_2| / |H|`` between the two halves of
+    the measured cycles: what is left of the transient)."""
+
+    freq_hz: np.ndarray
+    H: np.ndarray
+    theta: np.ndarray
+    deflection: np.ndarray
+    distortion: np.ndarray
+    drift: np.ndarray
+
+
+def first_harmonic(t, y, f_hz: float) -> tuple[complex, float]:
+    """Least-squares fit ``y ~ a + b t + Re(Y e^{i w t})`` over the samples: ``(Y, residual RMS)``
+    (the trend absorbs a slow drift of the mean; exact for a record of whole periods)."""
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    w = 2 * np.pi * f_hz
+    tc = t - t.mean()
+    M = np.column_stack([np.ones_like(t), tc, np.cos(w * t), np.sin(w * t)])
+    c, *_ = np.linalg.lstsq(M, y, rcond=None)
+    r = y - M @ c
+    return complex(c[2], -c[3]), float(np.sqrt(np.mean(r * r)))
+
+
+def dwell_test(model, actuator: str, engine: str, amplitude: float, freqs_hz, h: float,
+               settle_cycles: int = 6, measure_cycles: int = 4, first_settle_cycles: int = 10,
+               progress=None) -> Dwell:
+    """One simulation of back-to-back sine dwells ``amplitude cos(2 pi f_k (t - t_k))`` A on
+    ``actuator`` (zero elsewhere): ``settle_cycles`` then ``measure_cycles`` whole periods at each
+    ``f_k`` (``first_settle_cycles`` for the first, which starts from rest).  Each dwell starts at
+    the command's peak, where the servo-valve's integrated flow crosses zero, so the piston's mean
+    position does not jump between dwells.  The first harmonics are taken over the measured cycles
+    (:func:`first_harmonic`)."""
+    from multibody.simulate import simulate
+
+    f = np.asarray(freqs_hz, float)
+    if f.ndim != 1 or f.size < 5 or not np.all(f > 0):
+        raise ValidationError("freqs_hz", "expected at least 5 positive dwell frequencies")
+    if not (isinstance(settle_cycles, int) and isinstance(measure_cycles, int) and measure_cycles >= 2
+            and settle_cycles >= 1 and first_settle_cycles >= settle_cycles):
+        raise ValidationError("cycles", "expected integers settle >= 1, measure >= 2, first settle >= settle")
+    n_cyc = np.array([first_settle_cycles + measure_cycles] + [settle_cycles + measure_cycles] * (f.size - 1))
+    t_start = np.concatenate([[0.0], np.cumsum(n_cyc / f)])
+    if h > 0.05 / f.max():
+        raise ValidationError("h", f"expected at least 20 steps per period of {f.max():.3g} Hz, got h = {h}")
+
+    def cmd(t):
+        k = min(int(np.searchsorted(t_start, t, side="right")) - 1, f.size - 1)
+        return amplitude * math.cos(2 * math.pi * f[k] * (t - t_start[k]))
+
+    sim = simulate(model, {actuator: cmd}, float(t_start[-1]), h, progress=progress)
+    t = np.asarray(sim.time)
+    xa = np.asarray(sim.x_a[actuator])
+    dfl = np.asarray(sim.x_i[actuator]) - xa
+    beta = np.asarray(sim.beta_pitch[engine])
+    H, th, dd, dist, drift = (np.empty(f.size, complex), *(np.empty(f.size) for _ in range(4)))
+    for k, fk in enumerate(f):
+        t1 = t_start[k + 1]
+        t0 = t1 - measure_cycles / fk
+        w = (t >= t0 - 0.5 * h) & (t <= t1 + 0.5 * h)
+        u = np.array([amplitude * math.cos(2 * math.pi * fk * (ti - t_start[k])) for ti in t[w]])
+        U, _ = first_harmonic(t[w], u, fk)
+        Y, ry = first_harmonic(t[w], xa[w], fk)
+        H[k] = Y / U
+        th[k] = abs(first_harmonic(t[w], beta[w], fk)[0])
+        dd[k] = abs(first_harmonic(t[w], dfl[w], fk)[0])
+        dist[k] = ry / (abs(Y) / math.sqrt(2))
+        half = t[w] < 0.5 * (t0 + t1)
+        Hh = [first_harmonic(t[w][s], xa[w][s], fk)[0] / first_harmonic(t[w][s], u[s], fk)[0]
+              for s in (half, ~half)]
+        drift[k] = abs(Hh[0] - Hh[1]) / abs(H[k])
+    return Dwell(f, H, th, dd, dist, drift), sim
+
+
+def notch_from_points(freq_hz, H) -> Notch:
+    """The notch of ``|H|`` through a few frequency points (a stepped sine): the second-order zero
+    pair over a local linear trend in ``log|H|`` (as :func:`notch`), least squares over all points."""
+    fi = np.asarray(freq_hz, float)
+    g = np.log(np.abs(np.asarray(H)))
+    i = int(np.argmin(g))
+    if i in (0, fi.size - 1):
+        raise ValidationError("freqs_hz", f"no interior minimum of |H| between {fi[0]:.4g} and {fi[-1]:.4g} Hz "
+                                          "(the notch is outside the dwell frequencies)")
+    p = np.polyfit(fi[i - 1:i + 2], g[i - 1:i + 2], 2)
+    fn = float(-p[1] / (2 * p[0])) if p[0] > 0 else float(fi[i])
+
+    def resid(x):
+        fz, z, lc, sl = x
+        r = fi / fz
+        return g - (lc + sl * np.log(r) + np.log(np.abs(1 - r ** 2 + 2j * z * r)))
+
+    sol = least_squares(resid, [fn, 0.05, float(g[i]) - np.log(0.1), 0.0],
+                        bounds=([fi[0], 1e-4, -np.inf, -np.inf], [fi[-1], 1.0, np.inf, np.inf]))
+    depth = 20 / np.log(10) * float(min(g[:i].max(), g[i + 1:].max()) - g[i])
+    return Notch(float(sol.x[0]), float(sol.x[1]), depth)

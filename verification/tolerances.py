@@ -37,7 +37,16 @@ V10_MONOTONE_SLACK = 1e-9
 #: V11: pendulum / load-resonance frequencies against the stored baseline.
 V11_REL = 0.001
 #: V12: apparent notch, MASV with describing-function equivalents vs the notch identified from
-#: Exudyn swept sines (first-harmonic balance + 1 Hz bins of a 1 s sweep fitted by a zero pair).
+#: Exudyn stepped-sine dwells (first-harmonic balance at each dwell's amplitude; 9 dwells 5 % apart
+#: fitted by a zero pair).
 V12_REL = 0.03
+#: V12 limits of the describing functions (first-harmonic balance), stated with the check: a point
+#: is "outside the describing-function range" (still compared, reported as a finding) when the
+#: load-path deflection is within this many deadband half widths,
+V12_DEADBAND_RATIO = 3.0
+#: when the Coulomb torque exceeds this fraction of the actuator torque K_ac r^2 theta (stick-slip),
+V12_STICK_RATIO = 0.3
+#: or when |k_3| d^2 exceeds this fraction of K_ac.
+V12_CUBIC_RATIO = 0.3
 
 ALL = {k: v for k, v in globals().items() if k[:1] == "V" and k[1].isdigit()}

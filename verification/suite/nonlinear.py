@@ -1,28 +1,39 @@
 """V12: the apparent load resonance against command amplitude, MASV describing functions against Exudyn.
 
-Per command amplitude, a Green-Run-like swept sine (``repeats`` logarithmic sweeps ``f0 -> f1`` of
-``duration`` s each, the first discarded as transient) on one actuator of the Exudyn model *with
-the case's nonlinear options* (:class:`fem_models.hardware.nonlinear.Nonlinear`); the H1 estimate
-of ``x_a / i_c`` (:mod:`verification.identify`) gives the identified notch.  The response
-amplitudes at the notch (gimbal angle ``theta`` and load-path deflection ``d``: the largest
-excursions while the sweep's instantaneous frequency is within ±15 % of the notch, last sweep)
-enter the describing functions (:mod:`verification.describing_model`), about the static load-path
-deflection (gravity/thrust preload, which can hold a deadband closed), and MASV's notch at those
-amplitudes is the prediction.  Tolerance ``tolerances.V12_REL``.
+Per command amplitude, a Green-Run-like *stepped sine* on one actuator of the Exudyn model *with
+the case's nonlinear options* (:class:`fem_models.hardware.nonlinear.Nonlinear`): back-to-back
+sine dwells at ``DWELL["points"]`` frequencies spread over ±20 % of the linear notch
+(:func:`verification.identify.dwell_test`: settling cycles, then whole measured cycles, the
+steady-state first harmonic of ``x_a / i_c`` and of the element motions).  The identified notch is
+the zero pair fitted through the dwell points (:func:`verification.identify.notch_from_points`).
+The prediction is the same test done by MASV with the describing-function equivalents
+(:mod:`verification.describing_model`) at *each dwell's own* response amplitudes (gimbal angle
+``theta_k``, load-path deflection ``d_k``, about the static preload deflection), point by point,
+fitted the same way.  Tolerance ``tolerances.V12_REL``.
 
-Limits (stated with every check, SPEC V12): describing functions are first-harmonic balances.  They
-are poor where the response is far from sinusoidal: deflection amplitudes within about 3 deadband
-half widths (``d < 3 b``), friction in stick-slip (friction torque above ~30 % of the actuator's
-torque at the notch, ``T_c > 0.3 K_ac r^2 theta``), and a load spring with ``|k_3| d^2 > 0.3
-K_ac``.  Such points are reported with a finding ("outside the describing-function range") and
-still compared.  A sweep is not a dwell: the amplitudes change along the sweep, so the equivalent
-elements are those at the notch crossing.
+Why dwells, not swept sines: a describing function is a steady-state first-harmonic balance at one
+amplitude.  The H1 estimate of a fast sweep (the first version of V12: 1 s sweeps 2-30 Hz cross
+the ±15 % around the notch in about one cycle) is an average linearisation over the whole record,
+whose amplitude changes by 5x along the sweep and never reaches steady state: with friction at
+5e-5 A it put the notch at 9.09 Hz where steady-state dwells find 9.62 Hz and the describing
+function 9.53 Hz (single-engine ``--quick``, 1 kN m friction).  The identification, not the
+describing function, was at fault there.
 
-Cost: Exudyn runs at roughly 1 simulated s per wall s on the single-engine case at ``h = 1e-3`` s
-(more under load); one amplitude costs ``repeats * duration`` simulated seconds.
+Limits (stated with every check, SPEC V12; ``tolerances.V12_*``): describing functions are poor
+where the response is far from sinusoidal: deflection amplitudes within ``V12_DEADBAND_RATIO``
+deadband half widths, friction in stick-slip (Coulomb torque above ``V12_STICK_RATIO`` of the
+actuator's torque at the notch), and a load spring with ``|k_3| d^2`` above ``V12_CUBIC_RATIO``
+of ``K_ac``.  Such points are still compared and reported with a finding ("outside the
+describing-function range"), with their error.
+
+Resolution: 9 dwells 5 % apart, fitted by a zero pair (4 parameters) through all 9 points; on the
+linear model the fitted notch agrees with the linearisation's to about 0.1 % (single-engine).
+Cost: ``DWELL`` takes ``(first_settle + 9 (settle + measure) - settle)`` cycles of the notch
+frequency, about 9 simulated s at 10 Hz.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -30,32 +41,30 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fem_models.hardware import gimbal_torque_arm
+from fem_models.hardware.nonlinear import Nonlinear
+from masv.validation import ValidationError
 
 from .. import tolerances as tol
 from ..checks import CaseResult, relative_check
-from ..describing_model import predicted_notch_hz
-from ..identify import notch, swept_sine_test
+from ..describing_model import predicted_dwell_response, predicted_notch_hz
+from ..identify import dwell_test, notch_from_points
 
-#: Default test programme (single-engine scale: notch near 10 Hz).
+#: Default test programme: command amplitudes (A) and the stepped sine.
 AMPLITUDES_A = (5e-5, 2e-4, 8e-4)
-SWEEP = {"f0_hz": 2.0, "f1_hz": 30.0, "duration": 1.0, "h": 1e-3, "repeats": 3}
+DWELL = {"points": 9, "span": 0.2, "settle_cycles": 6, "measure_cycles": 4, "first_settle_cycles": 10,
+         "steps_per_period": 100}
 
 
-def notch_amplitudes(sim, actuator: str, engine: str, f_notch: float, sweep: dict) -> tuple[float, float]:
-    """``(theta, d)``: gimbal-angle and load-path-deflection excursions around the notch crossing
-    of the last sweep (module docstring).  The static deflection (preload) is
-    :func:`static_deflection`."""
-    f0, f1, T = sweep["f0_hz"], sweep["f1_hz"], sweep["duration"]
-    t = np.asarray(sim.time)
-    t_last = t[-1] - T
-    tau = t - t_last
-    fi = f0 * (f1 / f0) ** np.clip(tau / T, 0, 1)
-    w = (tau >= 0) & (fi > 0.85 * f_notch) & (fi < 1.15 * f_notch)
-    if not np.any(w):
-        return math.nan, math.nan
-    beta = np.asarray(sim.beta_pitch[engine])[w]
-    d = (np.asarray(sim.x_i[actuator]) - np.asarray(sim.x_a[actuator]))[w]
-    return float(0.5 * (beta.max() - beta.min())), float(0.5 * (d.max() - d.min()))
+def linear_notch_hz(f, hardware, actuator: str, band_hz=(1.0, 40.0)) -> float:
+    """MASV notch of ``hardware`` with its amplitude-independent elements only (the bearing; no
+    friction, no deadband, no cubic spring): the centre of the dwell frequencies, Hz."""
+    hw = dataclasses.replace(hardware, nonlinear=Nonlinear(bearing=hardware.nonlinear.bearing))
+    return predicted_notch_hz(f.modal, hw, f.settings, actuator, 1.0, 1.0, 1.0, band_hz=band_hz)
+
+
+def dwell_frequencies(f_centre: float, dwell: dict) -> np.ndarray:
+    """The dwell frequencies: ``points`` equally spaced over ``f_centre (1 ± span)``, Hz."""
+    return f_centre * np.linspace(1 - dwell["span"], 1 + dwell["span"], dwell["points"])
 
 
 def static_deflection(sim, actuator: str) -> float:
@@ -66,59 +75,97 @@ def static_deflection(sim, actuator: str) -> float:
 def outside_range(hw, actuator, theta: float, d: float) -> list[str]:
     """Reasons the describing functions are poor at these amplitudes (module docstring)."""
     nl, out = hw.nonlinear, []
-    if nl.deadband is not None and d < 3 * nl.deadband.half_width:
-        out.append(f"deflection {d:.3g} m within 3 deadband half widths ({nl.deadband.half_width:.3g} m)")
+    if nl.deadband is not None and d < tol.V12_DEADBAND_RATIO * nl.deadband.half_width:
+        out.append(f"deflection {d:.3g} m within {tol.V12_DEADBAND_RATIO:g} deadband half widths "
+                   f"({nl.deadband.half_width:.3g} m)")
     if nl.friction is not None:
         r = float(np.linalg.norm(gimbal_torque_arm(hw.engine(actuator.engine), actuator)))
-        if nl.friction.coulomb_torque > 0.3 * actuator.params.K_ac * r * r * theta:
-            out.append("friction torque above 30 % of the actuator torque at the notch (stick-slip)")
-    if nl.load_spring is not None and abs(nl.load_spring.cubic) * d * d > 0.3 * actuator.params.K_ac:
-        out.append("cubic load spring beyond 30 % of K_ac")
+        T_act = actuator.params.K_ac * r * r * theta
+        if nl.friction.coulomb_torque > tol.V12_STICK_RATIO * T_act:
+            out.append(f"friction torque {nl.friction.coulomb_torque:.3g} N m above {tol.V12_STICK_RATIO:.0%} of the "
+                       f"actuator torque at the notch ({T_act:.3g} N m): stick-slip")
+    if nl.load_spring is not None and abs(nl.load_spring.cubic) * d * d > tol.V12_CUBIC_RATIO * actuator.params.K_ac:
+        out.append(f"cubic load spring beyond {tol.V12_CUBIC_RATIO:.0%} of K_ac")
     return out
 
 
-def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, sweep: dict | None = None,
-        band_hz=(3.0, 25.0), progress=None) -> list[dict]:
-    """The V12 programme on ``hardware`` (``f``'s mesh, modal data and settings): one row per amplitude."""
+def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell: dict | None = None,
+        band_hz=(1.0, 40.0), progress=None, exudyn_model=None) -> list[dict]:
+    """The V12 programme on ``hardware`` (``f``'s mesh, modal data and settings): one row per amplitude.
+
+    ``exudyn_model``: an already built Exudyn model of ``hardware`` (it is reset to the static
+    equilibrium by every simulation)."""
     from multibody.exudyn_model import build_exudyn_model
 
-    sweep = dict(SWEEP, **(sweep or {}))
+    say = progress or (lambda s: None)
+    dwell = dict(DWELL, **(dwell or {}))
     act = next(a for a in hardware.actuators if a.name == (actuator or hardware.actuators[0].name))
     st = f.settings
-    ex = build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta,
-                            progress=progress)
+    ex = exudyn_model or build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
+                                            zeta=st.zeta, progress=progress)
+    fc = linear_notch_hz(f, hardware, act.name, band_hz)
+    freqs = dwell_frequencies(fc, dwell)
+    h = 1.0 / (dwell["steps_per_period"] * freqs[-1])
     rows = []
     for amp in amplitudes:
         t0 = time.perf_counter()
-        est, sim = swept_sine_test(ex, act.name, amp, sweep["f0_hz"], sweep["f1_hz"], sweep["duration"], sweep["h"],
-                                   repeats=sweep["repeats"])
-        n = notch(est, band_hz, min_coherence=0.5)
-        theta, d = notch_amplitudes(sim, act.name, act.engine, n.freq_hz, sweep)
+        say(f"V12 {hardware.name}: stepped sine at {amp:g} A, {freqs.size} dwells {freqs[0]:.3g}-{freqs[-1]:.3g} Hz")
+        dw, sim = dwell_test(ex, act.name, act.engine, amp, freqs, h, settle_cycles=dwell["settle_cycles"],
+                             measure_cycles=dwell["measure_cycles"], first_settle_cycles=dwell["first_settle_cycles"],
+                             progress=progress)
         bias = {a.name: static_deflection(sim, a.name) for a in hardware.actuators}
-        pred = predicted_notch_hz(f.modal, hardware, f.settings, act.name, theta, d, 2 * math.pi * n.freq_hz,
-                                  band_hz=band_hz, bias=bias)
-        rows.append({"amplitude_A": amp, "exudyn_notch_hz": n.freq_hz, "exudyn_zeta": n.zeta, "masv_df_notch_hz": pred,
-                     "theta_rad": theta, "deflection_m": d, "preload_deflection_m": bias[act.name], "outside": outside_range(hardware, act, theta, d),
-                     "wall_s": time.perf_counter() - t0, "actuator": act.name})
+        pred_H = predicted_dwell_response(f.modal, hardware, st, act.name, freqs, dw.theta, dw.deflection, bias)
+        row = {"amplitude_A": amp, "actuator": act.name, "linear_notch_hz": fc,
+               "preload_deflection_m": bias[act.name], "max_distortion": float(np.max(dw.distortion)),
+               "max_drift": float(np.max(dw.drift)), "sim_s": float(sim.time[-1]),
+               "dwells": {"freq_hz": freqs.tolist(), "exudyn_abs": np.abs(dw.H).tolist(),
+                          "masv_df_abs": np.abs(pred_H).tolist(), "theta_rad": dw.theta.tolist(),
+                          "deflection_m": dw.deflection.tolist()}}
+        try:
+            n, p = notch_from_points(freqs, dw.H), notch_from_points(freqs, pred_H)
+            k = int(np.argmin(np.abs(freqs - n.freq_hz)))
+            row.update(exudyn_notch_hz=n.freq_hz, exudyn_zeta=n.zeta, masv_df_notch_hz=p.freq_hz, masv_df_zeta=p.zeta,
+                       theta_rad=float(dw.theta[k]), deflection_m=float(dw.deflection[k]),
+                       outside=outside_range(hardware, act, float(dw.theta[k]), float(dw.deflection[k])))
+        except ValidationError as exc:                # the notch left the dwell band: say so, no number
+            row.update(exudyn_notch_hz=math.nan, exudyn_zeta=math.nan, masv_df_notch_hz=math.nan,
+                       masv_df_zeta=math.nan, theta_rad=math.nan, deflection_m=math.nan,
+                       outside=[f"no notch inside the dwell band: {exc}"])
+        row["wall_s"] = time.perf_counter() - t0
+        rows.append(row)
     return rows
+
+
+TABLE_COLUMNS = ["amplitude A", "Exudyn notch Hz", "MASV DF notch Hz", "error", "theta rad", "deflection m",
+                 "Exudyn zeta", "MASV DF zeta", "max distortion", "simulated s", "wall s"]
+
+
+def record(res: CaseResult, rows: list[dict], label: str = "") -> None:
+    """The V12 checks of ``rows`` (one per amplitude), their findings and the table, into ``res``."""
+    tag = f" ({label})" if label else ""
+    for r in rows:
+        note = (f"stepped sine, {len(r['dwells']['freq_hz'])} dwells; theta {r['theta_rad']:.3g} rad, deflection "
+                f"{r['deflection_m']:.3g} m at the notch; zeta {r['exudyn_zeta']:.3g} (Exudyn) / {r['masv_df_zeta']:.3g} "
+                f"(MASV DF); {r['wall_s']:.0f} s wall")
+        res.checks.append(relative_check("V12", f"apparent notch at {r['amplitude_A']:g} A on {r['actuator']}{tag}", "Hz",
+                                         r["exudyn_notch_hz"], "Exudyn time simulation (stepped sine)",
+                                         r["masv_df_notch_hz"], "MASV describing functions", tol.V12_REL, note))
+        if r["outside"]:
+            err = abs(r["masv_df_notch_hz"] / r["exudyn_notch_hz"] - 1)
+            res.add_finding(f"V12{tag} at {r['amplitude_A']:g} A: outside the describing-function range "
+                            f"(error there {err:.2%} against {tol.V12_REL:.0%}): " + "; ".join(r["outside"]),
+                            "info", "V12")
+    res.tables["V12 notch against amplitude"] = {
+        "columns": TABLE_COLUMNS,
+        "rows": [[r["amplitude_A"], r["exudyn_notch_hz"], r["masv_df_notch_hz"],
+                  abs(r["masv_df_notch_hz"] / r["exudyn_notch_hz"] - 1), r["theta_rad"], r["deflection_m"],
+                  r["exudyn_zeta"], r["masv_df_zeta"], r["max_distortion"], r["sim_s"], r["wall_s"]] for r in rows]}
 
 
 def v12(f, res: CaseResult, amplitudes=AMPLITUDES_A, progress=None, **kw) -> list[dict]:
     """Append the V12 checks (one per amplitude), a table and the notch-against-amplitude figure."""
     rows = run(f, f.hardware, amplitudes, progress=progress, **kw)
-    for r in rows:
-        note = (f"theta {r['theta_rad']:.3g} rad, deflection {r['deflection_m']:.3g} m at the notch; "
-                f"identified zeta {r['exudyn_zeta']:.3g}; {r['wall_s']:.0f} s wall")
-        res.checks.append(relative_check("V12", f"apparent notch at {r['amplitude_A']:g} A on {r['actuator']}", "Hz",
-                                         r["exudyn_notch_hz"], "Exudyn time simulation (H1, swept sine)",
-                                         r["masv_df_notch_hz"], "MASV describing functions", tol.V12_REL, note))
-        if r["outside"]:
-            res.add_finding(f"V12 at {r['amplitude_A']:g} A: outside the describing-function range: "
-                            + "; ".join(r["outside"]), "info", "V12")
-    res.tables["V12 notch against amplitude"] = {
-        "columns": ["amplitude A", "Exudyn notch Hz", "MASV DF notch Hz", "theta rad", "deflection m", "zeta"],
-        "rows": [[r["amplitude_A"], r["exudyn_notch_hz"], r["masv_df_notch_hz"], r["theta_rad"], r["deflection_m"],
-                  r["exudyn_zeta"]] for r in rows]}
+    record(res, rows)
     res.add_figure("notch_vs_amplitude", notch_figure({f.hardware.name: rows}), "V12")
     return rows
 

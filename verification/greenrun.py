@@ -1,0 +1,161 @@
+"""Green Run programme (issue 14 target): the apparent load resonance against command amplitude,
+ambient against hot fire, explained term by term.
+
+For each case (e.g. ``core-stage-ambient`` and ``core-stage-hotfire``: the same article without
+and with 1.86 MN thrust per engine) and each *term* of a set of nonlinear elements
+(:class:`fem_models.hardware.nonlinear.Nonlinear`), the V12 programme
+(:func:`verification.suite.nonlinear.run`: stepped-sine dwells around the notch on the Exudyn
+model, the same test by MASV with describing functions) at every command amplitude:
+
+* ``linear``: no nonlinear element (the linear model; the notch does not depend on amplitude, so it
+  is simulated at one amplitude only);
+* each element alone (``friction``, ``deadband``, ``bearing``; the bearing is linear, one amplitude);
+* ``all``: every element together.
+
+The *thrust* term is the hot-fire linear notch minus the ambient linear notch.  The explanation
+table gives, per amplitude and case, the shift of the apparent notch from the ambient linear one
+attributed to each term (``term alone - linear`` of that case, plus thrust for hot fire), their
+sum, the shift with everything on and the interaction (``all - linear - sum of the element
+terms``), for Exudyn and for MASV; and the ambient-against-hot-fire shift of the apparent notch.
+
+Nothing is cached: every number comes from the simulations of this run.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from fem_models.hardware.nonlinear import Nonlinear, nonlinear_from_dict
+from masv.validation import ValidationError
+
+from .suite import nonlinear as V
+
+#: The shipped representative elements (used when the case's hardware has none).
+DEFAULT_NONLINEAR = Path(__file__).resolve().parent / "nonlinear" / "green-run.toml"
+ELEMENTS = ("friction", "deadband", "bearing", "load_spring")
+LINEAR_TERMS = ("linear", "bearing")             # amplitude-independent: one amplitude suffices
+
+
+def read_nonlinear(path) -> Nonlinear:
+    """The ``[nonlinear]`` table of a TOML file (strict types; errors name ``FILE:nonlinear.x.y``)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8-sig"))
+    except FileNotFoundError:
+        raise ValidationError("--nonlinear", f"no such file: {str(p)!r}") from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ValidationError("--nonlinear", f"{str(p)!r} is not a UTF-8 TOML file: {exc}") from None
+    if set(data) != {"nonlinear"}:
+        raise ValidationError(f"{p}", f"expected exactly one [nonlinear] table, got tables {sorted(data)}")
+    nl = nonlinear_from_dict(f"{p}:nonlinear", data["nonlinear"])
+    if nl.off:
+        raise ValidationError(f"{p}:nonlinear", "expected at least one nonlinear element")
+    return nl
+
+
+def terms(nl: Nonlinear) -> dict[str, Nonlinear]:
+    """``linear``, each element of ``nl`` alone, and ``all`` (when there are two or more)."""
+    out = {"linear": Nonlinear()}
+    present = [e for e in ELEMENTS if getattr(nl, e) is not None]
+    for e in present:
+        out[e] = Nonlinear(**{e: getattr(nl, e)})
+    if len(present) > 1:
+        out["all"] = nl
+    return out
+
+
+def run(formulations: dict, nl: Nonlinear, amplitudes, actuator: str | None = None, dwell: dict | None = None,
+        progress=None) -> dict:
+    """``{case: {term: rows}}`` (rows of :func:`verification.suite.nonlinear.run`) for every case's
+    formulations (``{case name: Formulations}``, built with ``exudyn=False``)."""
+    say = progress or (lambda s: None)
+    out = {}
+    for name, f in formulations.items():
+        out[name] = {}
+        for term, t_nl in terms(nl).items():
+            amps = [amplitudes[len(amplitudes) // 2]] if term in LINEAR_TERMS else list(amplitudes)
+            say(f"{name}: {term} at {', '.join(f'{a:g}' for a in amps)} A")
+            hw = dataclasses.replace(f.hardware, nonlinear=t_nl)
+            out[name][term] = V.run(f, hw, amps, actuator=actuator, dwell=dwell, progress=progress)
+    return out
+
+
+def _at(rows, amp, key):
+    """The value of ``key`` at amplitude ``amp`` (a one-row, amplitude-independent term: its value)."""
+    if len(rows) == 1:
+        return rows[0][key]
+    return next(r[key] for r in rows if r["amplitude_A"] == amp)
+
+
+def explanation(results: dict, amplitudes, reference: str) -> dict:
+    """The term-by-term table (module docstring): shifts in Hz from ``reference``'s linear notch."""
+    cols = ["case", "amplitude A", "source", "linear notch Hz", "thrust Hz"]
+    some = next(iter(results.values()))
+    elems = [t for t in some if t not in ("linear", "all")]
+    cols += [f"{e} Hz" for e in elems] + ["sum of terms Hz", "all on: shift Hz", "interaction Hz", "all on: notch Hz"]
+    rows = []
+    for src, key in (("Exudyn", "exudyn_notch_hz"), ("MASV DF", "masv_df_notch_hz")):
+        f_ref = _at(results[reference]["linear"], None, key)
+        for case, res in results.items():
+            lin = _at(res["linear"], None, key)
+            thrust = lin - f_ref
+            for a in amplitudes:
+                d = [_at(res[e], a, key) - lin for e in elems]
+                s = thrust + sum(d)
+                all_on = _at(res["all"], a, key) if "all" in res else lin + sum(d)
+                rows.append([case, a, src, lin, thrust, *d, s, all_on - f_ref, all_on - f_ref - s, all_on])
+    return {"columns": cols, "rows": rows}
+
+
+def shift_table(results: dict, amplitudes, reference: str, other: str) -> dict:
+    """The ambient-against-hot-fire shift of the apparent notch (everything on), per amplitude."""
+    cols = ["amplitude A", f"{reference} Exudyn Hz", f"{other} Exudyn Hz", "shift Exudyn Hz",
+            f"{reference} MASV DF Hz", f"{other} MASV DF Hz", "shift MASV DF Hz"]
+    top = "all" if "all" in results[reference] else list(results[reference])[-1]
+    rows = []
+    for a in amplitudes:
+        e0, e1 = _at(results[reference][top], a, "exudyn_notch_hz"), _at(results[other][top], a, "exudyn_notch_hz")
+        m0, m1 = _at(results[reference][top], a, "masv_df_notch_hz"), _at(results[other][top], a, "masv_df_notch_hz")
+        rows.append([a, e0, e1, e1 - e0, m0, m1, m1 - m0])
+    return {"columns": cols, "rows": rows}
+
+
+def figure(results: dict, amplitudes) -> Figure:
+    """Apparent notch against command amplitude: one panel per case, one colour per term (Exudyn
+    markers, MASV describing-function lines; the amplitude-independent terms as horizontal lines)."""
+    fig = Figure(figsize=(7.5, 3.6 * len(results)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(results), 1, sharex=True))
+    a = np.asarray(amplitudes, float)
+    for ax, (case, res) in zip(axes, results.items()):
+        for k, (term, rows) in enumerate(res.items()):
+            c = f"C{k}"
+            ex = np.array([_at(rows, x, "exudyn_notch_hz") for x in a])
+            ms = np.array([_at(rows, x, "masv_df_notch_hz") for x in a])
+            ax.semilogx(a, ms, "-", color=c, label=f"{term}: MASV DF")
+            ax.semilogx([r["amplitude_A"] for r in rows], [r["exudyn_notch_hz"] for r in rows], "o", color=c,
+                        label=f"{term}: Exudyn")
+            if len(rows) == 1:
+                ax.semilogx(a, ex, ":", color=c, lw=0.8)
+        ax.set_title(case, fontsize=10)
+        ax.set_ylabel("apparent notch, Hz")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("command amplitude, A")
+    return fig
+
+
+def check_amplitudes(values) -> tuple:
+    """Command amplitudes: finite, positive, distinct, increasing, at most 8 (A)."""
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValidationError("--amplitudes", f"expected positive amplitudes in A, got {v!r}")
+        out.append(float(v))
+    if not 1 <= len(out) <= 8 or sorted(set(out)) != out:
+        raise ValidationError("--amplitudes", f"expected 1 to 8 distinct increasing amplitudes, got {out}")
+    return tuple(out)

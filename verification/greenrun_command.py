@@ -1,0 +1,116 @@
+"""``masv greenrun``: apparent load resonance against amplitude, ambient against hot fire, term by term.
+
+    masv greenrun --case core-stage-ambient --case core-stage-hotfire [--quick]
+                  [--nonlinear FILE] [--amplitudes 5e-5,2e-4,8e-4] [--actuator E1-pitch] --out DIR
+
+The programme is :mod:`verification.greenrun`.  The nonlinear elements are the first case's
+``[nonlinear]`` table, else ``--nonlinear FILE`` (a TOML file with one ``[nonlinear]`` table),
+else the shipped representative set (``verification/nonlinear/green-run.toml``).  The first case
+is the reference (ambient); with two cases the report has the ambient-against-hot-fire shift.
+
+Everything is checked before any model is built (exit 2 naming the option or field), and the
+number of simulations and simulated seconds are announced before they start; each simulation
+reports its progress.  The report (one self-contained HTML page and the JSON) has one section per
+case with the V12 checks of every term and amplitude, and a section "green run" with the
+term-by-term explanation, the shift table and the notch-against-amplitude figure.
+"""
+from __future__ import annotations
+
+import sys
+
+
+def add_parser(sub, case_args) -> None:
+    s = sub.add_parser("greenrun", help="apparent load resonance against command amplitude, term by term "
+                                        "(friction, deadband, bearing, thrust), Exudyn against MASV describing functions")
+    case_args(s, many=True)
+    s.add_argument("--nonlinear", help="TOML file with a [nonlinear] table (default: the case's, else the shipped "
+                                       "representative Green Run set)")
+    s.add_argument("--amplitudes", default="5e-5,2e-4,8e-4", help="comma-separated command amplitudes, A")
+    s.add_argument("--actuator", help="actuator driven (default: the first)")
+    s.add_argument("--out", required=True, help="report directory")
+    s.add_argument("--force", action="store_true", help="merge into a directory this tool did not write")
+    s.set_defaults(func=cmd_greenrun)
+
+
+def parse_amplitudes(text: str) -> tuple:
+    from masv.validation import ValidationError
+
+    from .greenrun import check_amplitudes
+    try:
+        vals = [float(x) for x in str(text).split(",") if x.strip()]
+    except ValueError:
+        raise ValidationError("--amplitudes", f"expected comma-separated numbers in A, got {text!r}") from None
+    return check_amplitudes(vals)
+
+
+def cmd_greenrun(args) -> int:
+    from masv.validation import ValidationError
+
+    from . import greenrun as G
+    from .checks import CaseResult
+    from .cli import _cases, _formulations, _progress
+    from .report import preflight, write_report
+    from .suite import nonlinear as V
+
+    amps = parse_amplitudes(args.amplitudes)
+    cases = _cases(args)
+    if len(cases) > 2:
+        raise ValidationError("--case", f"expected one or two cases (ambient, hot fire), got {len(cases)}")
+    for c in cases:
+        if c.kind != "fem":
+            raise ValidationError("--case", f"{c.name!r} is not a FEM case (the Exudyn model needs one)")
+    act = args.actuator or cases[0].hardware.actuator_names[0]
+    for c in cases:
+        if act not in c.hardware.actuator_names:
+            raise ValidationError("--actuator", f"unknown actuator {act!r} in {c.name}; actuators: "
+                                                f"{list(c.hardware.actuator_names)}")
+    nl = cases[0].hardware.nonlinear
+    source = f"case {cases[0].name}"
+    if args.nonlinear or nl.off:
+        path = args.nonlinear or G.DEFAULT_NONLINEAR
+        nl, source = G.read_nonlinear(path), str(path)
+    preflight(args.out, None, args.force)
+    say = _progress(args)
+    terms = G.terms(nl)
+    n_sim = sum(1 if t in G.LINEAR_TERMS else len(amps) for t in terms) * len(cases)
+    say(f"green run: {len(cases)} case(s) x terms {', '.join(terms)}: {n_sim} stepped-sine simulations of "
+        f"{V.DWELL['points']} dwells each (elements from {source})")
+    forms = {c.name: _formulations(c, args.quick, say) for c in cases}
+    results = G.run(forms, nl, amps, actuator=act, progress=say)
+
+    reports = []
+    for c in cases:
+        r = CaseResult(c.name, f"green run: {act}, terms {', '.join(terms)}")
+        table_rows = []
+        for term, rows in results[c.name].items():
+            tmp = CaseResult(c.name)
+            V.record(tmp, rows, label=term)
+            r.checks.extend(tmp.checks)
+            r.findings.extend(tmp.findings)
+            table_rows += [[term, *row] for row in tmp.tables["V12 notch against amplitude"]["rows"]]
+        r.tables["V12 notch against amplitude, per term"] = {
+            "columns": ["term", *V.TABLE_COLUMNS], "rows": table_rows}
+        r.settings.update({"actuator": act, "amplitudes_A": list(amps), "nonlinear": source,
+                           "dwell": dict(V.DWELL)})
+        reports.append(r)
+    summary = CaseResult("green run", "apparent notch against amplitude, ambient against hot fire, term by term")
+    summary.tables["term by term: shift of the apparent notch from the reference's linear notch"] = \
+        G.explanation(results, amps, cases[0].name)
+    if len(cases) == 2:
+        summary.tables["ambient against hot fire (everything on)"] = G.shift_table(results, amps, cases[0].name,
+                                                                                   cases[1].name)
+    summary.add_figure("greenrun_notch_vs_amplitude", G.figure(results, amps), "V12")
+    summary.settings.update({"cases": [c.name for c in cases], "nonlinear": source})
+    reports.append(summary)
+    command = "masv " + " ".join(sys.argv[1:]) if getattr(args, "argv", None) is None else "masv " + " ".join(args.argv)
+    path = write_report(reports, args.out, command=command,
+                        settings={"quick": args.quick, "cases": [c.name for c in cases]}, force=args.force,
+                        progress=say)
+    for name, t in summary.tables.items():
+        print(name)
+        print("  " + " | ".join(t["columns"]))
+        for row in t["rows"]:
+            print("  " + " | ".join(f"{v:.5g}" if isinstance(v, float) else str(v) for v in row))
+    print(f"report: {path / 'report.html'}")
+    return 0 if all(r.passed for r in reports) else 1
+
