@@ -27,6 +27,10 @@ def add_parser(sub, case_args) -> None:
                                        "representative Green Run set)")
     s.add_argument("--amplitudes", default="5e-5,2e-4,8e-4", help="comma-separated command amplitudes, A")
     s.add_argument("--actuator", help="actuator driven (default: the first)")
+    s.add_argument("--dwell", default=None, metavar="POINTS,SPAN,SETTLE,MEASURE,FIRST,STEPS",
+                   help="stepped sine: dwell frequencies, their half span (fraction of the linear notch), settling "
+                        "and measured cycles per dwell, settling cycles of the first dwell, time steps per period of "
+                        "the highest frequency (default: 9,0.2,6,4,10,100, V12's)")
     s.add_argument("--out", required=True, help="report directory")
     s.add_argument("--force", action="store_true", help="merge into a directory this tool did not write")
     s.set_defaults(func=cmd_greenrun)
@@ -43,6 +47,29 @@ def parse_amplitudes(text: str) -> tuple:
     return check_amplitudes(vals)
 
 
+def parse_dwell(text) -> dict:
+    """``--dwell POINTS,SPAN,SETTLE,MEASURE,FIRST,STEPS`` (integers but SPAN), checked."""
+    from masv.validation import ValidationError
+
+    from .suite import nonlinear as V
+    if text is None:
+        return dict(V.DWELL)
+    parts = str(text).split(",")
+    keys = ("points", "span", "settle_cycles", "measure_cycles", "first_settle_cycles", "steps_per_period")
+    if len(parts) != len(keys):
+        raise ValidationError("--dwell", f"expected 6 comma-separated values {','.join(keys)}, got {text!r}")
+    try:
+        vals = {k: (float(v) if k == "span" else int(v)) for k, v in zip(keys, parts)}
+    except ValueError:
+        raise ValidationError("--dwell", f"expected integers (and a number for the span), got {text!r}") from None
+    if not (5 <= vals["points"] <= 25 and 0.02 <= vals["span"] <= 0.5 and vals["settle_cycles"] >= 1
+            and vals["measure_cycles"] >= 2 and vals["first_settle_cycles"] >= vals["settle_cycles"]
+            and 20 <= vals["steps_per_period"] <= 1000):
+        raise ValidationError("--dwell", "expected 5-25 points, span 0.02-0.5, settle >= 1, measure >= 2, "
+                                         f"first >= settle, 20-1000 steps per period; got {text!r}")
+    return vals
+
+
 def cmd_greenrun(args) -> int:
     from masv.validation import ValidationError
 
@@ -53,6 +80,7 @@ def cmd_greenrun(args) -> int:
     from .suite import nonlinear as V
 
     amps = parse_amplitudes(args.amplitudes)
+    dwell = parse_dwell(args.dwell)
     cases = _cases(args)
     if len(cases) > 2:
         raise ValidationError("--case", f"expected one or two cases (ambient, hot fire), got {len(cases)}")
@@ -74,9 +102,9 @@ def cmd_greenrun(args) -> int:
     terms = G.terms(nl)
     n_sim = sum(1 if t in G.LINEAR_TERMS else len(amps) for t in terms) * len(cases)
     say(f"green run: {len(cases)} case(s) x terms {', '.join(terms)}: {n_sim} stepped-sine simulations of "
-        f"{V.DWELL['points']} dwells each (elements from {source})")
+        f"{dwell['points']} dwells each (elements from {source})")
     forms = {c.name: _formulations(c, args.quick, say) for c in cases}
-    results = G.run(forms, nl, amps, actuator=act, progress=say)
+    results = G.run(forms, nl, amps, actuator=act, dwell=dwell, progress=say)
 
     reports = []
     for c in cases:
@@ -91,7 +119,7 @@ def cmd_greenrun(args) -> int:
         r.tables["V12 notch against amplitude, per term"] = {
             "columns": ["term", *V.TABLE_COLUMNS], "rows": table_rows}
         r.settings.update({"actuator": act, "amplitudes_A": list(amps), "nonlinear": source,
-                           "dwell": dict(V.DWELL)})
+                           "dwell": dwell})
         reports.append(r)
     summary = CaseResult("green run", "apparent notch against amplitude, ambient against hot fire, term by term")
     summary.tables["term by term: shift of the apparent notch from the reference's linear notch"] = \

@@ -132,6 +132,8 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
                        masv_df_zeta=math.nan, theta_rad=math.nan, deflection_m=math.nan,
                        outside=[f"no notch inside the dwell band: {exc}"])
         row["wall_s"] = time.perf_counter() - t0
+        say(f"V12 {hardware.name} at {amp:g} A: Exudyn notch {row['exudyn_notch_hz']:.4f} Hz, MASV DF "
+            f"{row['masv_df_notch_hz']:.4f} Hz ({row['wall_s']:.0f} s wall)")
         rows.append(row)
     return rows
 
