@@ -289,3 +289,19 @@ def _masv_inputs(hw, mesh):
     modal = compute_modal_data(assemble_system(mesh, hw), hw, n_modes=2 * len(hw.engines) + 60, zeta=0.0,
                                residual=True)
     return modal, Analysis(fem_modes=60, cutoff_hz=5000.0)
+
+
+def test_linear_checks_use_the_options_off_model_exactly(coarse):
+    """A case with nonlinear options: V6-V9's Exudyn model is the options-off one (the same
+    linearisation to the last digit); the options reach only V12's own model."""
+    from verification.cases import Analysis
+    from verification.formulations import build_exudyn, linearise
+
+    hw, mesh = coarse
+    st = Analysis(cb_modes=8)
+    nl = Nonlinear(friction=GimbalFriction(1e3, 1e-3), deadband=Deadband(5e-5),
+                   bearing=BearingElasticity(5e7, 20.0, 1.0))
+    off = linearise(build_exudyn(mesh, hw, st), False)
+    on = linearise(build_exudyn(mesh, dataclasses.replace(hw, nonlinear=nl), st), False)
+    for a, b in zip((off.ss.A, off.ss.B, off.ss.C, off.ss.D), (on.ss.A, on.ss.B, on.ss.C, on.ss.D)):
+        np.testing.assert_array_equal(b, a)
