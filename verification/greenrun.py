@@ -74,15 +74,18 @@ def run(formulations: dict, nl: Nonlinear, amplitudes, actuator: str | None = No
     """``{case: {term: rows}}`` (rows of :func:`verification.suite.nonlinear.run`) for every case's
     formulations (``{case name: Formulations}``, built with ``exudyn=False``)."""
     say = progress or (lambda s: None)
-    out = {}
-    for name, f in formulations.items():
-        out[name] = {}
-        for term, t_nl in terms(nl).items():
-            amps = [amplitudes[len(amplitudes) // 2]] if term in LINEAR_TERMS else list(amplitudes)
+    ts = terms(nl)
+    # cheapest first (linear terms, then the elements alone, then all on), case by case within a
+    # term: a long run that is stopped has the thrust and single-element shifts already logged
+    order = sorted(ts, key=lambda t: (t not in LINEAR_TERMS, t == "all"))
+    done = {name: {} for name in formulations}
+    for term in order:
+        amps = [amplitudes[len(amplitudes) // 2]] if term in LINEAR_TERMS else list(amplitudes)
+        for name, f in formulations.items():
             say(f"{name}: {term} at {', '.join(f'{a:g}' for a in amps)} A")
-            hw = dataclasses.replace(f.hardware, nonlinear=t_nl)
-            out[name][term] = V.run(f, hw, amps, actuator=actuator, dwell=dwell, progress=progress)
-    return out
+            hw = dataclasses.replace(f.hardware, nonlinear=ts[term])
+            done[name][term] = V.run(f, hw, amps, actuator=actuator, dwell=dwell, progress=progress)
+    return {name: {t: done[name][t] for t in ts} for name in formulations}
 
 
 def _at(rows, amp, key):
