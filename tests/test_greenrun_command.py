@@ -7,7 +7,12 @@ import math
 
 import pytest
 
-from fem_models.hardware.nonlinear import BearingElasticity, Deadband, GimbalFriction, Nonlinear
+from fem_models.hardware.nonlinear import (
+    BearingElasticity,
+    Deadband,
+    GimbalFriction,
+    Nonlinear,
+)
 from masv.validation import ValidationError
 from verification import greenrun as G
 

@@ -24,10 +24,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
+import tomllib
 from matplotlib.figure import Figure
 
 from fem_models.hardware.nonlinear import Nonlinear, nonlinear_from_dict
