@@ -4,12 +4,17 @@
   the seeded start vector :func:`arpack_start`, so the modes are bit-identical run to run) with
   the shift below zero (``K - sigma M`` is positive definite although K is singular), mass
   normalised, sorted.  ``K`` has exactly ``2 n_e`` zero eigenvalues (the gimbal angles carry no
-  stiffness and the clamped structure is positive definite); the solver must find exactly that
-  many below ``rigid_tol_hz``, else ValidationError.  Their frequencies are set to exactly 0 and
-  their vectors replaced by the exact null-space basis ``E_beta (A^T I_G A)^{-1/2}`` per engine
-  (pure pitch / yaw rotations when the engine is axisymmetric), which spans the same space.
+  stiffness and the clamped structure is positive definite), ``2 n_e + 6`` for a free (flight)
+  structure (:attr:`FESystem.n_rigid`); the solver must find exactly that many below
+  ``rigid_tol_hz``, else ValidationError.  Their frequencies are set to exactly 0 and their vectors
+  replaced by the exact null-space basis (:func:`rigid_basis`), which spans the same space: first
+  ``E_beta (A^T I_G A)^{-1/2}`` per engine (pure pitch / yaw rotations when the engine is
+  axisymmetric), then, free, the 6 vehicle rigid-body motions (:func:`fem_models.system.rigid_body_motion`
+  about the centre of mass) made M-orthogonal to the gimbal modes and M-orthonormal.
 * ``gamma = Phi^T B`` (K, m), ``psi_beta, psi_0, phi_0 = rows Phi`` (3, K) per engine.
-* Exact residual (one sparse LU of the stiffness with the gimbal angles held, ``K_c``):
+* Exact residual (one sparse LU of the stiffness with the gimbal angles held, ``K_c``; free: the
+  interface's 6 master DoFs held too, a statically determinate support, so ``K_c`` is the clamped
+  stiffness and ``P`` removes every rigid mode: the inertia-relief form of SPEC 6.4):
   ``P = I - M Phi_r Phi_r^T`` (inertia relief), ``G = pad(K_c^-1)`` (zeros on the gimbal rows),
   ``C_full = (P B)^T G (P B) = sum_{all elastic} gamma gamma^T / omega^2``,
   ``R_res = C_full - sum_{computed elastic} gamma_k gamma_k^T / omega_k^2``; ``S_res,e`` the same
@@ -28,7 +33,7 @@ from masv.partition import effective_stiffness
 from masv.physics import modal_load_stiffness
 from masv.validation import ValidationError
 
-from .system import FESystem, assemble_system
+from .system import FESystem, assemble_system, rigid_body_motion
 
 RIGID_TOL_HZ = 1e-3
 
@@ -42,7 +47,8 @@ def _as_system(system_or_mesh, hardware, patch_model) -> FESystem:
 
 
 def rigid_basis(system: FESystem) -> np.ndarray:
-    """Exact M-orthonormal basis (nq, 2 n_e) of the null space of K: the gimbal rotations."""
+    """Exact M-orthonormal basis (nq, ``system.n_rigid``) of the null space of K: the gimbal
+    rotations, then (free structure) the vehicle's rigid-body motions (module docstring)."""
     nq = system.n_dofs
     cols = []
     M = system.M
@@ -52,7 +58,32 @@ def rigid_basis(system: FESystem) -> np.ndarray:
         Mbb = E.T @ (M @ E)
         w, V = np.linalg.eigh(Mbb)
         cols.append(E @ (V @ np.diag(w ** -0.5) @ V.T))
-    return np.hstack(cols)
+    G = np.hstack(cols)
+    if system.boundary != "free":
+        return G
+    R = vehicle_rigid_modes(system)
+    R = R - G @ (G.T @ (M @ R))                        # M-orthogonal to the gimbal modes
+    w, V = np.linalg.eigh(R.T @ (M @ R))
+    return np.hstack([G, R @ (V @ np.diag(w ** -0.5) @ V.T)])
+
+
+def vehicle_mass_matrix(system: FESystem, point=None) -> np.ndarray:
+    """The vehicle's 6x6 rigid-body mass matrix ``R^T M R`` about ``point`` (gimbals locked)."""
+    R = rigid_body_motion(system, point)
+    Mr = R.T @ (system.M @ R)
+    return 0.5 * (Mr + Mr.T)
+
+
+def vehicle_rigid_modes(system: FESystem) -> np.ndarray:
+    """The vehicle's rigid-body motions about its centre of mass (nq, 6), gimbals locked:
+    translations and rotations about the principal axes, mass normalised (``Phi^T M Phi = I``)."""
+    Mr = vehicle_mass_matrix(system)
+    m = Mr[0, 0]
+    c = np.array([Mr[5, 1], Mr[3, 2], Mr[4, 0]]) / m     # m [c]x block -> c
+    R = rigid_body_motion(system, c)
+    I_c = (R[:, 3:].T @ (system.M @ R[:, 3:]))
+    w, V = np.linalg.eigh(0.5 * (I_c + I_c.T))
+    return np.hstack([R[:, :3] / np.sqrt(m), R[:, 3:] @ V / np.sqrt(w)])
 
 
 #: Seed of the ARPACK start vectors: every eigensolve starts from the same vector, so two runs
@@ -120,6 +151,7 @@ def residual_flexibility(system: FESystem, Phi_r: np.ndarray, rows: np.ndarray, 
     nq = system.n_dofs
     held = np.zeros(nq, bool)
     held[system.beta_index] = True
+    held[system.interface_index] = True          # free: a statically determinate support (SPEC 6.4)
     keep = np.flatnonzero(~held)
     if lu is None:
         Kc = system.K[keep][:, keep].tocsc()
@@ -161,7 +193,7 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
     system = _as_system(system_or_mesh, hardware, patch_model)
     hw = system.hardware
     n_e = len(system.engines)
-    n_r = 2 * n_e
+    n_r = system.n_rigid
     t0 = time.perf_counter()
     if f_max_hz is not None:
         k = max(n_r + 10, n_modes or 0)
@@ -180,7 +212,7 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
     tol = (2 * np.pi * RIGID_TOL_HZ) ** 2
     n_zero = int(np.sum(np.abs(w2) < tol))
     if n_zero != n_r:
-        raise ValidationError("modes", f"expected exactly {n_r} zero-frequency (gimbal) modes for {n_e} engines, "
+        raise ValidationError("modes", f"expected exactly {n_r} zero-frequency (gimbal{' + vehicle rigid-body' if system.boundary == 'free' else ''}) modes for {n_e} engines, "
                                        f"found {n_zero} below {RIGID_TOL_HZ} Hz (lowest: {np.sqrt(np.abs(w2[:n_r + 2])) / 2 / np.pi} Hz)")
     if np.any(w2[n_r:] <= 0):
         raise ValidationError("modes", "negative eigenvalue among the elastic modes")
@@ -212,10 +244,13 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
     prov = dict(system.provenance)
     prov.update({"n_modes": f"{omega.size}", "solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + SuperLU residual",
                  "t_eigen_s": f"{t_eig:.3f}", "t_residual_s": f"{t_res:.3f}", "residual": f"{residual}",
-                 "rigid_basis": "exact gimbal null space, M-orthonormal per engine"})
+                 "rigid_basis": "exact gimbal null space, M-orthonormal per engine" + (
+                     "; then the 6 vehicle rigid-body modes (principal axes about the centre of mass, "
+                     "M-orthogonal to the gimbal modes)" if system.boundary == "free" else "")})
     return ModalData(omega=omega, zeta=zetas, gamma=gamma, actuator_names=system.actuator_names,
                      actuator_engine=system.actuator_engine, engines=tuple(engines), R_res=R_res, S_res=S_res,
-                     gravity=hw.gravity, rigid_tol_hz=RIGID_TOL_HZ, provenance=prov)
+                     gravity=hw.gravity, rigid_tol_hz=RIGID_TOL_HZ, provenance=prov,
+                     n_body_modes=n_r - 2 * n_e)
 
 
 # -- derived frequencies (SPEC 4.3), used for calibration and tests ---------------------------

@@ -21,6 +21,13 @@ Actuator j (structure point a on patch A, engine point b on engine e):
 ``s_j = p_j . (u_b - u_a)``, ``u_b = u_G + theta_e x (b - G)``, ``u_a = W_A[:3] q``; ``B`` (nq x m)
 holds the rows as columns (the generalised force of actuator force f_j is ``B[:, j] f_j``).
 
+Boundary (``hardware.boundary``, SPEC 6.1): ``"clamped"`` (test stand) fixes the node set
+``"clamp"``; ``"free"`` (flight) fixes nothing: the same node set becomes the *interface* to the
+rest of the vehicle, a rigid fitting with 6 master DoFs ``[u_I; theta_I]`` at its weighted centroid
+(placed after the other patches' masters), carrying the optional payload's 6x6 rigid mass through
+``W_I`` exactly like an engine.  Then ``K`` has ``6 + 2 n_e`` zero eigenvalues (the vehicle's
+rigid-body modes besides the gimbal modes): :attr:`FESystem.n_rigid`, :func:`rigid_body_motion`.
+
 Gravity / follower-thrust stiffness (SPEC 4.2 ``K_tilde`` in physical coordinates, with the rows
 ``psi_beta = theta_e``, ``psi_tilde = [a1 a2] beta``, ``phi_0 = u_G``):
 ``K_geo = sum_e [psi_tilde^T K_n psi_tilde - m psi_beta^T [g]x [r]x psi_beta + F_T phi_0^T [u0]x psi_beta]``.
@@ -75,6 +82,17 @@ class FESystem:
     hardware: Hardware
     n_free: int
     provenance: dict = field(default_factory=dict)
+    #: "clamped" or "free" (module docstring)
+    boundary: str = "clamped"
+    #: free: positions in q of the interface's 6 master DoFs [u_I; theta_I]; clamped: empty
+    interface_index: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    #: free: the interface's reference point (its weighted centroid), m
+    interface_point: np.ndarray | None = None
+
+    @property
+    def n_rigid(self) -> int:
+        """Zero-frequency modes of ``K``: 2 per engine (gimbals), plus 6 for a free structure."""
+        return 2 * len(self.engines) + (6 if self.boundary == "free" else 0)
 
     @property
     def n_dofs(self) -> int:
@@ -130,6 +148,9 @@ def assemble_system(mesh: StructureMesh, hardware: Hardware, *, patch_model: str
         patch_model = hardware.structure.patch_model if hardware.structure is not None else "rigid"
     if patch_model not in ("rigid", "rbe3"):
         raise ValidationError("patch_model", f"expected 'rigid' or 'rbe3', got {patch_model!r}")
+    boundary = hardware.boundary
+    if boundary == "free" and patch_model != "rigid":
+        raise ValidationError("patch_model", f"a free structure needs the rigid patch model, got {patch_model!r}")
     P = mesh.nodes
     n3 = mesh.n_dofs
     clamp = mesh.node_set("clamp")
@@ -152,7 +173,9 @@ def assemble_system(mesh: StructureMesh, hardware: Hardware, *, patch_model: str
 
     # -- structure map S (3n x nq) ------------------------------------------------------------
     fixed = np.zeros(mesh.n_nodes, bool)
-    fixed[clamp.nodes] = True
+    fixed[clamp.nodes] = True          # clamped: Dirichlet; free: slaved to the interface's masters
+    if boundary == "free":
+        patches["clamp"] = clamp       # the interface fitting, last of the rigid patches
     if patch_model == "rigid":
         for ns in patches.values():
             fixed[ns.nodes] = True
@@ -208,6 +231,22 @@ def assemble_system(mesh: StructureMesh, hardware: Hardware, *, patch_model: str
     M = (0.5 * (M + M.T)).tocsr()
     K = (0.5 * (K + K.T)).tocsr()
 
+    interface_index = np.zeros(0, int)
+    interface_point = None
+    if boundary == "free":
+        interface_index = master_col["clamp"] + np.arange(6)
+        interface_point = clamp.centroid(P)
+        pay = hardware.payload
+        if pay is not None:            # rest of the vehicle: rigid 6x6 mass about the interface point
+            Wi = W("clamp")
+            Mp = np.zeros((6, 6))
+            Mp[:3, :3] = pay.mass * np.eye(3)
+            Mp[:3, 3:] = -pay.mass * skew(pay.cg)
+            Mp[3:, :3] = pay.mass * skew(pay.cg)
+            Mp[3:, 3:] = pay.inertia_about(np.zeros(3))
+            M = (M + Wi.T @ sp.csr_matrix(Mp) @ Wi).tocsr()
+            M = (0.5 * (M + M.T)).tocsr()
+
     B = np.zeros((nq, len(hardware.actuators)))
     by_name = {er.name: er for er in engines}
     for j, a in enumerate(hardware.actuators):
@@ -220,6 +259,50 @@ def assemble_system(mesh: StructureMesh, hardware: Hardware, *, patch_model: str
     prov = dict(mesh.provenance)
     prov.update({"patch_model": patch_model, "system_dofs": f"{nq}", "structure_free_dofs": f"{n_free}",
                  "hardware": hardware.name})
+    if boundary == "free":
+        prov["boundary"] = "free (interface node set 'clamp' a rigid fitting" + (
+            f", payload {hardware.payload.mass:.6g} kg)" if hardware.payload is not None else ", no payload)")
     return FESystem(M=M, K=K, B=B, S=S, engines=tuple(engines), actuator_names=hardware.actuator_names,
                     actuator_engine=tuple(a.engine for a in hardware.actuators), patch_model=patch_model,
-                    mesh=mesh, hardware=hardware, n_free=n_free, provenance=prov)
+                    mesh=mesh, hardware=hardware, n_free=n_free, provenance=prov, boundary=boundary,
+                    interface_index=interface_index, interface_point=interface_point)
+
+
+def rigid_body_motion(system: FESystem, point=None) -> np.ndarray:
+    """``R`` (nq, 6): the whole vehicle moving rigidly with the gimbals locked (``beta = 0``).
+
+    Column k is the unit translation (k < 3) or the unit small rotation (k >= 3) about ``point``
+    (default the global origin): every structure node ``u_i = t + theta x (x_i - point)``, every
+    rigid patch master ``[t + theta x (c_P - point); theta]``, gimbal angles 0.  Then ``R^T M R``
+    is the vehicle's rigid-body mass matrix ``[[m I, -m [c]x], [m [c]x, I_point]]`` (total mass m,
+    centre of mass c from ``point``) and, for a free structure, ``K R = 0``."""
+    x0 = np.zeros(3) if point is None else np.asarray(point, float)
+    P = system.mesh.nodes
+    nq = system.n_dofs
+    R = np.zeros((nq, 6))
+    # structure nodes: u = S q must equal the rigid field; S is a selection on the free nodes and
+    # the rigid-slave map on the patches, so set the free-node rows and each master directly
+    S = system.S.tocsc()
+    field_ = np.zeros((3 * len(P), 6))
+    d = P - x0
+    for k in range(3):
+        field_[k::3, k] = 1.0
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = 1.0
+        field_[:, 3 + k] = np.cross(e, d).ravel()
+    n_free = system.n_free
+    sel = S[:, :n_free]
+    R[:n_free] = sel.T @ field_                       # free DoFs: their own rows (0/1 selection)
+    n_beta = 2 * len(system.engines)
+    n_master = nq - n_free - n_beta
+    for c0 in range(n_free, n_free + n_master, 6):
+        # the master is the motion [u_P; theta_P] of the patch point x_P; recover x_P from one slave
+        # row block u_i = u_P - [x_i - x_P]x theta_P
+        i = S[:, c0].nonzero()[0][0] // 3
+        skew_d = -S[3 * i:3 * i + 3, c0 + 3:c0 + 6].toarray()
+        x_P = P[i] - np.array([skew_d[2, 1], skew_d[0, 2], skew_d[1, 0]])
+        R[c0:c0 + 3, :3] = np.eye(3)
+        R[c0:c0 + 3, 3:] = -skew(x_P - x0)
+        R[c0 + 3:c0 + 6, 3:] = np.eye(3)
+    return R

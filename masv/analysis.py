@@ -26,11 +26,14 @@ class ModeSet:
     dominant_actuator: tuple        # per mode, the actuator with the largest stroke
 
 
-def _modes(K: np.ndarray, gamma: np.ndarray, names, n: int | None, project=None) -> ModeSet:
+def _modes(K: np.ndarray, gamma: np.ndarray, names, n: int | None, project=None, n_body: int = 0) -> ModeSet:
     if project is not None:          # constrained problem on the null space N (orthonormal)
         K = project.T @ K @ project
     w2, V = np.linalg.eig(K)
     order = np.argsort(w2.real)
+    # a free vehicle's rigid-body modes (ModalData.n_body_modes) stay at zero frequency with the
+    # actuators as springs or rigid (the actuator forces are internal): the lowest n_body, left out
+    order = order[n_body:]
     w2, V = w2.real[order], V[:, order].real
     if project is not None:
         V = project @ V
@@ -49,11 +52,12 @@ def pendulum_modes(model: MasvModel, n: int | None = None) -> ModeSet:
     with the loaded condensation ``Omega_d^2 + K_tilde_dd - K_tilde_ds A^-1 K_tilde_sd + Gamma_in K_0 Gamma_out^T``
     (SPEC 4.5).
 
-    With ``n=None`` all J modes; the pendulum modes are the ``n_rigid`` lowest.
+    With ``n=None`` all J modes; the pendulum modes are the ``n_gimbal_modes`` lowest.  A free
+    vehicle's zero-frequency rigid-body modes (``modal.n_body_modes``) are left out.
     """
     G_in, G_out = model.gamma_in, model.gamma_out
     K = model.stiffness_condensed() + G_in @ model.K_0 @ G_out.T
-    return _modes(K, G_out, model.actuator_names, n)
+    return _modes(K, G_out, model.actuator_names, n, n_body=model.modal.n_body_modes)
 
 
 def load_resonance_modes(model: MasvModel, n: int | None = None, *, rtol: float = 1e-12) -> ModeSet:
@@ -78,17 +82,17 @@ def load_resonance_modes(model: MasvModel, n: int | None = None, *, rtol: float 
         _, sv, Vt = np.linalg.svd(Gc.T)
         rank = int(np.sum(sv > 1e-12 * max(sv.max(initial=0.0), 1e-300)))
         project = Vt[rank:].T
-    return _modes(K, G, model.actuator_names, n, project)
+    return _modes(K, G, model.actuator_names, n, project, n_body=model.modal.n_body_modes)
 
 
 def pendulum_frequencies_hz(model: MasvModel) -> np.ndarray:
-    """The ``n_rigid`` pendulum frequencies, Hz."""
-    return pendulum_modes(model, model.modal.n_rigid).frequencies_hz
+    """The ``n_gimbal_modes`` pendulum frequencies, Hz."""
+    return pendulum_modes(model, model.modal.n_gimbal_modes).frequencies_hz
 
 
 def load_resonance_frequencies_hz(model: MasvModel) -> np.ndarray:
-    """The ``n_rigid`` load-resonance frequencies, Hz."""
-    return load_resonance_modes(model, model.modal.n_rigid).frequencies_hz
+    """The ``n_gimbal_modes`` load-resonance frequencies, Hz."""
+    return load_resonance_modes(model, model.modal.n_gimbal_modes).frequencies_hz
 
 
 @dataclass(frozen=True)

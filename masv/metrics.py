@@ -3,7 +3,7 @@
 For every actuator j: the servo loop-break gain and phase margins with their crossover frequencies
 (paper Figure 5, :func:`masv.analysis.loop_break_margins`, the same call ``masv margins`` makes) and
 the piston notch frequency of ``|x_a,j / i_c,j|`` (paper Section 2, Figure 7); for the model: the
-``n_rigid`` pendulum (Eq. 9, actuators as springs) and load-resonance (Eq. 10, actuators rigid)
+``n_gimbal_modes`` pendulum (Eq. 9, actuators as springs) and load-resonance (Eq. 10, actuators rigid)
 frequencies, the least damping ratio of the closed-loop eigenvalues below a frequency limit, the
 largest real part of any eigenvalue and stability.
 
@@ -50,8 +50,8 @@ class ModelMetrics:
     """The metrics of one MASV model (see module docstring)."""
 
     actuators: dict               # name -> ActuatorMetrics
-    pendulum_hz: tuple            # n_rigid, ascending
-    load_resonance_hz: tuple      # n_rigid, ascending
+    pendulum_hz: tuple            # n_gimbal_modes, ascending
+    load_resonance_hz: tuple      # n_gimbal_modes, ascending
     least_damping_ratio: float    # over oscillatory closed-loop eigenvalues below damping_max_hz
     least_damped_hz: float        # its natural frequency, Hz
     max_real_part: float          # 1/s, largest real part of any closed-loop eigenvalue
@@ -74,7 +74,7 @@ def model_metrics(model: MasvModel, *, notch_band_hz=NOTCH_BAND_HZ, notch_points
         m = loop_break_margins(model, j)
         acts[name] = ActuatorMetrics(m.gain_margin_db, m.phase_crossover_hz, m.phase_margin_deg, m.gain_crossover_hz,
                                      piston_antiresonance_hz(model, j, band_hz=notch_band_hz, n=notch_points))
-    n = model.modal.n_rigid
+    n = model.modal.n_gimbal_modes
     ev = np.linalg.eigvals(model.ss.A)
     unstable = ev.real > UNSTABLE_RTOL * np.maximum(np.abs(ev), 1.0)
     osc = [e for e in closed_loop_eigenvalues(model) if abs(e.value.imag) > 0 and e.frequency_hz <= damping_max_hz]

@@ -153,6 +153,13 @@ class ModalData:
         Modes below this frequency are rigid (always dynamic).
     provenance : dict
         Free-form string record of where the data came from.
+    n_body_modes : int
+        How many of the rigid (zero-frequency) modes are the vehicle's own rigid-body modes (a
+        free, flight structure: 6; the test stand's clamped structure: 0) rather than gimbal
+        modes.  They are dynamic modes like any other with ``omega = 0`` and ``zeta = 0`` (nothing
+        divides by their frequency: only static modes are divided by ``omega^2``); the actuator
+        forces are internal, so with the actuators as springs or rigid they stay at zero
+        frequency, and the pendulum / load-resonance sets (:attr:`n_gimbal_modes` modes) leave them out.
     """
 
     omega: np.ndarray
@@ -166,6 +173,7 @@ class ModalData:
     gravity: np.ndarray = field(default_factory=lambda: np.array(STANDARD_GRAVITY))
     rigid_tol_hz: float = 1e-3
     provenance: dict = field(default_factory=dict)
+    n_body_modes: int = 0
 
     def __post_init__(self):
         omega = as_array("omega", self.omega, (None,))
@@ -220,6 +228,11 @@ class ModalData:
         n_rigid = self.n_rigid
         if n_rigid == 0:
             raise ValidationError("omega", "expected the gimbal (zero-frequency) modes first, found none")
+        nb = self.n_body_modes
+        if isinstance(nb, (bool, np.bool_)) or not isinstance(nb, (int, np.integer)) or not 0 <= nb < n_rigid:
+            raise ValidationError("n_body_modes", f"expected an integer 0..{n_rigid - 1} (rigid-body modes among the "
+                                                  f"{n_rigid} zero-frequency modes), got {nb!r}")
+        object.__setattr__(self, "n_body_modes", int(nb))
 
     # -- sizes -------------------------------------------------------------------------------
     @property
@@ -238,6 +251,11 @@ class ModalData:
     def n_rigid(self) -> int:
         """Number of leading modes below ``rigid_tol_hz`` (the gimbal modes)."""
         return int(np.sum(self.omega < 2 * np.pi * self.rigid_tol_hz))
+
+    @property
+    def n_gimbal_modes(self) -> int:
+        """Rigid modes that are not the vehicle's rigid-body modes: the pendulum / load-resonance count."""
+        return self.n_rigid - self.n_body_modes
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -265,7 +283,7 @@ class ModalData:
         )
         return ModalData(self.omega[sl], self.zeta[sl], self.gamma[sl], self.actuator_names,
                          self.actuator_engine, engines, None, None, self.gravity, self.rigid_tol_hz,
-                         dict(self.provenance, truncated_to=str(n_modes)))
+                         dict(self.provenance, truncated_to=str(n_modes)), self.n_body_modes)
 
 
 # -- files ------------------------------------------------------------------------------------
@@ -297,6 +315,7 @@ def save_modal_data(modal: ModalData, path) -> Path:
         D_n=np.array([e.D_n for e in E]),
         gravity=modal.gravity,
         rigid_tol_hz=np.array(modal.rigid_tol_hz),
+        n_body_modes=np.array(modal.n_body_modes),
     )
     if modal.R_res is not None:
         arrays["R_res"] = modal.R_res
@@ -339,5 +358,6 @@ def _modal_from_arrays(d: dict) -> ModalData:
         actuator_engine=[str(s) for s in d["actuator_engine"]],
         engines=engines, R_res=d.get("R_res"), S_res=d.get("S_res"), gravity=d["gravity"],
         rigid_tol_hz=float(d["rigid_tol_hz"]), provenance=json.loads(str(d["provenance"])),
+        n_body_modes=int(d["n_body_modes"]) if "n_body_modes" in d else 0,   # absent: a clamped structure
     )
 

@@ -130,7 +130,7 @@ def cmd_modes(args) -> int:
 
     say = _progress(args)
     case, model = _model_for(args, say)
-    n = model.modal.n_rigid
+    n = model.modal.n_gimbal_modes
     pm, lm = pendulum_modes(model, n), load_resonance_modes(model, n)
     ev = [e for e in closed_loop_eigenvalues(model) if e.frequency_hz < 100.0]
     out = {"case": case.name, "structural_modes_hz": model.modal.frequencies_hz.tolist(),
@@ -143,7 +143,7 @@ def cmd_modes(args) -> int:
         print(dumps(out))
         return 0
     f = model.modal.frequencies_hz
-    print(f"{case.name}: {f.size} modes ({model.modal.n_rigid} gimbal), {model.n_dynamic} dynamic below "
+    print(f"{case.name}: {f.size} modes ({model.modal.n_gimbal_modes} gimbal{'' if not model.modal.n_body_modes else f' + {model.modal.n_body_modes} rigid-body'}), {model.n_dynamic} dynamic below "
           f"f_c = {model.cutoff_hz} Hz")
     print("  structural modes (gimbals free), Hz: " + ", ".join(f"{x:.3f}" for x in f[: min(f.size, 24)]))
     print("  pendulum modes (actuators as springs), Hz:")

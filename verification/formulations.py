@@ -194,7 +194,7 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
         mesh = build_structure(hw, maxh=settings.maxh, progress=progress)
         system = assemble_system(mesh, hw)
     with step(STAGES[1]):
-        modal = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + settings.fem_modes, zeta=settings.zeta,
+        modal = compute_modal_data(system, hw, n_modes=system.n_rigid + settings.fem_modes, zeta=settings.zeta,
                                    residual=True, progress=progress)
     with step(STAGES[2]):
         model = build_masv_model(modal, hw, settings)

@@ -141,7 +141,7 @@ def fig7_piston(f, j: int = 0) -> Figure:
         ss = f.linear.ss
         r, c = ss.output_labels.index(o_n), ss.input_labels.index(i_n)
         curves["Exudyn linearised"] = balanced_frequency_response(ss.A, ss.B[:, [c]], ss.C[[r]], ss.D[[r]][:, [c]], fr)[:, 0, 0]
-    lr = load_resonance_modes(model, model.modal.n_rigid)
+    lr = load_resonance_modes(model, model.modal.n_gimbal_modes)
     k = [i for i, d in enumerate(lr.dominant_actuator) if d == a.name]
     f_L = float(lr.frequencies_hz[k[0]]) if k else float("nan")
     f_notch = piston_antiresonance_hz(model, j, band_hz=NOTCH_BAND_HZ, n=800)

@@ -135,8 +135,8 @@ def _run_simplex(case: Case, res: CaseResult, step, baselines=()):
 
 def fem_frequencies(model) -> dict:
     """Baseline quantities of a FEM case (MASV): pendulum and load-resonance frequencies (sorted,
-    the ``n_rigid`` lowest) and the piston antiresonance of each actuator."""
-    n = model.modal.n_rigid
+    the ``n_gimbal_modes`` lowest) and the piston antiresonance of each actuator."""
+    n = model.modal.n_gimbal_modes
     return {"pendulum_hz": [float(x) for x in pendulum_modes(model, n).frequencies_hz],
             "load_resonance_hz": [float(x) for x in load_resonance_modes(model, n).frequencies_hz],
             "antiresonance_hz": [piston_antiresonance_hz(model, j, band_hz=ANTIRESONANCE_BAND_HZ, n=ANTIRESONANCE_POINTS)
@@ -171,11 +171,11 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         closed_loop.v8(f, res, progress=say, unloaded=lambda: unloaded(f))
     with step("V8 preload and condensation"):
         condensation.preload_effect(f, res)
-        condensation.condensation_cost(f, res, f_fem[: f.modal.n_rigid])
+        condensation.condensation_cost(f, res, f_fem[: f.modal.n_gimbal_modes])
     with step("V9 step response"):
         time_response.v9(f, res, progress=say)
     with step("V10 cutoff convergence"):
-        cutoff.v10(f, f_fem[: f.modal.n_rigid], res)
+        cutoff.v10(f, f_fem[: f.modal.n_gimbal_modes], res)
     if not f.hardware.nonlinear.off:                       # issue 14: only cases with nonlinear options
         with step("V12 notch against amplitude"):
             nonlinear.v12(f, res, progress=say)
@@ -188,7 +188,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
             res.add_figure(name, fig, check_id)
     stability.stability_findings(f.masv, res, f.linear.ss)
     res.tables["frequencies"] = {
-        "columns": ["quantity"] + [f"mode {k + 1}" for k in range(f.modal.n_rigid)],
+        "columns": ["quantity"] + [f"mode {k + 1}" for k in range(f.modal.n_gimbal_modes)],
         "rows": [["pendulum (MASV), Hz"] + freqs["pendulum_hz"], ["load resonance (MASV), Hz"] + freqs["load_resonance_hz"],
                  ["piston antiresonance per actuator, Hz"] + freqs["antiresonance_hz"]]}
 

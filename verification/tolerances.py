@@ -21,6 +21,10 @@ V5_ABS_M = 1e-9
 V5_REL = 1e-9
 #: V6: open-loop eigenfrequencies with actuators as springs: MASV / Exudyn vs full FEM.
 V6_REL = 0.005
+#: V6/V8 (free, flight structure): the vehicle's rigid-body modes must sit at zero frequency: their
+#: largest frequency relative to the first flexible one (Hz / Hz; Exudyn's finite-difference
+#: linearisation leaves ~1e-5 of it).
+RIGID_BODY_REL = 1e-3
 #: V7: load stiffness, MASV Eq. 52 vs Exudyn static compliance.
 V7_REL = 0.005
 #: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).

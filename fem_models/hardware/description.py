@@ -16,6 +16,8 @@ The same description drives the FEM (``fem_models``), the Pinocchio kinematics a
     generator = "single_engine"      # a name in fem_models.hardware.generators.GENERATOR_PARAMETERS
     maxh = 0.12                      # m, mesh size
     patch_model = "rigid"            # "rigid" (RBE2 fittings) or "rbe3" (weighted average)
+    boundary = "clamped"             # "clamped" (test stand, default) or "free" (flight, free-free)
+    payload = { mass = ..., cg = [...], inertia_cg = [[...]] }   # free only: rest of the vehicle
     material = { E = 2.0e11, nu = 0.3, rho = 7850.0 }
     params = { ... }                 # generator-specific section sizes
 
@@ -208,9 +210,22 @@ class Actuator:
         return (self.engine_point - self.structure_point) / self.length
 
 
+#: Boundary conditions of the structure: the test stand's clamp, or free-free flight.
+BOUNDARIES = ("clamped", "free")
+
+
 @dataclass(frozen=True)
 class StructureSpec:
-    """Thrust structure: generator name, mesh size ``maxh`` (m), patch model, material, parameters.
+    """Thrust structure: generator name, mesh size ``maxh`` (m), patch model, material, parameters,
+    boundary condition.
+
+    ``boundary``: ``"clamped"`` (test stand, the default): the node set ``"clamp"`` is fixed
+    (Dirichlet).  ``"free"`` (flight): nothing is fixed; the same node set is the interface to the
+    rest of the vehicle, a rigid fitting (RBE2, 6 master DoFs at its centroid) that carries the
+    optional ``payload`` (the rest of the vehicle as a rigid lumped mass: ``mass`` kg, ``cg`` m from
+    the interface centroid in global axes, ``inertia_cg`` kg m^2 about its centre of mass).  A free
+    structure has the vehicle's 6 rigid-body modes besides the gimbal modes (SPEC 6.4).  A free
+    structure needs ``patch_model = "rigid"`` (the Exudyn body floats on its RBE2 interface).
 
     ``generator`` is a name of :data:`.generators.GENERATOR_PARAMETERS` and ``params`` a subset of
     its parameters (positive numbers, m; the generator's defaults fill the rest): a misspelt name
@@ -222,8 +237,21 @@ class StructureSpec:
     material: MaterialParams = field(default_factory=MaterialParams)
     patch_model: str = "rigid"
     params: dict = field(default_factory=dict)
+    boundary: str = "clamped"
+    payload: MassProperties | None = None
 
     def __post_init__(self):
+        if self.boundary not in BOUNDARIES:
+            raise ValidationError("structure.boundary", f"expected one of {list(BOUNDARIES)}, got {self.boundary!r}")
+        if self.payload is not None:
+            if not isinstance(self.payload, MassProperties):
+                raise ValidationError("structure.payload", "expected MassProperties")
+            if self.boundary != "free":
+                raise ValidationError("structure.payload", "a payload (rest of the vehicle) needs boundary = \"free\": "
+                                                           "a clamped structure's interface does not move")
+        if self.boundary == "free" and self.patch_model != "rigid":
+            raise ValidationError("structure.patch_model", "a free structure needs patch_model = \"rigid\" (the Exudyn "
+                                                           f"body floats on its RBE2 interface), got {self.patch_model!r}")
         if not isinstance(self.generator, str) or self.generator not in GENERATOR_PARAMETERS:
             raise ValidationError("structure.generator", f"unknown generator {self.generator!r}; known: {sorted(GENERATOR_PARAMETERS)}")
         object.__setattr__(self, "maxh", positive("structure.maxh", self.maxh))
@@ -289,6 +317,17 @@ class Hardware:
     @property
     def actuator_names(self) -> tuple:
         return tuple(a.name for a in self.actuators)
+
+    @property
+    def boundary(self) -> str:
+        """``"clamped"`` (test stand) or ``"free"`` (flight); a hardware without a structure
+        description is clamped."""
+        return self.structure.boundary if self.structure is not None else "clamped"
+
+    @property
+    def payload(self) -> MassProperties | None:
+        """The rest of the vehicle on a free structure's interface (None: none)."""
+        return self.structure.payload if self.structure is not None else None
 
     @property
     def engine_names(self) -> tuple:

@@ -19,7 +19,7 @@ from masv.params import PRESETS, ActuatorParams, actuator_preset
 from masv.validation import (ValidationError, check_keys, toml_array, toml_integer, toml_number, toml_string,
                              within)
 
-from .description import STANDARD_GRAVITY, Actuator, Engine, Hardware, MaterialParams, StructureSpec
+from .description import BOUNDARIES, STANDARD_GRAVITY, Actuator, Engine, Hardware, MaterialParams, StructureSpec
 from .mass import MassProperties
 from .nonlinear import Nonlinear, nonlinear_from_dict
 from .nozzle import MAX_SECTIONS, MIN_SECTIONS, NozzleGeometry
@@ -121,6 +121,10 @@ def structure_from_dict(where: str, table) -> StructureSpec:
     s["maxh"] = toml_number(f"{where}.maxh", s["maxh"])
     if "patch_model" in s:
         s["patch_model"] = toml_string(f"{where}.patch_model", s["patch_model"])
+    if "boundary" in s:
+        s["boundary"] = toml_string(f"{where}.boundary", s["boundary"], allowed=BOUNDARIES)
+    if "payload" in s:
+        s["payload"] = mass_properties_from_dict(f"{where}.payload", s["payload"])
     if "material" in s:
         check_keys(f"{where}.material", s["material"], _fields(MaterialParams))
         with within(where):

@@ -86,7 +86,7 @@ def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
     if H_ex is not None:
         cols += ["loaded vs Exudyn, dB", "paper vs Exudyn, dB"]
     res.tables["condensation_responses"] = {"columns": cols, "rows": rows}
-    n = f.modal.n_rigid
+    n = f.modal.n_gimbal_modes
     fp = {c: pendulum_modes(m, n).frequencies_hz for c, m in models.items()}
     fp["all"] = pendulum_modes(full, n).frequencies_hz
     prow = []

@@ -32,7 +32,7 @@ def v10(f, f_ref, res: CaseResult) -> None:
     for fc in st.cutoffs_hz:
         for resid, store in ((True, err_r), (False, err_t)):
             mdl = build_masv_model(modal, f.hardware, st, cutoff_hz=fc, residual=resid)
-            fp = pendulum_modes(mdl, modal.n_rigid).frequencies_hz
+            fp = pendulum_modes(mdl, modal.n_gimbal_modes).frequencies_hz
             store.append(float(np.max(np.abs(fp / f_ref - 1))))
     mono = all(b <= a * (1 + tol.V10_MONOTONE_SLACK) + 1e-15 for a, b in zip(err_r, err_r[1:]))
     better = all(r <= t * (1 + tol.V10_MONOTONE_SLACK) + 1e-15 for r, t in zip(err_r, err_t))
@@ -45,7 +45,7 @@ def v10(f, f_ref, res: CaseResult) -> None:
                                   "1", err_r[-1], "relative", tol.V6_REL, "full FEM", "MASV with residual"))
     if not (mono and better):
         full = build_masv_model(modal, f.hardware, st, cutoff_hz=None, residual=True)
-        fp = pendulum_modes(full, modal.n_rigid).frequencies_hz
+        fp = pendulum_modes(full, modal.n_gimbal_modes).frequencies_hz
         floor = float(np.max(np.abs(fp / f_ref - 1)))
         cause = ("the quasi-static treatment of the computed modes above the cutoff is the cause (their inertia and, "
                  "under load, their gravity and thrust terms are neglected: paper Section 4, SPEC 4.2)"

@@ -34,10 +34,20 @@ def v6(f, res: CaseResult) -> np.ndarray:
     st, modal = f.settings, f.modal
     n_e = len(f.hardware.engines)
     fp = pendulum_modes(f.masv).frequencies_hz
-    n6 = int(max(modal.n_rigid, np.sum(fp < V6_CUTOFF_FRACTION * st.cutoff_hz)))
+    n6 = int(max(modal.n_gimbal_modes, np.sum(fp < V6_CUTOFF_FRACTION * st.cutoff_hz)))
     n6 = min(n6, 2 * n_e + V6_MAX_EXTRA_MODES)
-    f_fem = full_fem_frequencies_hz(f.system, n6, actuator_stiffness=f.actuator_stiffness, loads=True)
-    f_ex = spring_eigenfrequencies_hz(f.exudyn, n6, parts=f.linear.parts)
+    # a free vehicle: its rigid-body modes stay at 0 Hz in all three (actuator forces are internal);
+    # MASV's pendulum set leaves them out, the full FEM and Exudyn lists skip them here
+    nb = modal.n_body_modes
+    f_fem = full_fem_frequencies_hz(f.system, n6 + nb, actuator_stiffness=f.actuator_stiffness, loads=True)
+    f_ex = spring_eigenfrequencies_hz(f.exudyn, n6 + nb, parts=f.linear.parts)
+    if nb:
+        rigid = np.concatenate([f_fem[:nb], f_ex[:nb]])
+        f_first = min(f_fem[nb], f_ex[nb])
+        res.checks.append(bound_check("V6", f"the {nb} rigid-body modes of the free vehicle: largest frequency / "
+                                      "first flexible one", "1", float(np.abs(rigid).max() / f_first), "relative",
+                                      tol.RIGID_BODY_REL, "0 (free-free)", "full FEM and Exudyn (actuators frozen)"))
+        f_fem, f_ex = f_fem[nb:], f_ex[nb:]
     for k in range(n6):
         res.checks.append(relative_check("V6", f"spring mode {k + 1} frequency", "Hz", f_fem[k], "full FEM",
                                          fp[k], f"MASV (f_c {st.cutoff_hz:g} Hz)", tol.V6_REL))

@@ -106,7 +106,7 @@ def run_serial(variant: Variant, params, values: np.ndarray) -> SweepRun:
     """The same sweep as a plain loop in this process (the benchmark's reference, no Dask)."""
     t0 = time.perf_counter()
     res = evaluate_batch(list(enumerate(values)), variant, params)
-    out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
+    out_cols = output_columns(variant.actuators, variant.modal.n_gimbal_modes)
     return SweepRun(_rows(res, params, values, out_cols), [p.column for p in params], out_cols,
                     time.perf_counter() - t0, 1, "serial loop")
 
@@ -148,7 +148,7 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
         if progress:
             progress(done, n)
     wall = time.perf_counter() - t0
-    out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
+    out_cols = output_columns(variant.actuators, variant.modal.n_gimbal_modes)
     addr = client.scheduler.address
     return SweepRun(_rows(results, params, values, out_cols), [p.column for p in params], out_cols, wall, n_w, addr)
 

@@ -101,7 +101,7 @@ def verify_sample(case, settings, variant: Variant, params, values, row: dict) -
             time_response.v9(f, res)
             stability.stability_findings(f.masv, res, f.linear.ss)
             model = f.masv
-        n = model.modal.n_rigid
+        n = model.modal.n_gimbal_modes
         src = "MASV on the rebuilt FEM" if case.kind == "fem" else "MASV of the rebuilt simplex case"
         for label, fr in (("pendulum", pendulum_modes(model, n).frequencies_hz),
                           ("load_resonance", load_resonance_modes(model, n).frequencies_hz)):
