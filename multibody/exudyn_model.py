@@ -336,7 +336,10 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
 
     fem = _as_fem(mesh)
     P = fem.GetNodePositionsAsArray()
-    clamp, _ = _node_set(fem, "clamp")
+    clamp, clamp_w = _node_set(fem, "clamp")
+    if hardware.boundary == "free" and static_modes != "RBE2":
+        raise ValidationError("static_modes", "a free (flight) structure floats on its RBE2 interface: "
+                              f"expected static_modes 'RBE2', got {static_modes!r}")
     patch_names = [f"gimbal:{e.name}" for e in hardware.engines] + [f"attach:{a.name}" for a in hardware.actuators]
     patches = {n: _node_set(fem, n) for n in patch_names}
     say(f"Craig-Bampton modes ({static_modes}, {len(patches)} patches, {n_modes} eigenmodes)")
@@ -362,11 +365,15 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         mc = exu.MatrixContainer()
         mc.SetWithDenseMatrix(Dr, useDenseMatrix=False)
         mbs.SetObjectParameter(oF, "dampingMatrixReduced", mc)
-    oGround = mbs.AddObject(eii.ObjectGround())
-    mG = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=oGround, localPosition=[0, 0, 0]))
     mRef = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=nR))
-    mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mG, mRef], constrainedAxes=[1] * 6,
-                                         visualization=eii.VObjectJointGeneric(show=False)))
+    payload_body = None
+    if hardware.boundary == "free":
+        payload_body = _float_free(mbs, hardware, mRef, clamp_w @ P[clamp], g)
+    else:
+        oGround = mbs.AddObject(eii.ObjectGround())
+        mG = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=oGround, localPosition=[0, 0, 0]))
+        mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mG, mRef], constrainedAxes=[1] * 6,
+                                             visualization=eii.VObjectJointGeneric(show=False)))
 
     engines, actuators, mismatch = {}, {}, {}
     for e in hardware.engines:
@@ -451,8 +458,14 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     nb = fem.modeBasis["matrix"].shape[1]
     metadata = {
         "static_modes": static_modes,
-        "clamp": "Dirichlet on all clamp nodes" + (" (RBE2 first interface, grounded)" if static_modes == "RBE2"
-                                                   else " (clamp nodes removed before RBE3 modes)"),
+        "clamp": ("none: free-free, the clamp node set is the rigid (RBE2) vehicle interface, first interface, "
+                  "floating" + (", carrying the payload body" if payload_body is not None else "")
+                  if hardware.boundary == "free" else
+                  "Dirichlet on all clamp nodes" + (" (RBE2 first interface, grounded)" if static_modes == "RBE2"
+                                                    else " (clamp nodes removed before RBE3 modes)")),
+        "boundary": hardware.boundary,
+        "n_rigid": 2 * len(hardware.engines) + (6 if hardware.boundary == "free" else 0),
+        "payload_body": payload_body,
         "patch_kinematics": "rigid (RBE2)" if static_modes == "RBE2" else "weighted average (RBE3)",
         "n_eigenmodes": int(n_modes),
         "n_cb_modes": int(np.asarray(fem.eigenValues).size),   # fixed-interface modes built (what the basis holds)
@@ -466,6 +479,28 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         "exudyn_fast": bool(getattr(__import__("sys"), "exudynFast", False)),
     }
     return ExudynTVCModel(SC, mbs, hardware, fem, oF, nR, nG, engines, actuators, commands, metadata, Mr, Kr)
+
+
+def _float_free(mbs, hardware: Hardware, mRef, interface_point: np.ndarray, g: np.ndarray):
+    """Free-free (flight): the floating frame's reference node stays free; the payload (the rest
+    of the vehicle) is a rigid body fixed to it (``ObjectJointGeneric``, all 6 axes).
+
+    In the RBE2 Craig-Bampton basis the first interface (the clamp node set) has zero rows, so it
+    moves rigidly with the floating frame: it is the rigid interface fitting of the FE side
+    (:mod:`fem_models.system`).  The frame's reference point is the global origin; the payload's
+    centre of mass is at the interface's area-weighted centroid (the FE side's interface point)
+    plus ``payload.cg``.  Returns the payload body (ObjectIndex) or None."""
+    pay = hardware.payload
+    if pay is None:
+        return None
+    x_c = np.asarray(interface_point, float) + pay.cg
+    body = mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=pay.mass, inertiaTensor=pay.inertia_cg),
+                               referencePosition=list(x_c), gravity=list(g),
+                               nodeType=exu.NodeType.RotationRxyz, create2D=False)
+    mP = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=list(-x_c)))
+    mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mRef, mP], constrainedAxes=[1] * 6,
+                                         visualization=eii.VObjectJointGeneric(show=False)))
+    return body
 
 
 def marker_points(model: ExudynTVCModel) -> dict:

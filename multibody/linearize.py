@@ -412,7 +412,8 @@ def static_load_compliance(model: ExudynTVCModel, parts: LinearizedParts | None 
     Ks = 0.5 * (Ks + Ks.T)
     Mz = 0.5 * (parts.M + parts.M.T)
     w2, V = sla.eigh(Ks, Mz)
-    n_rigid = 2 * len(model.engines)
+    n_rigid = model.metadata.get("n_rigid", 2 * len(model.engines))   # free vehicle: + 6 rigid-body modes
+    n_body = n_rigid - 2 * len(model.engines)
     gam = V.T @ g
     el = slice(n_rigid, None)
     C = (gam[el].T / w2[el]) @ gam[el]
@@ -420,7 +421,12 @@ def static_load_compliance(model: ExudynTVCModel, parts: LinearizedParts | None 
     bidx = [parts.output_names.index(sig.beta(e, c)) for e in model.engines for c in sig.GIMBAL_AXES]
     Bl = parts.C_z[bidx]
     T = sla.null_space(Bl)
-    C_locked = (g.T @ T) @ np.linalg.solve(T.T @ Ks @ T, T.T @ g)
+    if n_body == 0:
+        C_locked = (g.T @ T) @ np.linalg.solve(T.T @ Ks @ T, T.T @ g)
+    else:       # free vehicle, gimbals locked: still 6 rigid-body modes; inertia relief (modal sum)
+        wl, Vl = sla.eigh(T.T @ Ks @ T, T.T @ Mz @ T)
+        gl = Vl[:, n_body:].T @ (T.T @ g)
+        C_locked = (gl.T / wl[n_body:]) @ gl
     return {"C": C, "C_locked": C_locked, "K_L": 1.0 / np.diag(C), "K_L_locked": 1.0 / np.diag(C_locked),
             "rigid_frequencies_hz": np.sqrt(np.abs(w2[:n_rigid])) / (2 * np.pi),
             "elastic_frequencies_hz": np.sqrt(np.abs(w2[el])) / (2 * np.pi), "gamma": gam, "actuators": acts}
