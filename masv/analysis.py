@@ -114,9 +114,30 @@ def closed_loop_eigenvalues(model: MasvModel) -> list[Eigenvalue]:
     return out
 
 
+def rigid_body_eigenvalues(ev, n_body_modes: int, rigid_tol_hz: float) -> np.ndarray:
+    """Mask (n,) of the closed-loop eigenvalues ``ev`` that are a free vehicle's rigid-body motion.
+
+    Each of the ``n_body_modes`` rigid-body modes (``ModalData.n_body_modes``) is a double
+    integrator that the servo loops do not reach (the actuator forces are internal), so the state
+    matrix keeps ``2 n_body_modes`` eigenvalues at zero: a Jordan block, which rounding splits
+    into a cluster of size ~sqrt(eps) (MASV ~1e-6 rad/s, a finite-difference linearisation
+    ~1e-4), some with a positive real part.  They are the ``2 n_body_modes`` smallest in modulus,
+    counted only when below ``2 pi rigid_tol_hz``; marginal stability of the rigid body is physics,
+    not an instability."""
+    ev = np.asarray(ev, complex)
+    mask = np.zeros(ev.size, bool)
+    n = 2 * int(n_body_modes)
+    if n:
+        idx = np.argsort(np.abs(ev))[:n]
+        mask[idx] = np.abs(ev[idx]) < 2 * np.pi * rigid_tol_hz
+    return mask
+
+
 def unstable_eigenvalues(model: MasvModel, tol: float = 1e-9) -> list[complex]:
-    """Eigenvalues with positive real part (an unstable parameter set is a finding to report)."""
+    """Eigenvalues with positive real part (an unstable parameter set is a finding to report); a
+    free vehicle's rigid-body eigenvalues (:func:`rigid_body_eigenvalues`) are not counted."""
     ev = np.linalg.eigvals(model.ss.A)
+    ev = ev[~rigid_body_eigenvalues(ev, model.modal.n_body_modes, model.modal.rigid_tol_hz)]
     return [complex(z) for z in ev if z.real > tol * max(abs(z), 1.0)]
 
 

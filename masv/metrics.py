@@ -21,6 +21,7 @@ from .analysis import (
     loop_break_margins,
     pendulum_modes,
     piston_antiresonance_hz,
+    rigid_body_eigenvalues,
 )
 from .model import MasvModel
 
@@ -76,6 +77,7 @@ def model_metrics(model: MasvModel, *, notch_band_hz=NOTCH_BAND_HZ, notch_points
                                      piston_antiresonance_hz(model, j, band_hz=notch_band_hz, n=notch_points))
     n = model.modal.n_gimbal_modes
     ev = np.linalg.eigvals(model.ss.A)
+    ev = ev[~rigid_body_eigenvalues(ev, model.modal.n_body_modes, model.modal.rigid_tol_hz)]   # free vehicle
     unstable = ev.real > UNSTABLE_RTOL * np.maximum(np.abs(ev), 1.0)
     osc = [e for e in closed_loop_eigenvalues(model) if abs(e.value.imag) > 0 and e.frequency_hz <= damping_max_hz]
     least = min(osc, key=lambda e: e.damping_ratio) if osc else None

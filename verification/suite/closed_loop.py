@@ -17,7 +17,7 @@ import numpy as np
 
 from masv import plots
 from masv import signals as sig
-from masv.analysis import loop_break_margins, loop_break_response
+from masv.analysis import loop_break_margins, loop_break_response, rigid_body_eigenvalues
 from masv.frequency import balanced_frequency_response, eigen_frequency_response, frequency_response
 
 from .. import figures
@@ -93,8 +93,19 @@ def response_pairs(hw) -> tuple[list, list]:
 
 
 def _eigenvalues(model, ss_ex, st, res: CaseResult) -> None:
-    ev_m = upper_eigenvalues(np.linalg.eigvals(model.ss.A), st.eig_max_hz)
-    ev_e = upper_eigenvalues(np.linalg.eigvals(ss_ex.A), st.eig_max_hz * EIG_SEARCH_MARGIN)
+    ev_m, ev_e = np.linalg.eigvals(model.ss.A), np.linalg.eigvals(ss_ex.A)
+    md = model.modal
+    if md.n_body_modes:          # free vehicle: its rigid-body eigenvalues (zero) are matched as a set
+        rb_m = rigid_body_eigenvalues(ev_m, md.n_body_modes, md.rigid_tol_hz)
+        rb_e = rigid_body_eigenvalues(ev_e, md.n_body_modes, md.rigid_tol_hz)
+        res.checks.append(flag_check("V8", f"the free vehicle's {2 * md.n_body_modes} rigid-body eigenvalues are at zero "
+                                     f"(below {md.rigid_tol_hz:g} Hz) in both", bool(rb_m.sum() == rb_e.sum() == 2 * md.n_body_modes),
+                                     "MASV", "Exudyn linearised",
+                                     note=f"largest |lambda|/2pi: MASV {np.abs(ev_m[rb_m]).max(initial=0) / 2 / math.pi:.3g} Hz, "
+                                          f"Exudyn {np.abs(ev_e[rb_e]).max(initial=0) / 2 / math.pi:.3g} Hz (a Jordan block split by rounding)"))
+        ev_m, ev_e = ev_m[~rb_m], ev_e[~rb_e]
+    ev_m = upper_eigenvalues(ev_m, st.eig_max_hz)
+    ev_e = upper_eigenvalues(ev_e, st.eig_max_hz * EIG_SEARCH_MARGIN)
     a, b = match_eigenvalues(ev_m, ev_e)
     for k, (za, zb) in enumerate(zip(a, b)):
         res.checks.append(relative_check("V8", f"closed-loop eigenvalue {k + 1} |lambda|/2pi (zeta {damping_ratio(za):.3f} / "
