@@ -50,6 +50,7 @@ import scipy.linalg as sla
 import exudyn as exu
 
 from masv import signals as sig
+from masv.validation import ValidationError
 
 from .exudyn_model import ExudynTVCModel
 from .hydraulics import actuator_force
@@ -95,6 +96,10 @@ def static_equilibrium(model: ExudynTVCModel, tolerance: float = 1e-10, max_iter
             scale = max(np.linalg.norm(F), 1.0)
         if np.linalg.norm(r) <= tolerance * scale:
             break
+        if it == 0 and model.metadata.get("boundary") == "free":
+            raise ValidationError("loads", "a free (flight) vehicle under gravity or thrust has no static equilibrium: "
+                                  f"it accelerates (unbalanced load residual {np.linalg.norm(r):.3e} N); the linear "
+                                  "checks need zero gravity and thrust on a free structure")
         if it == max_iterations and np.linalg.norm(r) <= 1e-6 * scale:
             break      # round-off floor (very stiff actuators): accept, residual is recorded
         if it == max_iterations:

@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+
+import numpy as np
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -194,6 +196,15 @@ def case_from_dict(data: dict, source: str = "") -> Case:
         hardware = case_hardware(data["hardware"], Path(source).parent if source else Path.cwd())
         if hardware.structure is None:
             raise ValidationError("hardware.structure", "a 'fem' case needs a [hardware.structure] table")
+        if hardware.boundary == "free" and np.any(hardware.gravity):
+            raise ValidationError("hardware.gravity", "a free (flight) structure needs zero gravity: under gravity "
+                                  "it falls and has no static equilibrium to linearise about (a uniform field does not "
+                                  "enter its relative dynamics), got " + str(list(hardware.gravity)))
+        for e in hardware.engines:
+            if hardware.boundary == "free" and e.thrust:
+                raise ValidationError(f"hardware.engines[{e.name}].thrust", "a free (flight) structure under thrust "
+                                      "accelerates and has no static equilibrium: the loaded flight state is not "
+                                      f"modelled, expected 0, got {e.thrust}")
         for where, step in (("[analysis]", analysis.step_actuator), ("[quick]", quick.get("step_actuator", ""))):
             if step and step not in hardware.actuator_names:
                 raise ValidationError(f"{where}.step_actuator",
