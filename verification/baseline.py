@@ -91,6 +91,9 @@ def canonical_hardware(hw) -> dict:
     s = hw.structure
     structure = None if s is None else {"generator": s.generator, "maxh": _canon(s.maxh), "patch_model": s.patch_model,
                                         "material": _canon(s.material), "params": _canon(dict(s.params))}
+    if s is not None and s.boundary != "clamped":     # only when not the default: clamped keys unchanged
+        structure["boundary"] = s.boundary
+        structure["payload"] = None if s.payload is None else _canon(s.payload)
     return {"gravity": _canon(hw.gravity), "structure": structure, "engines": engines, "actuators": actuators}
 
 
