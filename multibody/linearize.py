@@ -79,6 +79,11 @@ def static_equilibrium(model: ExudynTVCModel, tolerance: float = 1e-10, max_iter
     """
     mbs = model.mbs
     sd = mbs.systemData
+    free = model.metadata.get("boundary") == "free"
+    hw = model.hardware
+    if free and (np.any(hw.gravity) or any(e.thrust for e in hw.engines)):
+        raise ValidationError("loads", "a free (flight) vehicle under gravity or thrust has no static equilibrium: it "
+                              "accelerates; the linear checks need zero gravity and thrust on a free structure")
     ev = _Evaluator(model, reset=True)
     n2, na = ev.n2, ev.na
     q = np.zeros(n2)
@@ -96,10 +101,8 @@ def static_equilibrium(model: ExudynTVCModel, tolerance: float = 1e-10, max_iter
             scale = max(np.linalg.norm(F), 1.0)
         if np.linalg.norm(r) <= tolerance * scale:
             break
-        if it == 0 and model.metadata.get("boundary") == "free":
-            raise ValidationError("loads", "a free (flight) vehicle under gravity or thrust has no static equilibrium: "
-                                  f"it accelerates (unbalanced load residual {np.linalg.norm(r):.3e} N); the linear "
-                                  "checks need zero gravity and thrust on a free structure")
+        if free:
+            break        # unloaded free vehicle: the reference is the equilibrium (r is round-off), K is singular
         if it == max_iterations and np.linalg.norm(r) <= 1e-6 * scale:
             break      # round-off floor (very stiff actuators): accept, residual is recorded
         if it == max_iterations:

@@ -28,9 +28,9 @@ def test_each_embedded_file_is_found_by_its_case_and_only_by_it():
     # default and quick differ (mesh and modes), simplex quick = default (no setting enters)
     assert keys[("rs25-simplex", False)] == keys[("rs25-simplex", True)]
     fem = [k for (n, q), k in keys.items() if n != "rs25-simplex"]
-    assert len(set(fem)) == len(fem) == 6
+    assert len(set(fem)) == len(fem) == 8
     files = sorted(BASELINE_DIR.glob("*.json"))
-    assert len(files) == 7
+    assert len(files) == 9
     for (n, q), k in keys.items():
         data, p = find_baseline(load_case(n), q)
         assert data["key"] == k and data["case"] == n
