@@ -159,6 +159,8 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
 
     with step("V3 FEM vs analytic"):
         fem.v3(f.mesh, res)
+        if f.system.boundary == "free":
+            fem.v3_rigid_body(f, res)
     with step("V4 residual vs all modes"):
         fem.v4(f.hardware, res)
     with step("V5 geometry"):

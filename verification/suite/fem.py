@@ -74,6 +74,22 @@ def v3(mesh, res: CaseResult):
                                  f"{errs[1]:.2%} at {BEAM_MAXH[1]} m)", errs[1] < errs[0], "Euler-Bernoulli", "FEM Tet10"))
 
 
+def v3_rigid_body(f, res: CaseResult) -> None:
+    """A free (flight) structure: the vehicle's rigid-body mass ``(R^T M R)_tt`` (R the rigid
+    translation with the gimbals locked, :func:`fem_models.system.rigid_body_motion`) against the
+    closed form rho x (isoparametric Tet10 volume) + the engines' masses + the payload's."""
+    from fem_models.modes import vehicle_mass_matrix
+
+    hw, mesh = f.hardware, f.mesh
+    m_ref = mesh.material.rho * tet10_volume(mesh.nodes, mesh.elements["Tet10"]) + sum(e.mass.mass for e in hw.engines)
+    m_ref += hw.payload.mass if hw.payload is not None else 0.0
+    Mr = vehicle_mass_matrix(f.system)
+    res.checks.append(relative_check("V3", "free vehicle rigid-body mass (structure + engines + payload)", "kg", m_ref,
+                                     "rho x Tet10 volume + engine and payload masses", float(np.mean(np.diag(Mr)[:3])),
+                                     "FE mass matrix R^T M R (rigid translation, gimbals locked)", tol.V3_MASS_REL,
+                                     note="the three translations; the coupling terms give the centre of mass"))
+
+
 def _v4_model(hw):
     """The FE system V4 solves densely: the case's structure at the finest coarsening that fits
     :data:`V4_MAX_DENSE_DOFS`, else the fallback structure.
