@@ -330,3 +330,27 @@ def test_case_with_free_structure_and_loads_rejected(tmp_path):
     data["gravity"] = [0.0, 0.0, -9.80665]
     with pytest.raises(ValidationError, match="gravity"):
         case_from_dict({"name": "x", "kind": "fem", "hardware": data})
+
+
+def test_free_single_engine_case_passes_every_check():
+    """The whole suite (V3-V10) on a free single engine with a payload: every check passes, the
+    rigid-body modes are checked (V3 mass, V6 frequencies, V8 eigenvalues) and V11 has no baseline
+    (a finding, not a check).  The cutoff is above the first elastic mode (107 Hz free-free)."""
+    import tomllib
+    from fem_models.configs import config_path
+    from verification.cases import case_from_dict, case_path
+    from verification.runner import run_case
+    hw = tomllib.loads(config_path("single-engine").read_text())
+    hw["name"], hw["gravity"] = "single-engine-free", [0.0, 0.0, 0.0]
+    hw["structure"].update(boundary="free", payload={"mass": 2000.0, "cg": [0.0, 0.0, 0.5],
+                                                     "inertia_cg": [[400.0, 0, 0], [0, 400.0, 0], [0, 0, 250.0]]})
+    doc = tomllib.loads(case_path("single-engine").read_text())
+    doc.update(name="single-engine-free", hardware=hw)
+    doc["analysis"]["cutoff_hz"] = 300.0
+    res = run_case(case_from_dict(doc), quick=True)
+    failed = [(c.id, c.quantity) for c in res.checks if not c.passed]
+    assert res.error is None and failed == []
+    q = [c.quantity for c in res.checks]
+    assert any("free vehicle rigid-body mass" in s for s in q)
+    assert any("rigid-body modes of the free vehicle" in s for s in q)
+    assert any("12 rigid-body eigenvalues" in s for s in q)
