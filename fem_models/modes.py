@@ -282,7 +282,8 @@ def rigid_frequencies_hz(modal: ModalData, K_ac) -> tuple[np.ndarray, np.ndarray
 
     fp = np.sqrt(np.abs(np.linalg.eigvals(Kt + G @ K0 @ G.T).real)) / 2 / np.pi
     fl = np.sqrt(np.abs(np.linalg.eigvals(Kt + G @ np.linalg.solve(C, G.T)).real)) / 2 / np.pi
-    return np.sort(fp), np.sort(fl)
+    nb = modal.n_body_modes                                # a free vehicle's rigid-body modes stay at 0 Hz
+    return np.sort(fp)[nb:], np.sort(fl)[nb:]
 
 
 def full_fem_frequencies_hz(system: FESystem, n: int, *, actuator_stiffness=None, loads: bool = True,

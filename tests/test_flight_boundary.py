@@ -354,3 +354,10 @@ def test_free_single_engine_case_passes_every_check():
     assert any("free vehicle rigid-body mass" in s for s in q)
     assert any("rigid-body modes of the free vehicle" in s for s in q)
     assert any("12 rigid-body eigenvalues" in s for s in q)
+
+
+def test_rigid_only_frequencies_leave_out_the_rigid_body_modes(free):
+    from fem_models.modes import rigid_frequencies_hz
+    hw, _, _, md = free
+    fp, fl = rigid_frequencies_hz(md, [a.params.K_ac for a in hw.actuators])
+    assert fp.size == fl.size == 2 and np.all(fp > 1.0) and np.all(fl > fp)
