@@ -113,6 +113,11 @@ def _v4_model(hw):
     from fem_models.configs import load_config
     name, fb_maxh = V4_FALLBACK
     small = load_config(name)
+    if hw.boundary != small.boundary:       # keep the case's boundary (free: the inertia-relief form)
+        import dataclasses
+        small = dataclasses.replace(small, gravity=np.zeros(3), structure=dataclasses.replace(
+            small.structure, boundary=hw.boundary, payload=hw.payload))
+        name = f"{name} ({hw.boundary}, with the case's payload)" if hw.payload is not None else f"{name} ({hw.boundary})"
     why = (f"the case's structure has {sizes[-1]} DoF even at {V4_COARSENING[-1]:g} x its mesh size, above "
            f"the {V4_MAX_DENSE_DOFS} DoF of a dense all-mode solve: V4 runs on the embedded {name!r} structure "
            f"(maxh {fb_maxh} m) instead, which tests the same residual code, not this case's structure")
@@ -126,8 +131,7 @@ def v4(hw, res: CaseResult):
     hw, system, why, fallback = _v4_model(hw)
     if fallback:
         res.add_finding(f"V4: {why}", "warning", "V4")
-    n_e = len(hw.engines)
-    md = compute_modal_data(system, hw, n_modes=2 * n_e + V4_ELASTIC_MODES, residual=True)
+    md = compute_modal_data(system, hw, n_modes=system.n_rigid + V4_ELASTIC_MODES, residual=True)
     w2, V = sla.eigh(system.K.toarray(), system.M.toarray())
     nr = md.n_rigid
     g = V[:, nr:].T @ system.B
