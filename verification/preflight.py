@@ -123,12 +123,12 @@ def check_case(case: Case, quick: bool) -> None:
                                        f"and {est.bytes / 1e9:,.1f} GB for the FEM matrices and their factorisation "
                                        f"(estimated from the structure's parts without meshing, good to a factor 1.5); "
                                        f"the limit is {MAX_FE_DOFS:,} DoF: expected a larger maxh")
-    n_rigid = 2 * len(hw.engines)
+    n_rigid = 2 * len(hw.engines) + (6 if hw.boundary == "free" else 0)
     for name in ("fem_modes", "cb_modes"):
         v = getattr(st, name)
         if v + n_rigid > est.n_dofs // 4:
             raise ValidationError(f"{src(name)}.{name}",
-                                  f"{v} modes (plus {n_rigid} gimbal modes) are too many for a mesh of about "
+                                  f"{v} modes (plus {n_rigid} {'gimbal' if hw.boundary == 'clamped' else 'gimbal and rigid-body'} modes) are too many for a mesh of about "
                                   f"{est.n_dofs:,} DoF at maxh = {maxh:g} m: expected at most {max(est.n_dofs // 4 - n_rigid, 0)}")
 
 
