@@ -13,7 +13,6 @@ import pytest
 import scipy.linalg as la
 
 from fem_models.configs import load_config
-from fem_models.hardware import load_hardware
 from fem_models.hardware.mass import MassProperties
 from fem_models.hardware.schema import hardware_from_dict
 from fem_models.modes import (compute_modal_data, full_fem_frequencies_hz, rigid_basis, vehicle_mass_matrix)
