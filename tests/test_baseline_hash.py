@@ -106,7 +106,7 @@ def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
     store = tmp_path / "baselines"
     assert cli.main(["baseline", "update", "--config", str(cfg), "--into", str(store)]) == 0
     assert cli.main(["baseline", "check", "--config", str(cfg), "--into", str(store)]) == 0
-    assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 7
+    assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 9
     j2 = tmp_path / "r2.json"
     assert cli.main(["verify", "--config", str(cfg), "--out", str(tmp_path / "r2"), "--json", str(j2),
                      "--baselines", str(store)]) == 0
