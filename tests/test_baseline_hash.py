@@ -28,9 +28,9 @@ def test_each_embedded_file_is_found_by_its_case_and_only_by_it():
     # default and quick differ (mesh and modes), simplex quick = default (no setting enters)
     assert keys[("rs25-simplex", False)] == keys[("rs25-simplex", True)]
     fem = [k for (n, q), k in keys.items() if n != "rs25-simplex"]
-    assert len(set(fem)) == len(fem) == 6
+    assert len(set(fem)) == len(fem) == 8
     files = sorted(BASELINE_DIR.glob("*.json"))
-    assert len(files) == 7
+    assert len(files) == 9
     for (n, q), k in keys.items():
         data, p = find_baseline(load_case(n), q)
         assert data["key"] == k and data["case"] == n
@@ -106,7 +106,7 @@ def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
     store = tmp_path / "baselines"
     assert cli.main(["baseline", "update", "--config", str(cfg), "--into", str(store)]) == 0
     assert cli.main(["baseline", "check", "--config", str(cfg), "--into", str(store)]) == 0
-    assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 7
+    assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 9
     j2 = tmp_path / "r2.json"
     assert cli.main(["verify", "--config", str(cfg), "--out", str(tmp_path / "r2"), "--json", str(j2),
                      "--baselines", str(store)]) == 0

@@ -40,6 +40,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+
+import numpy as np
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -206,6 +208,15 @@ def case_from_dict(data: dict, source: str = "") -> Case:
                 if "maxh" in table:
                     raise ValidationError(f"{where}.maxh", "the structure is an imported model "
                                                            f"({Path(hardware.structure.file).name}): it has no mesh size to set")
+        if hardware.boundary == "free" and np.any(hardware.gravity):
+            raise ValidationError("hardware.gravity", "a free (flight) structure needs zero gravity: under gravity "
+                                  "it falls and has no static equilibrium to linearise about (a uniform field does not "
+                                  "enter its relative dynamics), got " + str(list(hardware.gravity)))
+        for e in hardware.engines:
+            if hardware.boundary == "free" and e.thrust:
+                raise ValidationError(f"hardware.engines[{e.name}].thrust", "a free (flight) structure under thrust "
+                                      "accelerates and has no static equilibrium: the loaded flight state is not "
+                                      f"modelled, expected 0, got {e.thrust}")
         for where, step in (("[analysis]", analysis.step_actuator), ("[quick]", quick.get("step_actuator", ""))):
             if step and step not in hardware.actuator_names:
                 raise ValidationError(f"{where}.step_actuator",

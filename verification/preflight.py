@@ -141,12 +141,12 @@ def check_case(case: Case, quick: bool) -> None:
 
 
 def _check_mode_counts(st, src, hw, n_dofs: int, what: str) -> None:
-    n_rigid = 2 * len(hw.engines)
+    n_rigid = 2 * len(hw.engines) + (6 if hw.boundary == "free" else 0)
     for name in ("fem_modes", "cb_modes"):
         v = getattr(st, name)
         if v + n_rigid > n_dofs // 4:
             raise ValidationError(f"{src(name)}.{name}",
-                                  f"{v} modes (plus {n_rigid} gimbal modes) are too many for {what}: "
+                                  f"{v} modes (plus {n_rigid} {'gimbal' if hw.boundary == 'clamped' else 'gimbal and rigid-body'} modes) are too many for {what}: "
                                   f"expected at most {max(n_dofs // 4 - n_rigid, 0)}")
 
 

@@ -16,6 +16,8 @@ The same description drives the FEM (``fem_models``), the Pinocchio kinematics a
     generator = "single_engine"      # a name in fem_models.hardware.generators.GENERATOR_PARAMETERS
     maxh = 0.12                      # m, mesh size
     patch_model = "rigid"            # "rigid" (RBE2 fittings) or "rbe3" (weighted average)
+    boundary = "clamped"             # "clamped" (test stand, default) or "free" (flight, free-free)
+    payload = { mass = ..., cg = [...], inertia_cg = [[...]] }   # free only: rest of the vehicle
     material = { E = 2.0e11, nu = 0.3, rho = 7850.0 }
     params = { ... }                 # generator-specific section sizes
     # or, for an imported FE model (`masv import`), instead of generator/maxh/material/params:
@@ -214,12 +216,22 @@ class Actuator:
 
 #: What ``[structure] file`` may name: a masv-femesh file or an interface description.
 IMPORTED_SUFFIXES = (".npz", ".toml")
+#: Boundary conditions of the structure: the test stand's clamp, or free-free flight.
+BOUNDARIES = ("clamped", "free")
 
 
 @dataclass(frozen=True)
 class StructureSpec:
-    """Thrust structure: generator name, mesh size ``maxh`` (m), patch model, material, parameters;
-    or an imported FE model ``file``.
+    """Thrust structure: generator name, mesh size ``maxh`` (m), patch model, material, parameters,
+    boundary condition; or an imported FE model ``file``.
+
+    ``boundary``: ``"clamped"`` (test stand, the default): the node set ``"clamp"`` is fixed
+    (Dirichlet).  ``"free"`` (flight): nothing is fixed; the same node set is the interface to the
+    rest of the vehicle, a rigid fitting (RBE2, 6 master DoFs at its centroid) that carries the
+    optional ``payload`` (the rest of the vehicle as a rigid lumped mass: ``mass`` kg, ``cg`` m from
+    the interface centroid in global axes, ``inertia_cg`` kg m^2 about its centre of mass).  A free
+    structure has the vehicle's 6 rigid-body modes besides the gimbal modes (SPEC 6.4).  A free
+    structure needs ``patch_model = "rigid"`` (the Exudyn body floats on its RBE2 interface).
 
     ``generator`` is a name of :data:`.generators.GENERATOR_PARAMETERS` and ``params`` a subset of
     its parameters (positive numbers, m; the generator's defaults fill the rest): a misspelt name
@@ -237,6 +249,8 @@ class StructureSpec:
     patch_model: str = "rigid"
     params: dict = field(default_factory=dict)
     file: str = ""
+    boundary: str = "clamped"
+    payload: MassProperties | None = None
 
     @property
     def imported(self) -> bool:
@@ -244,6 +258,17 @@ class StructureSpec:
         return bool(self.file)
 
     def __post_init__(self):
+        if self.boundary not in BOUNDARIES:
+            raise ValidationError("structure.boundary", f"expected one of {list(BOUNDARIES)}, got {self.boundary!r}")
+        if self.payload is not None:
+            if not isinstance(self.payload, MassProperties):
+                raise ValidationError("structure.payload", "expected MassProperties")
+            if self.boundary != "free":
+                raise ValidationError("structure.payload", "a payload (rest of the vehicle) needs boundary = \"free\": "
+                                                           "a clamped structure's interface does not move")
+        if self.boundary == "free" and self.patch_model != "rigid":
+            raise ValidationError("structure.patch_model", "a free structure needs patch_model = \"rigid\" (the Exudyn "
+                                                           f"body floats on its RBE2 interface), got {self.patch_model!r}")
         if self.patch_model not in ("rigid", "rbe3"):
             raise ValidationError("structure.patch_model", f"expected 'rigid' or 'rbe3', got {self.patch_model!r}")
         if not isinstance(self.material, MaterialParams):
@@ -252,6 +277,10 @@ class StructureSpec:
             if not isinstance(self.file, str) or Path(self.file).suffix not in IMPORTED_SUFFIXES:
                 raise ValidationError("structure.file", f"expected a masv-femesh '.npz' (from `masv import`) or an "
                                                         f"interface description '.toml', got {self.file!r}")
+            if self.boundary != "clamped":
+                raise ValidationError("structure.boundary", "an imported structure is verified clamped (its "
+                                                            "interface's clamped grids); a free imported model is "
+                                                            "not supported yet")
             if self.generator or self.maxh is not None or self.params:
                 raise ValidationError("structure.file", "an imported structure takes no 'generator', 'maxh' or "
                                                         "'params': the file is the mesh")
@@ -317,6 +346,17 @@ class Hardware:
     @property
     def actuator_names(self) -> tuple:
         return tuple(a.name for a in self.actuators)
+
+    @property
+    def boundary(self) -> str:
+        """``"clamped"`` (test stand) or ``"free"`` (flight); a hardware without a structure
+        description is clamped."""
+        return self.structure.boundary if self.structure is not None else "clamped"
+
+    @property
+    def payload(self) -> MassProperties | None:
+        """The rest of the vehicle on a free structure's interface (None: none)."""
+        return self.structure.payload if self.structure is not None else None
 
     @property
     def engine_names(self) -> tuple:

@@ -82,6 +82,22 @@ def v3(mesh, res: CaseResult):
                                  f"{errs[1]:.2%} at {BEAM_MAXH[1]} m)", errs[1] < errs[0], "Euler-Bernoulli", "FEM Tet10"))
 
 
+def v3_rigid_body(f, res: CaseResult) -> None:
+    """A free (flight) structure: the vehicle's rigid-body mass ``(R^T M R)_tt`` (R the rigid
+    translation with the gimbals locked, :func:`fem_models.system.rigid_body_motion`) against the
+    closed form rho x (isoparametric Tet10 volume) + the engines' masses + the payload's."""
+    from fem_models.modes import vehicle_mass_matrix
+
+    hw, mesh = f.hardware, f.mesh
+    m_ref = mesh.material.rho * tet10_volume(mesh.nodes, mesh.elements["Tet10"]) + sum(e.mass.mass for e in hw.engines)
+    m_ref += hw.payload.mass if hw.payload is not None else 0.0
+    Mr = vehicle_mass_matrix(f.system)
+    res.checks.append(relative_check("V3", "free vehicle rigid-body mass (structure + engines + payload)", "kg", m_ref,
+                                     "rho x Tet10 volume + engine and payload masses", float(np.mean(np.diag(Mr)[:3])),
+                                     "FE mass matrix R^T M R (rigid translation, gimbals locked)", tol.V3_MASS_REL,
+                                     note="the three translations; the coupling terms give the centre of mass"))
+
+
 def _v4_model(hw, system=None):
     """The FE system V4 solves densely: the case's structure at the finest coarsening that fits
     :data:`V4_MAX_DENSE_DOFS`, else the fallback structure.
@@ -109,6 +125,11 @@ def _v4_model(hw, system=None):
     from fem_models.configs import load_config
     name, fb_maxh = V4_FALLBACK
     small = load_config(name)
+    if hw.boundary != small.boundary:       # keep the case's boundary (free: the inertia-relief form)
+        import dataclasses
+        small = dataclasses.replace(small, gravity=np.zeros(3), structure=dataclasses.replace(
+            small.structure, boundary=hw.boundary, payload=hw.payload))
+        name = f"{name} ({hw.boundary}, with the case's payload)" if hw.payload is not None else f"{name} ({hw.boundary})"
     why = (f"the case's structure has {sizes[-1]} DoF even at {V4_COARSENING[-1]:g} x its mesh size, above "
            f"the {V4_MAX_DENSE_DOFS} DoF of a dense all-mode solve: V4 runs on the embedded {name!r} structure "
            f"(maxh {fb_maxh} m) instead, which tests the same residual code, not this case's structure")
@@ -130,8 +151,7 @@ def v4(hw, res: CaseResult, system=None):
     hw, system, why, fallback = _v4_model(hw, system)
     if fallback:
         res.add_finding(f"V4: {why}", "warning", "V4")
-    n_e = len(hw.engines)
-    md = compute_modal_data(system, hw, n_modes=2 * n_e + V4_ELASTIC_MODES, residual=True)
+    md = compute_modal_data(system, hw, n_modes=system.n_rigid + V4_ELASTIC_MODES, residual=True)
     w2, V = sla.eigh(system.K.toarray(), system.M.toarray())
     nr = md.n_rigid
     g = V[:, nr:].T @ system.B
