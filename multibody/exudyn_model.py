@@ -19,8 +19,18 @@ Model (SPEC Section 7)
     fixed-interface eigenmodes constrained in the weighted average only).  The patches are then
     *not* rigid: they are seen only through the weighted-average markers below.
 
-  Structural damping: modal, ``zeta`` on the eigenmodes of the reduced clamped structure
-  (``dampingMatrixReduced = M_r V diag(2 zeta omega) V^T M_r``); the engines and actuators add none.
+  Structural damping (SPEC 4.4, :mod:`fem_models.damping`): stiffness proportional,
+  ``dampingMatrixReduced = beta K_r`` (``stiffness_damping = beta``): the FE structure's
+  ``C = beta K_struct`` in the Craig-Bampton basis ``T`` (``T^T C T = beta K_r``), the damping
+  MASV's system modes carry exactly.  ``dampingMatrixReduced`` is used, not the
+  ``stiffnessProportionalDamping`` argument of ``AddObjectFFRFreducedOrder`` (the notes record a
+  dropped stiffness-only term on the full-FFRF path; the explicit matrix leaves no doubt).  The
+  design option ``zeta`` damps the eigenmodes of the reduced clamped structure instead
+  (``M_r V diag(2 zeta omega) V^T M_r``): not the damping of MASV's system modes, no exact
+  counterpart.  The actuators add none.
+
+- Gimbal spring and damper ``K_n``, ``D_n`` (SPEC 4.1): :func:`multibody.gimbal.add_gimbal_spring_damper`,
+  a rotational spring-damper on the engine's rotation relative to the gimbal frame.
 
 - Markers (Exudyn ``MarkerSuperElementRigid`` / ``MarkerSuperElementPosition`` documentation, checked
   against the 1.13.6 item interface).  With mesh nodes ``i`` of the patch, normalised weights
@@ -81,6 +91,7 @@ from fem_models.modes import arpack_start
 from masv.validation import ValidationError
 
 from . import nonlinear
+from .gimbal import add_gimbal_spring_damper
 from .hydraulics import actuator_force, actuator_rhs, zero_command
 
 STATIC_MODES = ("RBE2", "RBE3")
@@ -301,7 +312,8 @@ def marker_nodes(nodes: np.ndarray, w: np.ndarray, P: np.ndarray, basis: np.ndar
 # -- model -----------------------------------------------------------------------------------
 
 def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str = "RBE2", commands=None,
-                       progress: Callable[[str], None] | None = None, zeta: float = 0.005) -> ExudynTVCModel:
+                       progress: Callable[[str], None] | None = None, zeta: float = 0.0,
+                       stiffness_damping: float = 0.0) -> ExudynTVCModel:
     """Build and assemble the Exudyn TVC model (module docstring).
 
     Parameters
@@ -316,7 +328,10 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     commands : dict actuator -> callable(t) -> A, optional
         Command currents ``i_c``; default zero.
     zeta : float
-        Modal damping ratio of the reduced structure (SPEC default 0.005).
+        Design option: modal damping ratio of the reduced clamped structure's eigenmodes (not
+        MASV's damping; module docstring).
+    stiffness_damping : float
+        ``beta`` (s) of the structural damping ``C = beta K_struct`` (SPEC 4.4): ``C_r = beta K_r``.
     """
     say = progress or (lambda s: None)
     if isinstance(mesh, (str, os.PathLike)):
@@ -353,12 +368,20 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     oF, nR, nG = objs["oFFRFreducedOrder"], objs["nRigidBody"], objs["nGenericODE2"]
     Mr = np.asarray(cms.massMatrixReduced)
     Kr = np.asarray(cms.stiffnessMatrixReduced)
-    if zeta > 0:
+    if not (np.isfinite(stiffness_damping) and stiffness_damping >= 0 and np.isfinite(zeta) and 0 <= zeta < 1):
+        raise ValidationError("damping", f"expected beta >= 0 s and 0 <= zeta < 1, got {stiffness_damping!r}, {zeta!r}")
+    if stiffness_damping > 0 and zeta > 0:
+        raise ValidationError("damping", "give either the structural beta or the modal zeta, not both")
+    Dr = None
+    if stiffness_damping > 0:
+        Dr = stiffness_damping * 0.5 * (Kr + Kr.T)
+    elif zeta > 0:
         import scipy.linalg as sla
         w2, V = sla.eigh(Kr, Mr)
         om = np.sqrt(np.maximum(w2, 0.0))
         Dr = Mr @ V @ np.diag(2 * zeta * om) @ V.T @ Mr
         Dr = 0.5 * (Dr + Dr.T)
+    if Dr is not None:
         mc = exu.MatrixContainer()
         mc.SetWithDenseMatrix(Dr, useDenseMatrix=False)
         mbs.SetObjectParameter(oF, "dampingMatrixReduced", mc)
@@ -387,6 +410,7 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         host, host_origin = nonlinear.gimbal_host(mbs, hardware.nonlinear, body, e.gimbal + mp.cg, e.gimbal, R, g)
         joint = mbs.CreateGenericJoint(itemNumbers=[mGim, host], rotationMatrixAxes=R,
                                        constrainedAxes=[1, 1, 1, 0, 0, 1], useGlobalFrame=True, show=False)
+        add_gimbal_spring_damper(mbs, mGim, body, -mp.cg, R, e.K_n, e.D_n)
         load = None
         if e.thrust > 0:
             load = mbs.CreateForce(itemNumber=body, localPosition=list(-mp.cg),
@@ -461,6 +485,7 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         "n_fe_nodes": int(len(P)),
         "fixed_interface_frequencies_hz": (np.sqrt(np.abs(np.asarray(fem.eigenValues))) / (2 * np.pi)).tolist(),
         "zeta": float(zeta),
+        "stiffness_damping_beta_s": float(stiffness_damping),
         "attach_mismatch": mismatch,
         "exudyn_version": exu.__version__,
         "exudyn_fast": bool(getattr(__import__("sys"), "exudynFast", False)),

@@ -9,6 +9,7 @@ Layout of a case file::
     [analysis]                     # every key optional; defaults in ANALYSIS_DEFAULTS
     fem_modes = 40                 # elastic FEM modes computed (the rigid gimbal modes come on top)
     cutoff_hz = 100.0              # MASV static/dynamic cutoff f_c
+    damping = { model = "stiffness", zeta = 0.005, f_ref_hz = "load_resonance" }   # the default
     ...
 
     [quick]                        # overrides of [analysis] (and maxh) for --quick
@@ -37,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fem_models.configs import config_names, load_config
+from fem_models.damping import StructuralDamping, damping_from_dict
 from fem_models.hardware import Hardware, hardware_from_dict, load_hardware
 from masv.files import read_toml
 from masv.validation import ValidationError, check_keys
@@ -56,7 +58,7 @@ class Analysis:
     residual: bool = True               # exact residual flexibility in MASV
     cb_modes: int = 40                  # Exudyn Craig-Bampton fixed-interface modes
     static_modes: str = "RBE2"          # Exudyn static modes
-    zeta: float = 0.0                   # modal damping used on both sides for V6-V9
+    damping: StructuralDamping = StructuralDamping()   # structural damping, both formulations (SPEC 4.4)
     band_hz: tuple = (0.5, 30.0)        # V8 frequency-response band
     n_freq: int = 200                   # V8 frequencies
     eig_max_hz: float = 40.0            # V8 closed-loop eigenvalues below this
@@ -92,7 +94,7 @@ class Analysis:
             raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {_shown(self.static_modes)}")
         if not isinstance(self.step_actuator, str):
             raise ValidationError("analysis.step_actuator", f"expected an actuator name (a string), got {_shown(self.step_actuator)}")
-        check_zeta("analysis.zeta", self.zeta)
+        object.__setattr__(self, "damping", damping_from_dict(self.damping, "analysis.damping"))
         b = self.band_hz
         if (not isinstance(b, (list, tuple)) or len(b) != 2 or not all(_is_number(x) and math.isfinite(x) for x in b)
                 or not 0 < b[0] < b[1]):

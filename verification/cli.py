@@ -94,12 +94,14 @@ def cmd_cases(args) -> int:
 
 
 def _settings(case, quick, zeta=None):
-    """The case's settings, with ``--zeta`` overriding the elastic-mode damping for design work
-    (the cross-verification runs at the case's value, 0 by default: undamped elastic modes make
-    loop-break margins at structural resonances meaningless, so the design commands take
-    ``--zeta``)."""
+    """The case's settings, with ``--zeta`` replacing the structural damping by a constant modal
+    ratio on every elastic mode for design work (``model = "modal"``, SPEC 4.4: not exactly
+    reproducible in the multibody model; the cross-verification runs the case's
+    stiffness-proportional damping)."""
+    from fem_models.damping import StructuralDamping
+
     st = case.settings(quick)
-    return st if zeta is None else dataclasses.replace(st, zeta=float(zeta))
+    return st if zeta is None else dataclasses.replace(st, damping=StructuralDamping("modal", float(zeta)))
 
 
 def _formulations(case, quick, say, *, zeta=None):
@@ -396,8 +398,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     def zeta_arg(s):
         s.add_argument("--zeta", type=float, default=None,
-                       help="damping ratio of the elastic modes (default: the case's, 0 in the embedded cases; "
-                            "e.g. 0.01 for design margins)")
+                       help="constant modal damping ratio of every elastic mode, for design work (default: the "
+                            "case's structural damping, 0.5 %% at the load resonance, stiffness proportional); "
+                            "a constant modal ratio has no exact counterpart in the multibody model")
 
     s = sub.add_parser("verify", help="run the verification checks V1-V11 and write the report")
     case_args(s, many=True)

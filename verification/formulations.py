@@ -67,6 +67,7 @@ class Formulations:
     kinematics: object = None
     exudyn: object = None
     linear: ExudynLinear | None = None
+    damping: object = None              # fem_models.damping.ResolvedDamping used by both formulations
 
     @property
     def actuator_params(self) -> dict:
@@ -127,8 +128,28 @@ def all_modes_dynamic(f: Formulations):
     return build_masv_model(f.modal, f.hardware, f.settings, cutoff_hz=None, residual=f.masv.partition.residual)
 
 
-def build_exudyn(mesh, hardware, settings: Analysis, progress=None):
-    """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7).
+def damped(modal, hardware, settings: Analysis):
+    """``(ResolvedDamping, modal data with its ratios)``: the case's structural damping (SPEC 4.4).
+
+    ``modal`` is the undamped modal data.  With the reference at the load resonance, ``f_ref`` is
+    the lowest load-resonance frequency of the undamped MASV model at the case's cutoff (SPEC 4.3;
+    undamped eigenfrequencies, so it does not depend on the damping being defined).  The ratios are
+    ``beta omega_k / 2`` exactly (stiffness model), 0 on the gimbal modes."""
+    from masv.analysis import load_resonance_frequencies_hz
+
+    spec = settings.damping
+    f_ref = None
+    if spec.needs_load_resonance:
+        f_ref = float(np.min(load_resonance_frequencies_hz(build_masv_model(modal, hardware, settings))))
+    res = spec.resolve(f_ref)
+    md = dataclasses.replace(modal, zeta=res.modal_ratios(modal.omega),
+                             provenance={**modal.provenance, "damping": res.describe()})
+    return res, md
+
+
+def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None):
+    """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7)
+    and the structural damping ``damping`` (a ``ResolvedDamping``; None: undamped).
 
     The linear checks (V6-V9) compare this model with MASV: the nonlinear options of issue 14 are
     switched off here (V12 builds its own model with them, :mod:`verification.suite.nonlinear`)."""
@@ -137,8 +158,14 @@ def build_exudyn(mesh, hardware, settings: Analysis, progress=None):
 
     if not hardware.nonlinear.off:
         hardware = dataclasses.replace(hardware, nonlinear=Nonlinear())
+    beta = zeta = 0.0
+    if damping is not None:
+        if damping.spec.model == "stiffness":
+            beta = damping.beta
+        else:
+            zeta = damping.spec.zeta
     return build_exudyn_model(mesh, hardware, n_modes=settings.cb_modes, static_modes=settings.static_modes,
-                              zeta=settings.zeta, progress=progress)
+                              zeta=zeta, stiffness_damping=beta, progress=progress)
 
 
 def linearise(exudyn_model, equilibrium: bool = True) -> ExudynLinear:
@@ -194,18 +221,19 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
         mesh = build_structure(hw, maxh=settings.maxh, progress=progress)
         system = assemble_system(mesh, hw)
     with step(STAGES[1]):
-        modal = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + settings.fem_modes, zeta=settings.zeta,
+        modal = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + settings.fem_modes, zeta=0.0,
                                    residual=True, progress=progress)
     with step(STAGES[2]):
+        damping, modal = damped(modal, hw, settings)
         model = build_masv_model(modal, hw, settings)
     kin = kinematics_of(case) if kinematics else None
     ex = lin = None
     if exudyn:
         with step(STAGES[3]):
-            ex = build_exudyn(mesh, hw, settings, progress)
+            ex = build_exudyn(mesh, hw, settings, progress, damping)
         with step(STAGES[4]):
             lin = linearise(ex)
-    return Formulations(case, settings, hw, mesh, system, modal, model, kin, ex, lin)
+    return Formulations(case, settings, hw, mesh, system, modal, model, kin, ex, lin, damping)
 
 
 def unloaded(f: Formulations) -> Formulations:
@@ -217,7 +245,7 @@ def unloaded(f: Formulations) -> Formulations:
     hw0 = without_loads(f.hardware)
     md0 = dataclasses.replace(f.modal, gravity=np.zeros(3),
                               engines=tuple(dataclasses.replace(e, thrust=0.0) for e in f.modal.engines))
-    ex0 = build_exudyn(f.mesh, hw0, f.settings) if f.exudyn is not None else None
+    ex0 = build_exudyn(f.mesh, hw0, f.settings, damping=f.damping) if f.exudyn is not None else None
     return dataclasses.replace(f, hardware=hw0, modal=md0, masv=build_masv_model(md0, hw0, f.settings),
                                exudyn=ex0, linear=linearise(ex0, False) if ex0 is not None else None)
 

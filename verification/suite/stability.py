@@ -29,7 +29,7 @@ LOW_DAMPING_BAND_HZ = (2.0, 30.0)
 def stability_findings(model, res: CaseResult, ss_ex=None) -> None:
     """Unstable or barely damped closed-loop modes of ``model`` (a ``MasvModel``) as findings.
 
-    The cross-verification runs with undamped elastic modes (``analysis.zeta = 0``, README); when
+    A case may run with undamped elastic modes (``analysis.damping.zeta = 0``, SPEC 4.4); when
     that makes MASV unstable, the same model is rebuilt with the paper's 0.5 % modal damping and
     the finding says whether the instability survives it, and whether the Exudyn linearisation
     ``ss_ex`` shows it too."""
