@@ -64,7 +64,7 @@ def test_swapping_two_actuators_names_changes_the_key():
 
 @pytest.mark.parametrize("path,value", [
     (("analysis", "fem_modes"), 30), (("analysis", "cutoff_hz"), 80.0), (("analysis", "residual"), False),
-    (("analysis", "zeta"), 0.01), (("analysis", "maxh"), 0.12), (E0 + ("thrust",), 1.0e6),
+    (("analysis", "damping"), {"zeta": 0.01}), (("analysis", "damping"), {"f_ref_hz": 9.5}), (("analysis", "maxh"), 0.12), (E0 + ("thrust",), 1.0e6),
     (("hardware", "gravity"), [0.0, 0.0, -9.81]), (("hardware", "structure", "params", "arm_depth"), 0.14),
     (("hardware", "structure", "material", "E"), 2.1e11), (E0 + ("nozzle", "sections"), 256),
     (A0 + ("engine_point",), [0.75, 0.0, -0.56]),
@@ -88,7 +88,8 @@ def test_what_does_not_determine_the_values_keeps_the_key(path, value):
 
 def test_the_key_document_names_the_settings_it_includes():
     doc = key_document(load_case("single-engine"), True)
-    assert doc["settings"] == {"maxh": 0.2, "fem_modes": 24.0, "cutoff_hz": 100.0, "residual": True, "zeta": 0.0}
+    assert doc["settings"] == {"maxh": 0.2, "fem_modes": 24.0, "cutoff_hz": 100.0, "residual": True,
+                               "damping": {"model": "stiffness", "zeta": 0.005, "f_ref_hz": "load_resonance"}}
     assert "name" not in doc["hardware"] and "description" not in doc["hardware"]
 
 

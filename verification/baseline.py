@@ -32,6 +32,7 @@ import dataclasses
 import datetime as _dt
 import hashlib
 import json
+import math
 import re
 from pathlib import Path
 
@@ -175,15 +176,42 @@ def baseline_checks(entry: dict, values: dict, created: str = "?") -> list:
         if q not in values or q not in entry:
             continue
         ref, new = entry[q], values[q]
-        labels = entry.get("actuators") if q == "antiresonance_hz" else None
+        if q == "antiresonance_hz":
+            out.extend(_by_actuator(label, entry, values, created))
+            continue
         if len(ref) != len(new):
             out.append(relative_check("V11", f"number of {label} frequencies", "1", len(ref), "baseline",
                                       len(new), "this run", 0.0))
             continue
         for k, (r, v) in enumerate(zip(ref, new)):
-            name = f"{label} {labels[k]}" if labels else f"{label} {k + 1}"
+            name = f"{label} {k + 1}"
             out.append(relative_check("V11", f"{name} frequency", "Hz", r, f"baseline ({created})",
                                       v, "this run", tol.V11_REL))
+    return out
+
+
+def _by_actuator(label: str, entry: dict, values: dict, created: str) -> list:
+    """Per-actuator values compared by actuator NAME, never by list position: the stored
+    ``actuators`` and this run's name the entries; a name in one and not the other fails."""
+    q = "antiresonance_hz"
+    names_ref, names_new = entry.get("actuators"), values.get("actuators")
+    if names_ref is None or names_new is None or len(names_ref) != len(entry[q]) or len(names_new) != len(values[q]):
+        return [relative_check("V11", f"{label} frequencies named by actuator (stored 'actuators')", "1",
+                               len(entry[q]), "baseline", math.nan, "this run", 0.0)]
+    ref = dict(zip(names_ref, entry[q]))
+    new = dict(zip(names_new, values[q]))
+    out = []
+    for name in names_new:
+        if name not in ref:
+            out.append(relative_check("V11", f"{label} {name}: in the baseline", "1", math.nan, "baseline",
+                                      1.0, "this run", 0.0, signals=(name,)))
+            continue
+        out.append(relative_check("V11", f"{label} {name} frequency", "Hz", ref[name], f"baseline ({created})",
+                                  new[name], "this run", tol.V11_REL, signals=(name,)))
+    for name in names_ref:
+        if name not in new:
+            out.append(relative_check("V11", f"{label} {name}: in this run", "1", 1.0, "baseline",
+                                      math.nan, "this run", 0.0, signals=(name,)))
     return out
 
 

@@ -1,6 +1,8 @@
 """Every tolerance of the verification matrix (SPEC Section 8), in one place.
 
-Tolerances are never loosened to make a case pass: a failing check is a finding to explain.
+Tolerances are never loosened to make a case pass: a failing check is a finding to explain.  Each
+value is set from the accuracy the method guarantees (or the agreement measured on the embedded
+cases) with a stated margin, and from the size of the faults it must catch (issue 10).
 """
 from __future__ import annotations
 
@@ -19,14 +21,39 @@ V4_REL = 1e-8
 #: V5: geometry (attach points m, lines of action, moment arms, rigid-mode gamma): to rounding.
 V5_ABS_M = 1e-9
 V5_REL = 1e-9
-#: V6: open-loop eigenfrequencies with actuators as springs: MASV / Exudyn vs full FEM.
-V6_REL = 0.005
-#: V7: load stiffness, MASV Eq. 52 vs Exudyn static compliance.
-V7_REL = 0.005
+#: V6: open-loop eigenfrequencies with actuators as springs, against the full FE model.  Exudyn:
+#: the Craig-Bampton body reproduces the spring modes to the truncation of its fixed-interface
+#: modes (measured 2e-6 to 7e-6 on single-engine, quick and default); 1e-4 keeps a factor >= 14 and
+#: catches a flipped gravity-stiffness sign (0.135 % on the pendulum modes) by a factor 13.
+V6_REL_EXUDYN = 1e-4
+#: MASV: limited by the quasi-static modes above f_c (their inertia is neglected: 3.8e-4 on the
+#: single-engine pendulum modes at f_c = 100 Hz); compared only below V6_CUTOFF_FRACTION f_c
+#: (verification.suite.structure).  1e-3 keeps a factor 2.6 and still catches the flipped
+#: gravity sign (0.135 %).
+V6_REL_MASV = 1e-3
+#: V7: load stiffness, MASV Eq. 52 vs Exudyn static compliance.  Both are exact static
+#: compliances of the same FE model (MASV: one sparse LU with inertia relief; Exudyn: the
+#: Craig-Bampton static modes, exact for loads at the interfaces); the difference is the finite
+#: differences of the linearisation (measured 1.0e-6 single-engine, 1.4e-5 core stage).  1e-4:
+#: a factor 7 above the largest.
+V7_REL = 1e-4
 #: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).
 V8_FREQ_REL = 0.01
 V8_MAG_DB = 0.5
 V8_PHASE_DEG = 3.0
+#: V8: closed-loop damping ratios |zeta_MASV - zeta_Exudyn| of the matched eigenvalues (absolute).
+#: Measured on main (zeta = 0): <= 1.5e-4 single-engine quick, <= 1e-4 core stage; the gimbal
+#: damper D_n of the embedded hardware alone is ~1e-2 at the load resonance, the structural
+#: damping 5e-3.  5e-4 keeps a factor >= 3 over the measured agreement and fails a missing D_n or
+#: a structural damping off by 10 %.
+V8_ZETA_ABS = 5e-4
+#: V8: cross-coupling stroke paths x_a[k]/i_c[j] (k != j) are measured against the DIRECT path's
+#: level: max |H_Exudyn - H_MASV| / max |H_direct,j| over the band (relative dB on a transfer 60 dB
+#: below the direct response turns red or green by accident).  1e-3 (-60 dB of the direct level):
+#: the single-engine cross path differs by 7e-5 of the direct level (0.39 dB on a path at -55.7 dB),
+#: so the margin is a factor >= 10, and a cross path that is wrong by more than 0.1 % of what the
+#: actuator does to itself fails.
+V8_CROSS_OF_DIRECT = 1e-3
 #: V8 compares responses where the transfer is within this many dB of its own peak over the band
 #: (deep notches are compared through their frequency, not their depth).
 V8_DYNAMIC_RANGE_DB = 40.0
@@ -34,8 +61,15 @@ V8_DYNAMIC_RANGE_DB = 40.0
 V9_RMS_OF_PEAK = 0.02
 #: V10: with the exact residual the error must not grow with the cutoff (slack for rounding).
 V10_MONOTONE_SLACK = 1e-9
-#: V11: pendulum / load-resonance frequencies against the stored baseline.
-V11_REL = 0.001
+#: V10: the exact residual must be MORE accurate than truncation at every cutoff: its error at most
+#: 1/V10_RESIDUAL_GAIN of truncation's (measured ratios 1.4 at 60 Hz and 2.3 at 100-200 Hz on
+#: single-engine quick).  With the residual removed the ratio is exactly 1 and the check fails.
+V10_RESIDUAL_GAIN = 1.25
+#: V11: pendulum / load-resonance frequencies against the stored baseline.  A regression of a
+#: deterministic computation (seeded ARPACK, measured reproduction 1e-14): 1e-6 leaves room for
+#: other BLAS/LAPACK builds and still separates two actuators whose antiresonances differ by 4.5e-5
+#: (single-engine pitch/yaw; a swap of their names must fail).
+V11_REL = 1e-6
 #: V12: apparent notch, MASV with describing-function equivalents vs the notch identified from
 #: Exudyn swept sines (first-harmonic balance + 1 Hz bins of a 1 s sweep fitted by a zero pair).
 V12_REL = 0.03

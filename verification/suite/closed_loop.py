@@ -22,7 +22,7 @@ from masv.frequency import balanced_frequency_response, eigen_frequency_response
 
 from .. import figures
 from .. import tolerances as tol
-from ..checks import CaseResult, bound_check, flag_check, relative_check
+from ..checks import CaseResult, absolute_check, bound_check, flag_check, relative_check
 from ..compare import damping_ratio, match_eigenvalues, response_differences, upper_eigenvalues
 from .stability import margin_findings
 
@@ -100,6 +100,11 @@ def _eigenvalues(model, ss_ex, st, res: CaseResult) -> None:
         res.checks.append(relative_check("V8", f"closed-loop eigenvalue {k + 1} |lambda|/2pi (zeta {damping_ratio(za):.3f} / "
                                          f"{damping_ratio(zb):.3f})", "Hz", abs(za) / 2 / math.pi, "MASV",
                                          abs(zb) / 2 / math.pi, "Exudyn linearised", tol.V8_FREQ_REL))
+        res.checks.append(absolute_check("V8", f"closed-loop eigenvalue {k + 1} damping ratio "
+                                         f"({abs(za) / 2 / math.pi:.3f} Hz)", "1", damping_ratio(za), "MASV",
+                                         damping_ratio(zb), "Exudyn linearised", tol.V8_ZETA_ABS,
+                                         note="-Re(lambda)/|lambda|; structural damping C = beta K_struct and gimbal "
+                                              "damper D_n in both models"))
     if a.size < ev_m.size:
         res.checks.append(flag_check("V8", f"every MASV eigenvalue below {st.eig_max_hz} Hz has an Exudyn partner",
                                      False, "MASV", "Exudyn linearised"))
@@ -117,6 +122,7 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
     freqs = np.geomspace(st.band_hz[0], st.band_hz[1], st.n_freq)
     pairs, direct_pairs = response_pairs(hw)
     first = hw.actuators[0]
+    commanded = {sig.command(a.name): a.name for a in hw.actuators}
     ins = sorted({p[0] for p in pairs})
     outs = sorted({p[1] for p in pairs})
     say(f"V8: frequency responses, {len(ins)} inputs x {len(outs)} outputs at {freqs.size} frequencies")
@@ -129,13 +135,23 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
         peak = np.abs(Hm[:, o, i]).max()
         if peak < NO_COUPLING * direct:
             continue          # no coupling path in either model: nothing to compare
-        db, deg, npts = response_differences(Hm[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
         q = f"{o_name}/{i_name}"
+        io = (o_name, i_name)
+        if o_name.startswith("x_a[") and (i_name, o_name) not in direct_pairs:
+            # a cross path: its error against the level of the direct path of the same input
+            d_o = outs.index(sig.actuator_signal("x_a", commanded[i_name]))
+            level = np.abs(Hm[:, d_o, i]).max()
+            err = float(np.abs(He[:, o, i] - Hm[:, o, i]).max() / level)
+            res.checks.append(bound_check(
+                "V8", f"{q} against the direct path's level", "1", err, "of direct peak", tol.V8_CROSS_OF_DIRECT,
+                "MASV", "Exudyn linearised", signals=io,
+                note=(f"max |H_Exudyn - H_MASV| / max |x_a/i_c direct| over {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz: a "
+                      f"cross path is measured against the direct path's level, not in relative dB (this coupling "
+                      f"peaks {20 * np.log10(peak / level):.1f} dB relative to the direct stroke response)")))
+            continue
+        db, deg, npts = response_differences(Hm[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
         note = (f"{npts} of {freqs.size} frequencies {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz within "
                 f"{tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak")
-        if o_name.startswith("x_a[") and (i_name, o_name) not in direct_pairs:
-            note += f"; this coupling peaks {20 * np.log10(peak / direct):.1f} dB relative to the direct stroke response"
-        io = (o_name, i_name)
         res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised",
                                       note=note, signals=io))
         res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised",

@@ -2,7 +2,7 @@
 
 The pendulum frequencies (actuators as springs) of MASV at each cutoff of ``cutoffs_hz`` against
 the full FE model: with the exact residual the error must not grow with the cutoff, and the
-residual must be at least as accurate as truncation at every cutoff.  When that fails, the finding
+residual must be more accurate than truncation by ``V10_RESIDUAL_GAIN`` at every cutoff.  When that fails, the finding
 gives the error floor with every computed mode dynamic (is the quasi-static treatment the cause?).
 Also the paper's Figure 6 (``K_s`` against the cutoff).
 """
@@ -35,14 +35,17 @@ def v10(f, f_ref, res: CaseResult) -> None:
             fp = pendulum_modes(mdl, modal.n_rigid).frequencies_hz
             store.append(float(np.max(np.abs(fp / f_ref - 1))))
     mono = all(b <= a * (1 + tol.V10_MONOTONE_SLACK) + 1e-15 for a, b in zip(err_r, err_r[1:]))
-    better = all(r <= t * (1 + tol.V10_MONOTONE_SLACK) + 1e-15 for r, t in zip(err_r, err_t))
+    better = all(tol.V10_RESIDUAL_GAIN * r < t for r, t in zip(err_r, err_t))
     table = ", ".join(f"{fc:g} Hz: {r:.2e} / {t:.2e}" for fc, r, t in zip(st.cutoffs_hz, err_r, err_t))
     res.checks.append(flag_check("V10", "pendulum-frequency error (vs full FEM) does not grow with the cutoff (exact residual)",
                                  mono, "full FEM", "MASV with residual", note=table))
-    res.checks.append(flag_check("V10", "the exact residual is at least as accurate as truncation at every cutoff",
-                                 better, "MASV without residual", "MASV with residual", note=table))
+    res.checks.append(flag_check("V10", f"the exact residual is more accurate than truncation by a factor "
+                                        f"{tol.V10_RESIDUAL_GAIN:g} at every cutoff",
+                                 better, "MASV without residual", "MASV with residual",
+                                 note=table + "; smallest ratio truncation/residual "
+                                      f"{min(t / r if r > 0 else np.inf for r, t in zip(err_r, err_t)):.3g}"))
     res.checks.append(bound_check("V10", f"pendulum frequencies at the largest cutoff {st.cutoffs_hz[-1]:g} Hz (with residual)",
-                                  "1", err_r[-1], "relative", tol.V6_REL, "full FEM", "MASV with residual"))
+                                  "1", err_r[-1], "relative", tol.V6_REL_MASV, "full FEM", "MASV with residual"))
     if not (mono and better):
         full = build_masv_model(modal, f.hardware, st, cutoff_hz=None, residual=True)
         fp = pendulum_modes(full, modal.n_rigid).frequencies_hz

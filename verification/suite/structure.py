@@ -40,9 +40,11 @@ def v6(f, res: CaseResult) -> np.ndarray:
     f_ex = spring_eigenfrequencies_hz(f.exudyn, n6, parts=f.linear.parts)
     for k in range(n6):
         res.checks.append(relative_check("V6", f"spring mode {k + 1} frequency", "Hz", f_fem[k], "full FEM",
-                                         fp[k], f"MASV (f_c {st.cutoff_hz:g} Hz)", tol.V6_REL))
+                                         fp[k], f"MASV (f_c {st.cutoff_hz:g} Hz)", tol.V6_REL_MASV,
+                                         note=f"compared below {V6_CUTOFF_FRACTION:g} f_c: MASV's quasi-static modes "
+                                              "above f_c limit its accuracy"))
         res.checks.append(relative_check("V6", f"spring mode {k + 1} frequency", "Hz", f_fem[k], "full FEM",
-                                         f_ex[k], "Exudyn (actuators frozen)", tol.V6_REL))
+                                         f_ex[k], "Exudyn (actuators frozen)", tol.V6_REL_EXUDYN))
     return f_fem
 
 
