@@ -243,3 +243,53 @@ def test_v10_fails_when_the_residual_is_removed(free_engine):
     v10(dataclasses.replace(f, settings=st, modal=no_res), f_ref, res)
     better = [c for c in res.checks if "more accurate" in c.quantity]
     assert not better[0].passed
+
+
+@pytest.fixture(scope="module")
+def loaded_engine():
+    """The single-engine case at its quick settings: gravity, K_n, D_n, structural damping."""
+    from verification.cases import load_case
+    from verification.formulations import build
+
+    case = load_case("single-engine")
+    return build(case, case.settings(True), kinematics=False)
+
+
+def _rebuilt_exudyn(f, hardware):
+    from verification.formulations import build_exudyn, linearise
+
+    return linearise(build_exudyn(f.mesh, hardware, f.settings, damping=f.damping))
+
+
+def test_v6_catches_a_flipped_gravity_stiffness_in_exudyn(loaded_engine):
+    """The Exudyn spring modes agree with the full FEM within V6_REL_EXUDYN; with the gravity
+    reversed in Exudyn alone (its gravity stiffness flips sign) they must not."""
+    from fem_models.modes import full_fem_frequencies_hz
+    from multibody.linearize import spring_eigenfrequencies_hz
+    from verification import tolerances as tol
+
+    f = loaded_engine
+    n = f.modal.n_rigid
+    ref = full_fem_frequencies_hz(f.system, n, actuator_stiffness=f.actuator_stiffness, loads=True)
+    ok = spring_eigenfrequencies_hz(f.exudyn, n, parts=f.linear.parts)
+    assert np.max(np.abs(ok / ref - 1)) <= tol.V6_REL_EXUDYN
+    flipped = _rebuilt_exudyn(f, dataclasses.replace(f.hardware, gravity=-np.asarray(f.hardware.gravity)))
+    bad = spring_eigenfrequencies_hz(None, n, parts=flipped.parts)
+    assert np.max(np.abs(bad / ref - 1)) > 3 * tol.V6_REL_EXUDYN
+
+
+def test_v8_damping_ratios_catch_a_missing_gimbal_damper(loaded_engine):
+    """V8's closed-loop damping ratios pass on the case and fail when D_n is dropped in Exudyn."""
+    from verification.checks import CaseResult
+    from verification.suite.closed_loop import _eigenvalues
+
+    f = loaded_engine
+    res = CaseResult("t")
+    _eigenvalues(f.masv, f.linear.ss, f.settings, res)
+    zeta = [c for c in res.checks if "damping ratio" in c.quantity]
+    assert zeta and all(c.passed for c in zeta), [(c.quantity, c.error) for c in zeta if not c.passed]
+    hw = dataclasses.replace(f.hardware, engines=tuple(dataclasses.replace(e, D_n=np.zeros((3, 3)))
+                                                       for e in f.hardware.engines))
+    res = CaseResult("t")
+    _eigenvalues(f.masv, _rebuilt_exudyn(f, hw).ss, f.settings, res)
+    assert not all(c.passed for c in res.checks if "damping ratio" in c.quantity)
