@@ -243,6 +243,8 @@ def suspicious(case: Case, quick: bool = False, mesh=None) -> list[Finding]:
       construction, so only the attach-point test can fire.)
     - **An overdamped servovalve** (``zeta_v >= 1``): allowed, but the reference valve has 0.7.
     - **An engine lighter than 1 kg.**
+    - **Constant modal damping** (``analysis.damping.model = "modal"``) in a cross-verification: no
+      exact multibody counterpart (SPEC 4.4).
     - **Attach points far from the structure**: with ``mesh`` (a ``StructureMesh``), farther than
       :data:`ATTACH_OFF_MESH_M` outside its nodes' bounding box; without, farther than
       :data:`ATTACH_FAR_FROM_GIMBAL_M` from the engine's gimbal.
@@ -256,6 +258,11 @@ def suspicious(case: Case, quick: bool = False, mesh=None) -> list[Finding]:
         return out
     from fem_models.hardware import engine_mass_properties
     hw = case.hardware
+    dmp = case.settings(quick).damping
+    if not dmp.exact:
+        out.append(Finding(f"analysis.damping.model = {dmp.model!r}: a constant modal ratio (zeta = {dmp.zeta:g}) has no "
+                           "exact counterpart in the multibody model (its Craig-Bampton body damps its own modes); "
+                           "MASV and Exudyn then differ by their damping definitions (SPEC 4.4)", "warning"))
     for e in hw.engines:
         u0 = np.asarray(e.thrust_direction)
         acts = [a for a in hw.actuators if a.engine == e.name]
