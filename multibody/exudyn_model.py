@@ -410,7 +410,7 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         host, host_origin = nonlinear.gimbal_host(mbs, hardware.nonlinear, body, e.gimbal + mp.cg, e.gimbal, R, g)
         joint = mbs.CreateGenericJoint(itemNumbers=[mGim, host], rotationMatrixAxes=R,
                                        constrainedAxes=[1, 1, 1, 0, 0, 1], useGlobalFrame=True, show=False)
-        add_gimbal_spring_damper(mbs, mGim, body, -mp.cg, R, e.K_n, e.D_n)
+        add_gimbal_spring_damper(mbs, mGim, body, -mp.cg, e.K_n, e.D_n)
         load = None
         if e.thrust > 0:
             load = mbs.CreateForce(itemNumber=body, localPosition=list(-mp.cg),

@@ -389,7 +389,8 @@ def static_load_compliance(model: ExudynTVCModel, parts: LinearizedParts | None 
 
     What is computed: the ODE2 system linearised about the static equilibrium (null-space
     coordinates ``z``, with gravity/thrust geometric stiffness) with the actuators removed
-    (``K_z`` minus the actuator springs ``K_ac g_j g_j^T``, ``g_j = dx_a,j/dz``); its modes
+    (``K_z`` minus the actuator springs ``K_ac g_j g_j^T``, ``g_j = dx_a,j/dz``, and minus the gimbal
+    springs ``B_e^T K_n,e B_e``, ``B_e = d theta_rel,e / dz``: the gimbals free, as Eq. 52); its modes
     ``(M_z, K_s)`` split into the rigid set (the gimbal rotations: the ``2 n_e`` lowest, near-zero
     frequency) and the elastic set.  Then, with ``gamma_k = phi_k^T g`` (m per mode,
     mass-normalised ``phi``):
@@ -409,6 +410,11 @@ def static_load_compliance(model: ExudynTVCModel, parts: LinearizedParts | None 
     g = parts.C_z[idx].T                   # (nz, m): dx_a/dz
     Kac = np.array([model.actuators[a].params.K_ac for a in acts])
     Ks = parts.K - g @ np.diag(Kac) @ g.T
+    for e, it in model.engines.items():      # the gimbal springs K_n: Eq. 52 is the structure's compliance
+        K_n = np.asarray(model.hardware.engine(e).K_n, float)
+        if K_n.any():
+            Br = parts.C_z[[parts.output_names.index(sig.beta(e, c)) for c in sig.AXES]]   # d theta_rel / dz
+            Ks = Ks - Br.T @ K_n @ Br
     Ks = 0.5 * (Ks + Ks.T)
     Mz = 0.5 * (parts.M + parts.M.T)
     w2, V = sla.eigh(Ks, Mz)

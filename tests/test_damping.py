@@ -184,7 +184,7 @@ def test_exudyn_gimbal_spring_damper_has_the_closed_form(k, d):
                            useGlobalFrame=True, show=False)
     Kn = k * (np.outer(a1, a1) + 2 * np.outer(a2, a2))       # pitch k, yaw 2k
     Dn = d * (np.outer(a1, a1) + 2 * np.outer(a2, a2))
-    assert add_gimbal_spring_damper(mbs, mG, body, -cg, R, Kn, Dn) is not None
+    assert add_gimbal_spring_damper(mbs, mG, body, -cg, Kn, Dn) is not None
     mbs.Assemble()
     M, K, D = mbs.ComputeLinearizedSystem(projectIntoConstraintNullspace=True)[:3]
     A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
@@ -204,7 +204,7 @@ def test_no_element_without_gimbal_stiffness_or_damping():
     from multibody.gimbal import add_gimbal_spring_damper
 
     mbs = exu.SystemContainer().AddSystem()
-    assert add_gimbal_spring_damper(mbs, None, None, np.zeros(3), np.eye(3), np.zeros((3, 3)), np.zeros((3, 3))) is None
+    assert add_gimbal_spring_damper(mbs, None, None, np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3))) is None
 
 
 # -- seeded faults: the sharpened checks must fail ---------------------------------------------
@@ -279,17 +279,22 @@ def test_v6_catches_a_flipped_gravity_stiffness_in_exudyn(loaded_engine):
 
 
 def test_v8_damping_ratios_catch_a_missing_gimbal_damper(loaded_engine):
-    """V8's closed-loop damping ratios pass on the case and fail when D_n is dropped in Exudyn."""
+    """V8's closed-loop damping ratios pass and fail when D_n is dropped in Exudyn.  MASV with every
+    computed mode dynamic: the paper's static condensation drops K_n and the structural damping on
+    the static modes (8e-4 in zeta at f_c = 100 Hz, a finding of the suite), which is not what this
+    test is about."""
     from verification.checks import CaseResult
+    from verification.formulations import all_modes_dynamic
     from verification.suite.closed_loop import _eigenvalues
 
     f = loaded_engine
+    model = all_modes_dynamic(f)
     res = CaseResult("t")
-    _eigenvalues(f.masv, f.linear.ss, f.settings, res)
+    _eigenvalues(model, f.linear.ss, f.settings, res)
     zeta = [c for c in res.checks if "damping ratio" in c.quantity]
     assert zeta and all(c.passed for c in zeta), [(c.quantity, c.error) for c in zeta if not c.passed]
     hw = dataclasses.replace(f.hardware, engines=tuple(dataclasses.replace(e, D_n=np.zeros((3, 3)))
                                                        for e in f.hardware.engines))
     res = CaseResult("t")
-    _eigenvalues(f.masv, _rebuilt_exudyn(f, hw).ss, f.settings, res)
+    _eigenvalues(model, _rebuilt_exudyn(f, hw).ss, f.settings, res)
     assert not all(c.passed for c in res.checks if "damping ratio" in c.quantity)
