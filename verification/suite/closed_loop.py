@@ -221,7 +221,10 @@ def _diagnosis(f, freqs, ins, outs, He, res: CaseResult, unloaded, say) -> None:
         msg = (f"V8 {o_name}/{i_name}: {c.error:.2f} dB with f_c = {model.cutoff_hz:g} Hz; with every computed mode "
                f"dynamic ({model.modal.n_modes} modes, residual static) {db:.2f} dB / {deg:.2f} deg")
         if db <= tol.V8_MAG_DB:
-            msg += ": the quasi-static treatment of the modes above f_c (inertia, gravity and thrust neglected) is the cause"
+            msg += (": the quasi-static treatment of the modes above f_c (inertia, gimbal springs, gravity and thrust"
+                    + (f", and the structural damping, whose loss factor beta omega is {2 * f.damping.spec.zeta:.2g} at "
+                       f"{f.damping.f_ref_hz:.3g} Hz on every static mode" if f.damping is not None and f.damping.beta > 0
+                       else "") + " neglected) is the cause")
         elif unloaded is not None:
             if H0 is None:
                 say("V8: diagnosis with gravity and thrust switched off (Exudyn rebuilt and linearised)")
