@@ -56,7 +56,7 @@ def parts(model):
 
 
 def _geometry(hw):
-    """Per actuator: moment arm R about its gimbal axis, J about that axis, m g h (from hardware)."""
+    """Per actuator: moment arm R about its gimbal axis, J about that axis, m g h + K_n and D_n (from hardware)."""
     e = hw.engines[0]
     mp = engine_mass_properties(e)
     g = np.linalg.norm(hw.gravity)
@@ -67,7 +67,10 @@ def _geometry(hw):
         axis = e.pitch_axis if abs(arm @ e.pitch_axis) > abs(arm @ e.yaw_axis) else e.yaw_axis
         J = axis @ mp.inertia_about(np.zeros(3)) @ axis
         h = (mp.cg @ hw.gravity) / g             # COM below the gimbal along gravity
-        out[a.name] = dict(R=abs(arm @ axis), J=J, Kn=mp.mass * g * h, axis=axis)
+        # gravity pendulum stiffness m g h plus the gimbal spring K_n about that axis (SPEC 4.1; the
+        # shipped hardware carries one), and the gimbal damper D_n
+        out[a.name] = dict(R=abs(arm @ axis), J=J, Kn=mp.mass * g * h + axis @ e.K_n @ axis,
+                           Dn=axis @ e.D_n @ axis, axis=axis)
     return out
 
 
@@ -125,7 +128,7 @@ def test_model_from_a_saved_mesh_file_is_the_same_model(model, hw, tmp_path):
 
 def test_hanging_engine_gravity_stiffness_and_thrust(hw):
     """Soft actuators (K_ac = 1 N/m) on a stiff structure: the gimbal modes are the gravity
-    pendulum omega^2 = m g h / J (SPEC 4.2), which Exudyn's ODE2 eigenvalues miss (no lambda C_qq).
+    pendulum with the gimbal spring, omega^2 = (m g h + K_n) / J (SPEC 4.2), which Exudyn's ODE2 eigenvalues miss (no lambda C_qq).
     A follower thrust through the gimbal adds no moment: same frequency; it pushes the gimbal up."""
     geo = _geometry(hw)
     soft = _variant(hw, E_factor=100.0, K_ac=1.0)
@@ -133,7 +136,10 @@ def test_hanging_engine_gravity_stiffness_and_thrust(hw):
     f = spring_eigenfrequencies_hz(m0, 2)
     expected = sorted(np.sqrt(g["Kn"] / g["J"]) / (2 * np.pi) for g in geo.values())
     assert np.allclose(f, expected, rtol=2e-3)
-    assert exudyn_ode2_eigenfrequencies_hz(m0, 1)[0] < 0.05 * expected[0]
+    # Exudyn's own ODE2 eigenvalues miss the gravity part m g h (no lambda C_qq): only the gimbal spring
+    e0 = hw.engines[0]
+    spring_only = min(np.sqrt((g["axis"] @ e0.K_n @ g["axis"]) / g["J"]) / (2 * np.pi) for g in geo.values())
+    assert exudyn_ode2_eigenfrequencies_hz(m0, 1)[0] < spring_only * (1 + 2e-3) < 0.995 * expected[0]
     z0 = _gimbal_z(m0)
     T = 1.86e6
     m1 = _build(_variant(hw, E_factor=100.0, K_ac=1.0, thrust=T), n_modes=4)
@@ -194,7 +200,7 @@ def test_closed_loop_eigenvalues_approach_simplex_on_stiff_structure(hw):
     p = hw.actuators[0].params
     for a, KL in zip(comp["actuators"], comp["K_L"]):
         g = geo[a]
-        for lam in np.linalg.eigvals(_simplex_A(p, g["J"], g["R"], KL, g["Kn"])):
+        for lam in np.linalg.eigvals(_simplex_A(p, g["J"], g["R"], KL, g["Kn"], g["Dn"])):
             d = np.min(np.abs(ev - lam))
             assert d < 0.01 * abs(lam), (a, lam, d)
 
