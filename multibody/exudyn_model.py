@@ -312,7 +312,7 @@ def marker_nodes(nodes: np.ndarray, w: np.ndarray, P: np.ndarray, basis: np.ndar
 # -- model -----------------------------------------------------------------------------------
 
 def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str = "RBE2", commands=None,
-                       progress: Callable[[str], None] | None = None, zeta: float = 0.0,
+                       progress: Callable[[str], None] | None = None, zeta: float | None = None,
                        stiffness_damping: float = 0.0) -> ExudynTVCModel:
     """Build and assemble the Exudyn TVC model (module docstring).
 
@@ -327,9 +327,10 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     static_modes : {"RBE2", "RBE3"}
     commands : dict actuator -> callable(t) -> A, optional
         Command currents ``i_c``; default zero.
-    zeta : float
+    zeta : float or None
         Design option: modal damping ratio of the reduced clamped structure's eigenmodes (not
-        MASV's damping; module docstring).
+        MASV's damping; module docstring).  None: 0.005 without ``stiffness_damping`` (the
+        previous default), else 0.
     stiffness_damping : float
         ``beta`` (s) of the structural damping ``C = beta K_struct`` (SPEC 4.4): ``C_r = beta K_r``.
     """
@@ -368,6 +369,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     oF, nR, nG = objs["oFFRFreducedOrder"], objs["nRigidBody"], objs["nGenericODE2"]
     Mr = np.asarray(cms.massMatrixReduced)
     Kr = np.asarray(cms.stiffnessMatrixReduced)
+    if zeta is None:
+        zeta = 0.005 if not stiffness_damping else 0.0
     if not (np.isfinite(stiffness_damping) and stiffness_damping >= 0 and np.isfinite(zeta) and 0 <= zeta < 1):
         raise ValidationError("damping", f"expected beta >= 0 s and 0 <= zeta < 1, got {stiffness_damping!r}, {zeta!r}")
     if stiffness_damping > 0 and zeta > 0:
