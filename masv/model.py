@@ -30,6 +30,28 @@ the whole displacement ``eta_d + eta_s``: ``E_pos`` holds ``Gamma_out^T`` and ``
 of ``Gamma^T`` and ``psi``, and the port adds the static slopes ``psi_s A^-1 Gamma_s f`` to the engine
 slopes before the load terms (``S_load``), so that the loads projected on the dynamic modes give
 ``Gamma_in f`` and the condensed stiffness ``Omega_d^2 + K_tilde_dd - K_tilde_ds A^-1 K_tilde_sd``.
+
+**Damped static modes (Kelvin-Voigt, beyond the paper).**  With stiffness-proportional structural
+damping ``C = beta K_struct`` (SPEC 4.4) every static mode has the loss factor ``beta omega``, which the
+quasi-static forms above drop (at 10 Hz and beta = 1.6e-4 s that is 0.01 rad of phase on each static
+mode's share of the stroke, 11 deg on a stroke transfer near its notch).  Dropping only the inertia of
+the static modes, not their damping, gives Eq. 52/SPEC 4.5 with the Kelvin-Voigt compliance
+``(Omega_s^2 (1 + s beta) + K_tilde_ss)^-1`` per static set and ``R_res / (1 + s beta)`` for the modes
+not computed.  ``build_masv(..., structural_beta=beta)`` realises it exactly with first-order port
+states (after the 4 m hydraulic states): the static modes ``eta_s`` (n_s states)::
+
+    (beta Omega_s^2 + D_n,ss) eta_s' = Gamma_s f - Omega_s^2 eta_s + [psi_tilde_s^T g_rel + psi_beta_s^T g_abs + phi_0,s^T f_0]
+
+(the bracket, the loads of SPEC 4.2 evaluated on the whole displacement ``eta_d + eta_s``, only with the
+loaded condensation; ``D_n,ss = sum_e psi_tilde_s^T D_n psi_tilde_s``) and the residual's filtered
+force ``f_r`` (m states) ``beta f_r' = f - f_r``, with ``x_a = Gamma_d^T eta_d + Gamma_s^T eta_s + R_res f_r``,
+``f = K_ac (x_i - x_a)`` and ``beta_e = psi_tilde_e (eta_d + eta_s) + S_res,e f_r``.  At ``s = 0`` this is
+exactly the quasi-static model (``C_s``, ``K_0`` and every derived quantity of SPEC 4.3 are its DC
+values); the new eigenvalues are real, near ``-1/beta`` (about -6e3 1/s), far above every band the
+suite compares.  Time simulation: the states are stiff (time constant beta ~ 1e-4 s); the suite
+simulates MASV with ``control.forced_response``, whose matrix-exponential discretisation is exact
+for the piecewise-linear input at any step, so no stiff integrator is needed.  ``structural_beta``
+None (or 0) keeps the paper's quasi-static form.
 """
 from __future__ import annotations
 
@@ -96,6 +118,15 @@ class MasvModel:
     E_vel: np.ndarray        # (n_w_vel, J)
     port: PortSystem
     ss: control.StateSpace = field(repr=False)
+    #: ``beta`` (s) of the Kelvin-Voigt static states (module docstring); None: quasi-static static modes
+    structural_beta: float | None = None
+    #: the load terms act on the Kelvin-Voigt static modes (loaded condensation, SPEC 4.5)
+    static_loaded: bool = False
+
+    @property
+    def kelvin_voigt(self) -> bool:
+        """True when the static modes and the residual are first-order (damped) port states."""
+        return self.structural_beta is not None
 
     # -- convenient views ----------------------------------------------------------------------
     @property
@@ -192,13 +223,17 @@ def _as_actuator_list(modal: ModalData, actuators) -> tuple:
 
 
 def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.ndarray, *,
-                loop_signals: bool = False, broken=()) -> PortSystem:
+                loop_signals: bool = False, broken=(), structural_beta: float | None = None,
+                static_loaded: bool = False) -> PortSystem:
     """Assemble the port part (see module docstring) by composing each signal as a row map.
 
     ``broken``: actuator indices whose valve feedback is removed from the summing junction (loop
     break of SPEC 4.3); with ``loop_signals`` the injected torques and feedback torques appear as
-    extra inputs and outputs.
+    extra inputs and outputs.  ``structural_beta`` (s): the static modes and the residual become
+    Kelvin-Voigt port states (module docstring), loaded by ``K_tilde`` and ``D_n`` with
+    ``static_loaded``; ``K_0`` is then ignored (the force is ``K_ac (x_i - x_a)`` with ``x_a`` from states).
     """
+    kv = structural_beta is not None
     m, n_e = modal.n_actuators, modal.n_engines
     A_p = np.array([a.A_p for a in actuators])
     k_v = np.array([a.k_v for a in actuators])
@@ -210,8 +245,14 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
     k_tm = np.array([a.k_tm for a in actuators])
 
     # column layout of z = [x_p ; inputs]
-    n_x = 4 * m
-    sizes = [("x_i", m), ("z_d", m), ("Q", m), ("z_v", m), ("w_gamma", m), ("w_engine", 6 * n_e),
+    sta = part.static if kv else np.zeros(0, int)
+    n_s = sta.size
+    R_res = modal.R_res if kv and part.residual and modal.R_res is not None else None
+    S_res = modal.S_res if R_res is not None and modal.S_res is not None else None
+    n_r = m if R_res is not None else 0
+    n_x = 4 * m + n_s + n_r
+    sizes = [("x_i", m), ("z_d", m), ("Q", m), ("z_v", m), ("eta_s", n_s), ("f_r", n_r),
+             ("w_gamma", m), ("w_engine", 6 * n_e),
              ("w_vel", 3 * n_e), ("i_c", m), ("tau", 3 * n_e)]
     if loop_signals:
         sizes.append(("u_inj", m))
@@ -234,8 +275,15 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
     I_c = sel("i_c")
     TAU = sel("tau")
 
-    F = K_0 @ (X_i - W_g)
-    X_a = W_g + part.C_s @ F
+    if kv:                                  # Kelvin-Voigt static modes and residual (module docstring)
+        K_ac = np.array([a.K_ac for a in actuators])
+        Eta_s, F_r = sel("eta_s"), sel("f_r")
+        G_s = modal.gamma[sta]
+        X_a = W_g + G_s.T @ Eta_s + (R_res @ F_r if n_r else 0.0)
+        F = K_ac[:, None] * (X_i - X_a)
+    else:
+        F = K_0 @ (X_i - W_g)
+        X_a = W_g + part.C_s @ F
     Zd_dot = -Z_d / tau[:, None] + F / A_p[:, None]
     FB = k_fb[:, None] * X_a + k_d[:, None] * Zd_dot
     keep = np.ones(m)
@@ -250,27 +298,51 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
     v_rows = [F]
     g = modal.gravity
     beta_rows = []
+    loads = []
+    if kv:
+        w2_s = modal.omega[sta] ** 2
+        rhs = modal.gamma[sta] @ F - w2_s[:, None] * Eta_s          # Gamma_s f - Omega_s^2 eta_s
+        M_s = np.diag(structural_beta * w2_s)                       # beta Omega_s^2 (+ D_n,ss below)
     for i, e in enumerate(modal.engines):
         W_rel = W_eng[6 * i:6 * i + 3]
         W_abs = W_eng[6 * i + 3:6 * i + 6]
         W_rv = W_vel[3 * i:3 * i + 3]
         # engine slopes of the whole displacement: the static modes' share (loaded condensation, SPEC 4.5)
-        L_rel, L_abs = (W_rel, W_abs) if part.S_load is None else (W_rel + part.S_load[i, 0] @ F,
-                                                                   W_abs + part.S_load[i, 1] @ F)
-        v_rows.append(-e.K_n @ L_rel - e.D_n @ W_rv)
-        v_rows.append(-gravity_stiffness(e.mass, g, e.r_cg) @ L_abs + TAU[3 * i:3 * i + 3])   # Eq. 27
-        v_rows.append(-follower_thrust_stiffness(e.thrust, e.u0) @ L_abs)                     # Eq. 30
-        beta_xyz = W_rel + part.S[i] @ F
+        if kv:
+            pts, pbs = e.psi_tilde[:, sta], e.psi_beta[:, sta]
+            L_rel, L_abs = (W_rel + pts @ Eta_s, W_abs + pbs @ Eta_s) if static_loaded else (W_rel, W_abs)
+        else:
+            L_rel, L_abs = (W_rel, W_abs) if part.S_load is None else (W_rel + part.S_load[i, 0] @ F,
+                                                                       W_abs + part.S_load[i, 1] @ F)
+        g_rel = -e.K_n @ L_rel - e.D_n @ W_rv
+        g_abs = -gravity_stiffness(e.mass, g, e.r_cg) @ L_abs + TAU[3 * i:3 * i + 3]   # Eq. 27
+        f_0 = -follower_thrust_stiffness(e.thrust, e.u0) @ L_abs                      # Eq. 30
+        loads.append([g_rel, g_abs, f_0])
+        if kv and static_loaded and n_s:
+            rhs = rhs + pts.T @ g_rel + pbs.T @ g_abs + e.phi_0[:, sta].T @ f_0
+            M_s = M_s + pts.T @ e.D_n @ pts
+        if kv:
+            beta_xyz = W_rel + pts @ Eta_s + (S_res[i] @ F_r if S_res is not None else 0.0)
+        else:
+            beta_xyz = W_rel + part.S[i] @ F
         # gimbal-axis components: pinv(axes) = (A^T A)^-1 A^T is a left inverse of A = [a_pitch a_yaw],
         # so for a rotation in span(axes) (the roll about the third Cardan direction is locked, as in the
         # FE and multibody models) it gives the exact Cardan coordinates even for non-orthogonal axes; a
         # component outside the span is dropped by orthogonal projection.  For orthonormal axes (every
         # fem_models.hardware Engine) pinv(axes) = axes^T, the plain projection.
         beta_rows += [beta_xyz, np.linalg.pinv(e.axes) @ beta_xyz]
+    extra = []
+    if kv:
+        Eta_s_dot = np.linalg.solve(M_s, rhs) if n_s else np.zeros((0, N))
+        extra = [Eta_s_dot] + ([(F - F_r) / structural_beta] if n_r else [])
+    for i, (e, (g_rel, g_abs, f_0)) in enumerate(zip(modal.engines, loads)):
+        if kv and static_loaded and n_s:      # the gimbal damper on the static modes' rate
+            g_rel = g_rel - e.D_n @ e.psi_tilde[:, sta] @ Eta_s_dot
+        v_rows += [g_rel, g_abs, f_0]
     y_rows = [X_a, F, F / A_p[:, None], X_i] + beta_rows
     if loop_signals:
         y_rows.append(FB)
-    Xdot = np.vstack([Xi_dot, Zd_dot, Q_dot, Zv_dot])
+    Xdot = np.vstack([Xi_dot, Zd_dot, Q_dot, Zv_dot] + extra)
     Y = np.vstack(v_rows + y_rows)
     n_v = m + 9 * n_e
     return PortSystem(
@@ -322,7 +394,8 @@ def assemble_dense(omega, damping, E_in, E_pos, E_vel, port: PortSystem):
 
 
 def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, residual: bool = True,
-               zeta: float | None = None, condensation: str = "paper") -> MasvModel:
+               zeta: float | None = None, condensation: str = "paper",
+               structural_beta: float | None = None) -> MasvModel:
     """Assemble the MASV model of ``modal`` with the given actuators (SPEC 4.2).
 
     Parameters
@@ -341,6 +414,10 @@ def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, r
     condensation : {"paper", "loaded"}
         Static condensation of the modes above ``f_c``: the paper's Eqs. 52-61 (static modes
         unloaded) or SPEC 4.5's, with ``K_tilde`` (thrust, gravity, gimbal springs) on them.
+    structural_beta : float or None
+        ``beta`` (s) of the structure's ``C = beta K_struct`` (SPEC 4.4): the static modes and the
+        residual are Kelvin-Voigt first-order states (module docstring, beyond the paper), exact for
+        that damping.  None or 0: the paper's quasi-static static modes (Eqs. 52-61 / SPEC 4.5).
 
     Returns
     -------
@@ -355,19 +432,30 @@ def build_masv(modal: ModalData, actuators, cutoff_hz: float | None = None, *, r
     if np.any(z < 0):
         raise ValidationError("zeta", "modal damping must be >= 0")
     damping = 2 * z * omega
-    E_in, E_pos, E_vel = modal_maps(modal, dyn, part)
-    port = port_system(modal, acts, part, K_0)
+    if structural_beta is not None:
+        if not np.isfinite(structural_beta) or structural_beta < 0:
+            raise ValidationError("structural_beta", f"expected a finite beta >= 0 s, got {structural_beta!r}")
+        if structural_beta == 0 or (part.static.size == 0 and not part.residual):
+            structural_beta = None
+    kv = structural_beta is not None
+    loaded = kv and condensation == "loaded" and part.static.size > 0 and modal.n_engines > 0
+    E_in, E_pos, E_vel = modal_maps(modal, dyn, None if kv else part)
+    port = port_system(modal, acts, part, K_0, structural_beta=structural_beta, static_loaded=loaded)
     A, B, C, D = assemble_dense(omega, damping, E_in, E_pos, E_vel, port)
     names = modal.actuator_names
     states = [signals.actuator_signal(q, a) for q in signals.ACTUATOR_STATES for a in names]
+    if kv:
+        states += [signals.modal_state(int(k)) for k in part.static]
+        states += [signals.actuator_signal("f_res", a) for a in names][:port.A.shape[0] - 4 * len(names) - part.static.size]
     states += [signals.modal_state(int(k)) for k in dyn] + [signals.modal_state(int(k), True) for k in dyn]
     ss = control.ss(A, B, C, D, states=states,
                     inputs=signals.input_names(names, modal.engine_names),
                     outputs=signals.output_names(names, modal.engine_names), name="masv")
-    return MasvModel(modal, acts, part, K_0, omega, damping, E_in, E_pos, E_vel, port, ss)
+    return MasvModel(modal, acts, part, K_0, omega, damping, E_in, E_pos, E_vel, port, ss, structural_beta, loaded)
 
 
 def loop_port(model: MasvModel, actuator: int) -> PortSystem:
     """Port part with actuator ``actuator``'s valve loop broken and loop signals exposed."""
     return port_system(model.modal, model.actuators, model.partition, model.K_0,
-                       loop_signals=True, broken=(actuator,))
+                       loop_signals=True, broken=(actuator,), structural_beta=model.structural_beta,
+                       static_loaded=model.static_loaded)

@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+
+import numpy as np
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -69,7 +71,9 @@ class Analysis:
     cutoffs_hz: tuple = (45.0, 60.0, 100.0, 200.0)   # V10 cutoff study
     maxh: float | None = None           # mesh size override (m); None: the hardware's
     condensation: str | None = None     # MASV static condensation "loaded" (SPEC 4.5) or "paper" (Eqs. 52-61);
-    #                                     None: "loaded" when any engine has thrust, else "paper"
+    #                                     None: "loaded" when K_tilde is non-zero (thrust, gravity, K_n), else "paper"
+    damped_static_modes: bool = True    # MASV's static modes and residual Kelvin-Voigt (damped) with C = beta K
+    #                                     (masv.model, beyond the paper); false: the paper's quasi-static form
 
     def __post_init__(self):
         # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
@@ -90,6 +94,8 @@ class Analysis:
                 raise ValidationError(f"analysis.{name}", f"expected a finite positive number, got {_shown(v)}")
         if not isinstance(self.residual, bool):
             raise ValidationError("analysis.residual", f"expected true or false, got {_shown(self.residual)}")
+        if not isinstance(self.damped_static_modes, bool):
+            raise ValidationError("analysis.damped_static_modes", f"expected true or false, got {_shown(self.damped_static_modes)}")
         if not isinstance(self.static_modes, str) or self.static_modes not in ("RBE2", "RBE3"):
             raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {_shown(self.static_modes)}")
         if not isinstance(self.step_actuator, str):
@@ -115,10 +121,15 @@ class Analysis:
 
 def condensation_of(settings: Analysis, hardware) -> str:
     """The MASV static condensation of a run: the case's ``[analysis] condensation``, or by default
-    ``"loaded"`` (SPEC 4.5) when any engine has thrust, else the paper's (Eqs. 52-61)."""
+    ``"loaded"`` (SPEC 4.5) whenever ``K_tilde`` (SPEC 4.2) is non-zero: any engine with thrust, a
+    gimbal spring ``K_n`` (or damper ``D_n``, which acts on the damped static modes, ``masv.model``),
+    or gravity on an engine; else the paper's (Eqs. 52-61, identical there)."""
     if settings.condensation is not None:
         return settings.condensation
-    return "loaded" if any(e.thrust != 0 for e in hardware.engines) else "paper"
+    gravity = bool(np.any(np.asarray(hardware.gravity, float) != 0))
+    loaded = any(e.thrust != 0 or np.any(np.asarray(e.K_n) != 0) or np.any(np.asarray(e.D_n) != 0) or gravity
+                 for e in hardware.engines)
+    return "loaded" if loaded else "paper"
 
 
 def _is_int(v) -> bool:

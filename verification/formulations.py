@@ -106,12 +106,14 @@ def without_loads(hardware):
 
 
 def build_masv_model(modal, hardware, settings: Analysis, *, cutoff_hz="settings", residual=None,
-                     condensation=None):
+                     condensation=None, damped_static=None):
     """The MASV model of ``modal`` with the hardware's actuators at the case's cutoff (SPEC 4.2).
 
     ``cutoff_hz`` overrides the case's ``f_c`` (``None``: every computed mode dynamic, only the
     exact residual static: the diagnosis model); ``residual`` overrides the case's flag;
-    ``condensation`` the case's static condensation (:func:`verification.cases.condensation_of`)."""
+    ``condensation`` the case's static condensation (:func:`verification.cases.condensation_of`);
+    ``damped_static`` (None: the case's ``damped_static_modes``) the Kelvin-Voigt static modes of a
+    structurally damped case (:func:`static_damping_of`, beyond the paper)."""
     from masv.model import build_masv
 
     from .cases import condensation_of
@@ -119,7 +121,28 @@ def build_masv_model(modal, hardware, settings: Analysis, *, cutoff_hz="settings
     return build_masv(modal, {a.name: a.params for a in hardware.actuators},
                       cutoff_hz=settings.cutoff_hz if cutoff_hz == "settings" else cutoff_hz,
                       residual=settings.residual if residual is None else residual,
-                      condensation=condensation or condensation_of(settings, hardware))
+                      condensation=condensation or condensation_of(settings, hardware),
+                      structural_beta=static_damping_of(modal, settings) if damped_static is None
+                      else (static_damping_of(modal, settings, force=True) if damped_static else None))
+
+
+def static_damping_of(modal, settings: Analysis, *, force: bool = False):
+    """``beta`` (s) for MASV's Kelvin-Voigt static modes (:mod:`masv.model`), or None.
+
+    On when the case's damping is stiffness-proportional (SPEC 4.4) and ``analysis.damped_static_modes``
+    is true (the default; ``force`` ignores that flag).  ``beta`` is read back from the modal data the
+    formulation is built from, ``2 zeta_k / omega_k`` on its elastic modes, which :func:`damped` sets
+    to ``beta omega_k / 2`` exactly (modal data from elsewhere, with other ratios, give None: the
+    static modes' damping is then not that of ``C = beta K``)."""
+    if settings.damping.model != "stiffness" or not (settings.damped_static_modes or force):
+        return None
+    el = np.arange(modal.n_modes) >= modal.n_rigid
+    if not np.any(el):
+        return None
+    b = 2 * modal.zeta[el] / modal.omega[el]
+    if not np.all(np.isfinite(b)) or b[0] <= 0 or np.max(np.abs(b - b[0])) > 1e-9 * b[0]:
+        return None
+    return float(b[0])
 
 
 def all_modes_dynamic(f: Formulations):
