@@ -113,40 +113,42 @@ def test_condensation_is_validated():
 
 @pytest.fixture(scope="module")
 def hotfire_quick():
-    """Modal data of the embedded hot-fire case with its --quick settings (a real FE model: four
-    engines at 1.86 MN, eight actuators); about 60 s on an idle 2-core machine."""
-    from fem_models.modes import compute_modal_data
-    from fem_models.structures import build_structure
-    from fem_models.system import assemble_system
+    """The embedded hot-fire case with its --quick settings, damped as the suite runs it (SPEC 4.4:
+    C = beta K, 0.5 % at the load resonance; a real FE model: four engines at 1.86 MN, eight
+    actuators); about 60 s on an idle 2-core machine."""
     from verification.cases import load_case
+    from verification.formulations import build, static_damping_of
 
     case = load_case("core-stage-hotfire")
     st = case.settings(True)
-    hw = case.hardware
-    system = assemble_system(build_structure(hw, maxh=st.maxh), hw)
-    md = compute_modal_data(system, hw, n_modes=2 * len(hw.engines) + st.fem_modes, zeta=st.zeta, residual=True)
-    return hw, st, md
+    f = build(case, st, exudyn=False, kinematics=False)
+    return f.hardware, st, f.modal, static_damping_of(f.modal, st)
 
 
-def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_does_not(hotfire_quick):
+@pytest.mark.parametrize("kelvin_voigt", [True, False], ids=["damped-static", "quasi-static"])
+def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_does_not(hotfire_quick, kelvin_voigt):
     """V8's cross paths of the hot-fire case at the case's cutoff (100 Hz), against MASV with every
     computed mode dynamic (the exact residual static in all three), where within 40 dB of the
-    path's peak: the loaded condensation within 0.1 dB (measured 0.025 / 0.080 / 0.044 dB), the
-    paper's not (measured 5.6 / 4.2 / 23.1 dB: the thrust stiffness of the static modes dropped)."""
+    path's peak: the loaded condensation within 0.1 dB, the paper's not (the thrust stiffness of the
+    static modes dropped).  Measured damped (beta = 1.2e-4 s), Kelvin-Voigt static modes: loaded
+    0.019 / 0.053 / 0.028 dB, paper 5.5 / 4.2 / 23 dB; undamped (before issue 10's damping) loaded
+    0.025 / 0.080 / 0.044 dB, paper 5.6 / 4.2 / 23.1 dB."""
     from verification.compare import response_differences
     from verification.suite.closed_loop import response_pairs
 
-    hw, st, md = hotfire_quick
+    hw, st, md, beta = hotfire_quick
+    assert beta is not None and beta > 0
+    kv = beta if kelvin_voigt else None
     acts = {a.name: a.params for a in hw.actuators}
     pairs, direct = response_pairs(hw)
     cross = [p for p in pairs if p not in direct and p[1].startswith("x_a[")]
     assert len(cross) == 3
     f = np.geomspace(st.band_hz[0], st.band_hz[1], st.n_freq)
     ins, outs = sorted({p[0] for p in cross}), sorted({p[1] for p in cross})
-    H_full = frequency_response(build_masv(md, acts, None), f, ins, outs)
+    H_full = frequency_response(build_masv(md, acts, None, structural_beta=kv), f, ins, outs)
     worst = {}
     for c in ("loaded", "paper"):
-        H = frequency_response(build_masv(md, acts, st.cutoff_hz, condensation=c), f, ins, outs)
+        H = frequency_response(build_masv(md, acts, st.cutoff_hz, condensation=c, structural_beta=kv), f, ins, outs)
         worst[c] = [response_differences(H_full[:, outs.index(o), ins.index(i)], H[:, outs.index(o), ins.index(i)],
                                          40.0)[0] for i, o in cross]
     assert max(worst["loaded"]) < 0.1, worst
