@@ -154,6 +154,10 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
     res.settings["system_dofs"] = int(f.system.M.shape[0])
     res.settings["fem_modes_hz"] = [float(x) for x in f.modal.frequencies_hz]
     res.settings["masv_dynamic_modes"] = int(f.masv.n_dynamic)
+    res.settings["masv_condensation"] = f.masv.condensation
+    res.settings["masv_static_modes"] = (
+        f"Kelvin-Voigt, damped by C = beta K (beta = {f.masv.structural_beta:.6g} s; beyond the paper)"
+        if f.masv.kelvin_voigt else "quasi-static (paper Eqs. 52-61)")
     res.settings["exudyn_cb_modes"] = f.n_cb_modes
     res.settings["exudyn_reduced_coordinates"] = f.n_reduced_coordinates
 

@@ -8,7 +8,10 @@
   point matters.
 * **Static condensation**: MASV with the loaded condensation (SPEC 4.5), with the paper's
   (Eqs. 52-61) and with every computed mode dynamic (the reference of both), per V8 path and per
-  pendulum frequency: what the paper's simplification costs.
+  pendulum frequency: what the paper's simplification costs.  With structural damping the static
+  modes are Kelvin-Voigt (damped, :mod:`masv.model`, beyond the paper) in all of them, and the
+  paper's fully quasi-static form (undamped static modes, Eqs. 52-61 as printed) is a column of
+  its own.
 """
 from __future__ import annotations
 
@@ -63,6 +66,10 @@ def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
 
     st = f.settings
     models = {c: build_masv_model(f.modal, f.hardware, st, condensation=c) for c in ("loaded", "paper")}
+    kv = f.masv.kelvin_voigt
+    if kv:       # the paper as printed: static modes quasi-static AND unloaded
+        models["paper, quasi-static"] = build_masv_model(f.modal, f.hardware, st, condensation="paper", damped_static=False)
+    names = tuple(models)
     full = all_modes_dynamic(f)
     freqs = _grid(st)
     pairs, _ = response_pairs(f.hardware)
@@ -76,18 +83,18 @@ def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
         if not np.any(np.abs(H_full[:, o, i]) > 0):
             continue
         row = [f"{o_name}/{i_name}"]
-        for c in ("loaded", "paper"):
+        for c in names:
             row.append(float(response_differences(H_full[:, o, i], H[c][:, o, i], tol.V8_DYNAMIC_RANGE_DB)[0]))
         if H_ex is not None:
-            for c in ("loaded", "paper"):
+            for c in names:
                 row.append(float(response_differences(H[c][:, o, i], H_ex[:, o, i], tol.V8_DYNAMIC_RANGE_DB)[0]))
         rows.append(row)
-    cols = ["V8 path", "loaded vs all-dynamic, dB", "paper vs all-dynamic, dB"]
+    cols = ["V8 path"] + [f"{c} vs all-dynamic, dB" for c in names]
     if H_ex is not None:
-        cols += ["loaded vs Exudyn, dB", "paper vs Exudyn, dB"]
+        cols += [f"{c} vs Exudyn, dB" for c in names]
     res.tables["condensation_responses"] = {"columns": cols, "rows": rows}
     n = f.modal.n_rigid
-    fp = {c: pendulum_modes(m, n).frequencies_hz for c, m in models.items()}
+    fp = {c: pendulum_modes(m, n).frequencies_hz for c, m in models.items() if c in ("loaded", "paper")}
     fp["all"] = pendulum_modes(full, n).frequencies_hz
     prow = []
     for k in range(n):
@@ -104,5 +111,9 @@ def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
         used = f.masv.condensation
         res.add_finding(f"static condensation at f_c = {st.cutoff_hz:g} Hz (informational): against MASV with every "
                         f"computed mode dynamic, the loaded condensation (SPEC 4.5) differs by at most {wl:.3g} dB on "
-                        f"the V8 paths, the paper's (Eqs. 52-61) by {wp:.3g} dB; this run uses the {used} condensation "
-                        "(tables condensation_responses, condensation_pendulum)", "info", "V8")
+                        f"the V8 paths, the paper's (Eqs. 52-61) by {wp:.3g} dB"
+                        + (f", the paper's with quasi-static (undamped) static modes by {max(r[3] for r in rows):.3g} dB"
+                           if kv else "")
+                        + f"; this run uses the {used} condensation"
+                        + (" with Kelvin-Voigt (damped) static modes, beyond the paper" if kv else "")
+                        + " (tables condensation_responses, condensation_pendulum)", "info", "V8")
