@@ -4,7 +4,10 @@ V6: the lowest open-loop eigenfrequencies with every actuator a spring ``K_ac`` 
 MASV's pendulum modes and the Exudyn linearisation against the full FE model (SPEC 4.3).
 V7: the load stiffness ``K_s = 1/C_s`` of paper Eq. 52 (every elastic mode static, exact residual)
 against Exudyn's static compliance, actuator by actuator and as the whole matrix (cross-actuator
-coupling through the backup structure included).
+coupling through the backup structure included).  With loads (gravity on the engines, thrust) both
+sides are taken with the loads' stiffness, as Exudyn's linearisation has it: MASV's
+:func:`loaded_load_compliance` (the FE modes with ``K_tilde`` of SPEC 4.2, gimbal springs removed,
+follower thrust symmetrised as on the Exudyn side); without loads it is exactly Eq. 52.
 """
 from __future__ import annotations
 
@@ -27,6 +30,34 @@ V6_CUTOFF_FRACTION = 0.25
 V6_EXUDYN_FRACTION = 0.5
 #: ... and at most this many elastic modes beyond the gimbal modes.
 V6_MAX_EXTRA_MODES = 8
+
+
+def loaded_load_compliance(modal) -> np.ndarray:
+    """Inertia-relieved stroke compliance (m x m, m/N) of the structure with the engines free on
+    their gimbals and the loads' stiffness: the counterpart of
+    :func:`multibody.linearize.static_load_compliance` in modal coordinates.
+
+    ``K = Omega^2 + sym(K_tilde)`` over every computed mode (SPEC 4.2's ``K_tilde`` with ``K_n = 0``:
+    Eq. 52 is the structure's compliance, gimbals free; ``sym``: the follower thrust's
+    antisymmetric part dropped, as on the Exudyn side), its modes ``(w2, V)`` (unit modal mass),
+    the ``2 n_e`` lowest (the gimbal modes, now the gravity/thrust pendulums) removed:
+    ``C = sum_{k >= 2 n_e} (V^T Gamma)_k (V^T Gamma)_k^T / w2_k + R_res`` (``R_res``, the modes not
+    computed, unloaded: SPEC 4.5).  With ``K_tilde = 0`` this is Eq. 52's ``C_s`` with every elastic
+    mode static."""
+    import dataclasses
+
+    from masv.physics import modal_load_stiffness
+
+    engines = tuple(dataclasses.replace(e, K_n=np.zeros((3, 3))) for e in modal.engines)
+    Kt = modal_load_stiffness(engines, modal.gravity, slice(None))
+    K = np.diag(modal.omega ** 2) + 0.5 * (Kt + Kt.T)
+    w2, V = np.linalg.eigh(K)
+    gam = V.T @ modal.gamma
+    el = slice(modal.n_rigid, None)
+    C = (gam[el].T / w2[el]) @ gam[el]
+    if modal.R_res is not None:
+        C = C + modal.R_res
+    return 0.5 * (C + C.T)
 
 
 def v6(f, res: CaseResult) -> np.ndarray:
@@ -59,19 +90,29 @@ def v7(f, res: CaseResult) -> None:
 
     names = f.hardware.actuator_names
     m = len(names)
-    Ks = load_stiffness(f.modal, RIGID_ONLY_CUTOFF_HZ)      # rigid modes dynamic, every elastic mode static
     sc = static_load_compliance(f.exudyn, f.linear.parts)
+    loads = any(e.thrust != 0 for e in f.modal.engines) or (bool(np.any(np.asarray(f.modal.gravity) != 0))
+                                                             and any(e.mass > 0 for e in f.modal.engines))
+    if loads:
+        Cm = loaded_load_compliance(f.modal)
+        Ks = 1.0 / np.diag(Cm)
+        label = "MASV Eq. 52 with the loads' stiffness (exact residual)"
+    else:
+        Ks = load_stiffness(f.modal, RIGID_ONLY_CUTOFF_HZ)      # rigid modes dynamic, every elastic mode static
+        Cm = partition_modes(f.modal, RIGID_ONLY_CUTOFF_HZ, residual=True).C_s
+        label = "MASV Eq. 52 (exact residual)"
     for j, a in enumerate(names):
-        res.checks.append(relative_check("V7", f"load stiffness K_s[{a}]", "N/m", Ks[j], "MASV Eq. 52 (exact residual)",
+        res.checks.append(relative_check("V7", f"load stiffness K_s[{a}]", "N/m", Ks[j], label,
                                          sc["K_L"][j], "Exudyn static compliance", tol.V7_REL,
-                                         note="inertia-relieved elastic compliance, gimbals free", signals=(a,)))
-    Cm = partition_modes(f.modal, RIGID_ONLY_CUTOFF_HZ, residual=True).C_s
+                                         note="inertia-relieved elastic compliance, gimbals free"
+                                              + (", with gravity and thrust stiffness on both sides" if loads else ""),
+                                         signals=(a,)))
     scale = np.sqrt(np.outer(np.diag(Cm), np.diag(Cm)))
     err = np.abs(sc["C"] - Cm) / scale
     jk = np.unravel_index(np.argmax(err), err.shape)
     coup = np.abs(Cm / scale - np.eye(m))
     res.checks.append(bound_check(
         "V7", "static compliance matrix C_s, every entry (cross-actuator coupling included)", "1",
-        float(err.max()), "relative", tol.V7_REL, "MASV Eq. 52 (exact residual)", "Exudyn static compliance",
+        float(err.max()), "relative", tol.V7_REL, label, "Exudyn static compliance",
         note=f"|C_ex - C_masv|_jk / sqrt(C_jj C_kk), largest at ({names[jk[0]]}, {names[jk[1]]}); "
              f"largest coupling |C_jk|/sqrt(C_jj C_kk) = {coup.max():.3g}"))
