@@ -132,6 +132,8 @@ ROWS = [
     cfg("an-static_modes-int", "F", [(AN + ("static_modes",), 2)], "[analysis].static_modes"),
     cfg("an-condensation-unknown", "F", [(AN + ("condensation",), "Loaded")], "[analysis].condensation"),
     cfg("an-condensation-bool", "F", [(AN + ("condensation",), True)], "[analysis].condensation"),
+    cfg("an-damped_static-str", "F", [(AN + ("damped_static_modes",), "no")], "[analysis].damped_static_modes"),
+    cfg("an-damped_static-int", "F", [(AN + ("damped_static_modes",), 1)], "[analysis].damped_static_modes"),
     cfg("an-band-reversed", "F", [(AN + ("band_hz",), [30.0, 0.5])], "[analysis].band_hz"),
     cfg("an-band-zero", "F", [(AN + ("band_hz",), [0.0, 30.0])], "[analysis].band_hz"),
     cfg("an-band-one-value", "F", [(AN + ("band_hz",), [0.5])], "[analysis].band_hz"),
