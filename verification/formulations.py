@@ -136,6 +136,12 @@ def static_damping_of(modal, settings: Analysis, *, force: bool = False):
     static modes' damping is then not that of ``C = beta K``)."""
     if settings.damping.model != "stiffness" or not (settings.damped_static_modes or force):
         return None
+    return stiffness_beta(modal)
+
+
+def stiffness_beta(modal):
+    """``beta`` (s) when ``modal``'s elastic ratios are those of ``C = beta K`` (``zeta_k = beta
+    omega_k / 2`` on every elastic mode, to 1e-9), else None."""
     el = np.arange(modal.n_modes) >= modal.n_rigid
     if not np.any(el):
         return None

@@ -50,6 +50,10 @@ class Variant:
     actuators: dict
     cutoff_hz: float | None
     residual: bool
+    #: the case's MASV static condensation and Kelvin-Voigt static modes (as ``formulations.build``
+    #: makes them, so that a sample and its rebuilt worst case are the same model)
+    condensation: str = "paper"
+    damped_static: bool = False
 
 
 def structural_variant(case, settings, progress=None) -> Variant:
@@ -59,10 +63,12 @@ def structural_variant(case, settings, progress=None) -> Variant:
         act, load = case.simplex
         modal = simplex_modal_data(load)
         return Variant(case.name, case.kind, modal, {modal.actuator_names[0]: act}, None, True)
-    from ..formulations import build
+    from ..cases import condensation_of
+    from ..formulations import build, static_damping_of
 
     f = build(case, settings, exudyn=False, kinematics=False, progress=progress)
-    return Variant(case.name, case.kind, f.modal, dict(f.actuator_params), settings.cutoff_hz, settings.residual)
+    return Variant(case.name, case.kind, f.modal, dict(f.actuator_params), settings.cutoff_hz, settings.residual,
+                   condensation_of(settings, f.hardware), static_damping_of(f.modal, settings) is not None)
 
 
 def scale_structure_stiffness(modal, s: float):
@@ -103,5 +109,10 @@ def apply(variant: Variant, params, values) -> tuple:
 
 def sample_model(variant: Variant, params, values):
     """The MASV model of one sample (``masv.model.build_masv``, as ``masv margins`` builds it)."""
+    from ..formulations import stiffness_beta
+
     modal, acts, cutoff = apply(variant, params, values)
-    return build_masv(modal, acts, cutoff_hz=cutoff, residual=variant.residual)
+    # a sample keeps C = beta K (scaled stiffness: the same ratios, beta / sqrt(s)) unless it sets zeta
+    beta = stiffness_beta(modal) if variant.damped_static else None
+    return build_masv(modal, acts, cutoff_hz=cutoff, residual=variant.residual, condensation=variant.condensation,
+                      structural_beta=beta)
