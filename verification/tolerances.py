@@ -35,7 +35,10 @@ V6_REL_MASV = 1e-3
 #: compliances of the same FE model (MASV: one sparse LU with inertia relief; Exudyn: the
 #: Craig-Bampton static modes, exact for loads at the interfaces); the difference is the finite
 #: differences of the linearisation (measured 1.0e-6 single-engine, 1.4e-5 core stage).  1e-4:
-#: a factor 7 above the largest.
+#: a factor 7 above the largest.  With loads both sides carry the loads' stiffness
+#: (verification.suite.structure.loaded_load_compliance): single-engine 5.4e-9 (the 1.0e-6 above
+#: was its gravity stiffness, on the Exudyn side only); hot fire --quick 0.13-0.25 % before that
+#: (the 1.86 MN thrust stiffness on one side only).
 V7_REL = 1e-4
 #: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).
 V8_FREQ_REL = 0.01
