@@ -119,10 +119,10 @@ def test_a_nozzle_engine_lighter_than_1_kg_is_a_warning():
 def test_zeta_follows_one_rule_in_the_toml_and_on_the_command_line(zeta, capsys):
     from verification import cli
     try:
-        _case((("analysis", "zeta"), zeta))
+        _case((("analysis", "damping"), {"model": "modal", "zeta": zeta}))   # the ratio of SPEC 4.4's table
         toml_ok = True
     except ValidationError as e:
-        assert e.field == "[analysis].zeta"
+        assert e.field == "[analysis].damping.zeta"
         toml_ok = False
     code = cli.main(["margins", "--case", "rs25-simplex", "--zeta", repr(zeta), "--json"])
     assert (code == 0) == toml_ok and code in (0, 2)
