@@ -24,7 +24,9 @@ projection of the loads on the dynamic modes gives exactly ``Gamma_in`` and the 
 above.  ``R_res`` and ``S_res`` (the modes not computed) stay unloaded: they are exact compliances of
 the unloaded FE model, and the loads on modes that were never computed cannot be condensed.  The
 gimbal damper ``D_n`` and modal damping act on the dynamic modes only (quasi-static static modes have
-no rate).  With ``K_tilde = 0`` the loaded condensation is exactly the paper's (the same arithmetic:
+no rate); with structural damping ``C = beta K`` the model makes the static modes and the residual
+Kelvin-Voigt first-order states instead (:mod:`masv.model`, beyond the paper), where ``beta``, ``K_tilde``
+and ``D_n`` act on them exactly, and this partition gives their static (DC) values.  With ``K_tilde = 0`` the loaded condensation is exactly the paper's (the same arithmetic:
 :func:`partition_modes` takes the paper's path when the static rows of ``K_tilde`` vanish).
 """
 from __future__ import annotations
