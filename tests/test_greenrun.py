@@ -158,6 +158,10 @@ def test_bearing_in_series_moves_the_notch_by_the_series_law(coarse):
     from verification.identify import linear_notch_hz
 
     hw, mesh = coarse
+    # the series law of the bearing and the structure alone: the shipped gimbal spring K_n (issue 10)
+    # bypasses the bearing block (multibody.gimbal: structure to engine), a parallel path the law has not
+    hw = dataclasses.replace(hw, engines=tuple(dataclasses.replace(e, K_n=np.zeros((3, 3)), D_n=np.zeros((3, 3)))
+                                               for e in hw.engines))
     a = hw.actuators[0]
     off = _linear(hw, mesh)
     f_off = linear_notch_hz(off.ss, a.name, (2.0, 30.0))

@@ -25,11 +25,24 @@ K_B = 2.0e7
 @pytest.fixture(scope="module")
 def setup():
     case = load_case("single-engine")
-    st = dataclasses.replace(case.settings(True), maxh=0.3, cb_modes=8)
+    # undamped, as the fit was designed: MASV's bearing flexibility sits in its residual, which the
+    # Kelvin-Voigt residual of a damped case damps with beta while the Exudyn bearing has no such loss
+    # (a bias of the fit left open, issue 10)
+    st = dataclasses.replace(case.settings(True), maxh=0.3, cb_modes=8,
+                             damping=dataclasses.replace(case.settings(True).damping, zeta=0.0))
     f = F.build(case, st, exudyn=False, kinematics=False)
+    # without the shipped gimbal springs (issue 10): MASV's bearing model (a residual stroke
+    # flexibility, verification.describing_model) has no path for K_n across the bearing, while in
+    # Exudyn K_n ties the structure to the engine past the gimbal block; the fit is tested on the
+    # bearing alone
+    def free(engines):
+        return tuple(dataclasses.replace(e, K_n=np.zeros((3, 3)), D_n=np.zeros((3, 3))) for e in engines)
+    f = dataclasses.replace(f, hardware=dataclasses.replace(f.hardware, engines=free(f.hardware.engines)),
+                            modal=dataclasses.replace(f.modal, engines=free(f.modal.engines)))
     hw = dataclasses.replace(f.hardware, nonlinear=Nonlinear(bearing=BearingElasticity(K_B, 20.0, 1.0)))
     from multibody.exudyn_model import build_exudyn_model   # (formulations.build_exudyn switches the options off)
-    ss = F.linearise(build_exudyn_model(f.mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta)).ss
+    ss = F.linearise(build_exudyn_model(f.mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes,
+                                        **F.exudyn_damping(f.damping))).ss
     return f, ss
 
 

@@ -187,14 +187,21 @@ def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None
 
     if not hardware.nonlinear.off:
         hardware = dataclasses.replace(hardware, nonlinear=Nonlinear())
+    return build_exudyn_model(mesh, hardware, n_modes=settings.cb_modes, static_modes=settings.static_modes,
+                              progress=progress, **exudyn_damping(damping))
+
+
+def exudyn_damping(damping) -> dict:
+    """The keyword arguments of ``multibody.exudyn_model.build_exudyn_model`` for the structural
+    damping ``damping`` (a ``ResolvedDamping``, SPEC 4.4; None: undamped): ``stiffness_damping =
+    beta`` (``C_red = beta K_red``) or the modal design option ``zeta``."""
     beta = zeta = 0.0
     if damping is not None:
         if damping.spec.model == "stiffness":
             beta = damping.beta
         else:
             zeta = damping.spec.zeta
-    return build_exudyn_model(mesh, hardware, n_modes=settings.cb_modes, static_modes=settings.static_modes,
-                              zeta=zeta, stiffness_damping=beta, progress=progress)
+    return {"zeta": zeta, "stiffness_damping": beta}
 
 
 def linearise(exudyn_model, equilibrium: bool = True) -> ExudynLinear:

@@ -143,7 +143,7 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
             level = np.abs(Hm[:, d_o, i]).max()
             err = float(np.abs(He[:, o, i] - Hm[:, o, i]).max() / level)
             res.checks.append(bound_check(
-                "V8", f"{q} against the direct path's level", "1", err, "of direct peak", tol.V8_CROSS_OF_DIRECT,
+                "V8", f"{q} against the direct path's level", "1", err, "ratio", tol.V8_CROSS_OF_DIRECT,
                 "MASV", "Exudyn linearised", signals=io,
                 note=(f"max |H_Exudyn - H_MASV| / max |x_a/i_c direct| over {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz: a "
                       f"cross path is measured against the direct path's level, not in relative dB (this coupling "

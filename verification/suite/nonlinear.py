@@ -85,8 +85,10 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, sweep
     sweep = dict(SWEEP, **(sweep or {}))
     act = next(a for a in hardware.actuators if a.name == (actuator or hardware.actuators[0].name))
     st = f.settings
-    ex = build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes, zeta=st.zeta,
-                            progress=progress)
+    from ..formulations import exudyn_damping
+
+    ex = build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
+                            progress=progress, **exudyn_damping(f.damping))
     rows = []
     for amp in amplitudes:
         t0 = time.perf_counter()

@@ -61,7 +61,10 @@ def rebuilt_case(case, settings, variant: Variant, params, values):
         hw, actuators=tuple(dataclasses.replace(a, params=acts[a.name]) for a in hw.actuators),
         engines=tuple(dataclasses.replace(e, thrust=thrust[e.name]) for e in hw.engines),
         structure=dataclasses.replace(hw.structure, material=dataclasses.replace(mat, E=mat.E * s)))
-    st2 = dataclasses.replace(settings, zeta=scal.get("zeta", settings.zeta), cutoff_hz=cutoff)
+    damping = settings.damping
+    if "zeta" in scal:          # a sampled constant modal ratio: the design option of SPEC 4.4
+        damping = dataclasses.replace(damping, model="modal", zeta=scal["zeta"])
+    st2 = dataclasses.replace(settings, damping=damping, cutoff_hz=cutoff)
     return dataclasses.replace(case, hardware=hw2, analysis=st2, quick={}), st2
 
 
