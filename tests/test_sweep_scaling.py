@@ -52,7 +52,11 @@ def test_scaled_modal_data_is_the_rebuilt_fem(built):
 def test_scaled_masv_model_is_the_rebuilt_one(built):
     base, rebuilt, params = built
     m_sweep = sample_model(base, params, [S, THRUST])
-    m_ref = build_masv(rebuilt.modal, rebuilt.actuators, cutoff_hz=rebuilt.cutoff_hz, residual=rebuilt.residual)
+    from verification.formulations import stiffness_beta
+
+    m_ref = build_masv(rebuilt.modal, rebuilt.actuators, cutoff_hz=rebuilt.cutoff_hz, residual=rebuilt.residual,
+                       condensation=rebuilt.condensation,
+                       structural_beta=stiffness_beta(rebuilt.modal) if rebuilt.damped_static else None)
     assert m_sweep.n_dynamic == m_ref.n_dynamic
     n = m_ref.modal.n_rigid
     for f in (pendulum_modes, load_resonance_modes):

@@ -54,6 +54,9 @@ class Variant:
     #: makes them, so that a sample and its rebuilt worst case are the same model)
     condensation: str = "paper"
     damped_static: bool = False
+    #: the case's structural damping (``fem_models.damping.StructuralDamping``): a sample that changes
+    #: the structure re-resolves it as the rebuilt case does (beta from the sample's load resonance)
+    damping: object = None
 
 
 def structural_variant(case, settings, progress=None) -> Variant:
@@ -68,7 +71,8 @@ def structural_variant(case, settings, progress=None) -> Variant:
 
     f = build(case, settings, exudyn=False, kinematics=False, progress=progress)
     return Variant(case.name, case.kind, f.modal, dict(f.actuator_params), settings.cutoff_hz, settings.residual,
-                   condensation_of(settings, f.hardware), static_damping_of(f.modal, settings) is not None)
+                   condensation_of(settings, f.hardware), static_damping_of(f.modal, settings) is not None,
+                   settings.damping)
 
 
 def scale_structure_stiffness(modal, s: float):
@@ -109,10 +113,21 @@ def apply(variant: Variant, params, values) -> tuple:
 
 def sample_model(variant: Variant, params, values):
     """The MASV model of one sample (``masv.model.build_masv``, as ``masv margins`` builds it)."""
+    from masv.analysis import load_resonance_frequencies_hz
+
     from ..formulations import stiffness_beta
 
     modal, acts, cutoff = apply(variant, params, values)
-    # a sample keeps C = beta K (scaled stiffness: the same ratios, beta / sqrt(s)) unless it sets zeta
+    spec = variant.damping
+    if spec is not None and spec.model == "stiffness" and not any(p.kind == "zeta" for p in params):
+        # C = beta K of the sample's structure, resolved as formulations.damped resolves the rebuilt case's
+        f_ref = None
+        if spec.needs_load_resonance:
+            und = build_masv(dataclasses.replace(modal, zeta=np.zeros_like(modal.zeta)), acts, cutoff_hz=cutoff,
+                             residual=variant.residual, condensation=variant.condensation)
+            f_ref = float(np.min(load_resonance_frequencies_hz(und)))
+        modal = dataclasses.replace(modal, zeta=spec.resolve(f_ref).modal_ratios(modal.omega))
+    # a sample keeps its C = beta K unless it sets a constant zeta (then no Kelvin-Voigt static modes)
     beta = stiffness_beta(modal) if variant.damped_static else None
     return build_masv(modal, acts, cutoff_hz=cutoff, residual=variant.residual, condensation=variant.condensation,
                       structural_beta=beta)
