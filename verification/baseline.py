@@ -14,9 +14,10 @@ float with ``repr``, ``-0.0`` as ``0.0``) of :func:`key_document`:
   on: the effective mesh size ``maxh`` (the ``[analysis]``/``[quick]`` override, else the
   structure's), ``fem_modes`` (which modes exist), ``cutoff_hz`` and ``residual`` (the MASV
   partition that gives the pendulum and load-resonance frequencies) and ``damping`` (the
-  structural damping of SPEC 4.4, model, ratio and reference: it moves the piston antiresonance),
-  ``condensation`` (SPEC 4.5: the static modes' load stiffness moves the pendulum frequencies) and
-  ``damped_static_modes`` (the static modes' damping moves the antiresonance).  Left out: the case and hardware names and descriptions (no
+  structural damping of SPEC 4.4, model, ratio and reference: it moves the piston antiresonance).
+  Not yet in the key (issue 10, left for the next baseline regeneration of every case):
+  ``condensation`` and ``damped_static_modes``, which move the V11 values too (a case that sets
+  them differs from the embedded default only through them finds the default's baseline).  Left out: the case and hardware names and descriptions (no
   physics), the Exudyn settings ``cb_modes``/``static_modes`` and the V8-V10 settings (V11
   compares MASV only), and the preset name of an actuator (its parameters are hashed).
 - Simplex cases: the actuator parameters and the rigid load (``J_n``, ``R``, ``K_L``, ``K_n``,
@@ -52,7 +53,7 @@ VERSION = 2
 QUANTITIES = {"pendulum_hz": "pendulum mode", "load_resonance_hz": "load-resonance mode",
               "antiresonance_hz": "piston antiresonance"}
 #: The analysis settings that determine the V11 values of a FEM case (module docstring).
-KEY_SETTINGS = ("maxh", "fem_modes", "cutoff_hz", "residual", "damping", "condensation", "damped_static_modes")
+KEY_SETTINGS = ("maxh", "fem_modes", "cutoff_hz", "residual", "damping")
 _ENGINE_FIELDS = ("name", "gimbal", "pitch_axis", "yaw_axis", "thrust", "thrust_direction", "K_n", "D_n")
 _ACTUATOR_FIELDS = ("name", "engine", "structure_point", "engine_point")
 
