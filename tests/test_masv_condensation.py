@@ -130,9 +130,11 @@ def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_
     """V8's cross paths of the hot-fire case at the case's cutoff (100 Hz), against MASV with every
     computed mode dynamic (the exact residual static in all three), where within 40 dB of the
     path's peak: the loaded condensation within 0.1 dB, the paper's not (the thrust stiffness of the
-    static modes dropped).  Measured damped (beta = 1.2e-4 s), Kelvin-Voigt static modes: loaded
-    0.019 / 0.053 / 0.028 dB, paper 5.5 / 4.2 / 23 dB; undamped (before issue 10's damping) loaded
-    0.025 / 0.080 / 0.044 dB, paper 5.6 / 4.2 / 23.1 dB."""
+    static modes dropped).  Measured damped (beta = 1.76e-4 s) with the Kelvin-Voigt static modes
+    (table condensation_responses of the hot-fire --quick report, the same grid and models): loaded
+    0.025 / 0.078 / 0.043 dB, paper 11.0 / 6.2 / 5.6 dB on x_a[E1-yaw], x_a[E2-pitch], x_a[E2-yaw]
+    per i_c[E1-pitch]; undamped, before issue 10's damping and gimbal springs, loaded 0.025 / 0.080 /
+    0.044 dB, paper 5.6 / 4.2 / 23.1 dB.  The quasi-static parametrisation asserts the same bounds."""
     from verification.compare import response_differences
     from verification.suite.closed_loop import response_pairs
 
