@@ -5,7 +5,9 @@ Outputs: ``x_a[<actuator>]`` stroke (m), ``f[<actuator>]`` force (N), ``dP[<actu
 pressure ``f/A_p`` (Pa), ``x_i[<actuator>]`` ideal piston position (m), ``beta_x|beta_y|beta_z[<engine>]``
 relative engine rotation (rad, global axes) and ``beta_pitch|beta_yaw[<engine>]`` its gimbal-axis components.
 (python-control forbids '.' in signal names, so names of actuators and engines must not contain one.)
-States: ``x_i|z_d|Q|z_v[<actuator>]`` and ``eta[k]``, ``eta_dot[k]`` (k from 0).
+States: ``x_i|z_d|Q|z_v[<actuator>]`` and ``eta[k]``, ``eta_dot[k]`` (k from 0); with damped
+(Kelvin-Voigt) static modes (``masv.model``) also ``eta[k]`` of each static mode (first order, no rate)
+and the residual's filtered forces ``f_res[<actuator>]``, after the hydraulic states.
 """
 from __future__ import annotations
 
