@@ -125,33 +125,34 @@ def hotfire_quick():
     return f.hardware, st, f.modal, static_damping_of(f.modal, st)
 
 
-@pytest.mark.parametrize("kelvin_voigt", [True, False], ids=["damped-static", "quasi-static"])
-def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_does_not(hotfire_quick, kelvin_voigt):
+def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_does_not(hotfire_quick):
     """V8's cross paths of the hot-fire case at the case's cutoff (100 Hz), against MASV with every
-    computed mode dynamic (the exact residual static in all three), where within 40 dB of the
-    path's peak: the loaded condensation within 0.1 dB, the paper's not (the thrust stiffness of the
-    static modes dropped).  Measured damped (beta = 1.76e-4 s) with the Kelvin-Voigt static modes
-    (table condensation_responses of the hot-fire --quick report, the same grid and models): loaded
-    0.025 / 0.078 / 0.043 dB, paper 11.0 / 6.2 / 5.6 dB on x_a[E1-yaw], x_a[E2-pitch], x_a[E2-yaw]
-    per i_c[E1-pitch]; undamped, before issue 10's damping and gimbal springs, loaded 0.025 / 0.080 /
-    0.044 dB, paper 5.6 / 4.2 / 23.1 dB.  The quasi-static parametrisation asserts the same bounds."""
+    computed mode dynamic (the exact residual static in all), where within 40 dB of the path's peak:
+    the loaded condensation within 0.1 dB, the paper's not (the thrust stiffness of the static modes
+    dropped).  Damped (beta = 1.76e-4 s) with the Kelvin-Voigt static modes, measured: loaded
+    0.025 / 0.078 / 0.043 dB, paper 11.0 / 6.2 / 5.6 dB on x_a[E1-yaw], x_a[E2-pitch], x_a[E2-yaw] per
+    i_c[E1-pitch].  With quasi-static (undamped) static modes in both, the loaded condensation misses
+    by 0.41 / 0.069 / 0.13 dB and the paper's by 9.9 / 6.2 / 5.1 dB: in a damped structure the loaded
+    condensation needs the static modes' damping too to reach 0.1 dB.  (Undamped, before issue 10's
+    damping and gimbal springs: loaded 0.025 / 0.080 / 0.044 dB, paper 5.6 / 4.2 / 23.1 dB.)"""
     from verification.compare import response_differences
     from verification.suite.closed_loop import response_pairs
 
     hw, st, md, beta = hotfire_quick
     assert beta is not None and beta > 0
-    kv = beta if kelvin_voigt else None
     acts = {a.name: a.params for a in hw.actuators}
     pairs, direct = response_pairs(hw)
     cross = [p for p in pairs if p not in direct and p[1].startswith("x_a[")]
     assert len(cross) == 3
     f = np.geomspace(st.band_hz[0], st.band_hz[1], st.n_freq)
     ins, outs = sorted({p[0] for p in cross}), sorted({p[1] for p in cross})
-    H_full = frequency_response(build_masv(md, acts, None, structural_beta=kv), f, ins, outs)
     worst = {}
-    for c in ("loaded", "paper"):
-        H = frequency_response(build_masv(md, acts, st.cutoff_hz, condensation=c, structural_beta=kv), f, ins, outs)
-        worst[c] = [response_differences(H_full[:, outs.index(o), ins.index(i)], H[:, outs.index(o), ins.index(i)],
-                                         40.0)[0] for i, o in cross]
-    assert max(worst["loaded"]) < 0.1, worst
-    assert min(worst["paper"]) > 1.0, worst
+    for kv in (beta, None):
+        H_full = frequency_response(build_masv(md, acts, None, structural_beta=kv), f, ins, outs)
+        for c in ("loaded", "paper"):
+            H = frequency_response(build_masv(md, acts, st.cutoff_hz, condensation=c, structural_beta=kv), f, ins, outs)
+            worst[c, kv is not None] = [response_differences(H_full[:, outs.index(o), ins.index(i)],
+                                                             H[:, outs.index(o), ins.index(i)], 40.0)[0] for i, o in cross]
+    assert max(worst["loaded", True]) < 0.1, worst
+    assert min(worst["paper", True]) > 1.0 and min(worst["paper", False]) > 1.0, worst
+    assert max(worst["loaded", False]) > 0.1, worst          # quasi-static static modes drop beta omega
