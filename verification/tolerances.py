@@ -38,7 +38,8 @@ V6_REL_MASV = 1e-3
 #: a factor 7 above the largest.  With loads both sides carry the loads' stiffness
 #: (verification.suite.structure.loaded_load_compliance): single-engine 5.4e-9 (the 1.0e-6 above
 #: was its gravity stiffness, on the Exudyn side only); hot fire --quick 0.13-0.25 % before that
-#: (the 1.86 MN thrust stiffness on one side only).
+#: (the 1.86 MN thrust stiffness on one side only), 0.015-0.018 % with it on both: still above
+#: V7_REL, left open (the thrust on the modes not computed: MASV's residual carries no loads).
 V7_REL = 1e-4
 #: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).
 V8_FREQ_REL = 0.01
