@@ -9,6 +9,7 @@ Layout of a case file::
     [analysis]                     # every key optional; defaults in ANALYSIS_DEFAULTS
     fem_modes = 40                 # elastic FEM modes computed (the rigid gimbal modes come on top)
     cutoff_hz = 100.0              # MASV static/dynamic cutoff f_c
+    damping = { model = "stiffness", zeta = 0.005, f_ref_hz = "load_resonance" }   # the default
     ...
 
     [quick]                        # overrides of [analysis] (and maxh) for --quick
@@ -46,6 +47,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fem_models.configs import config_names, load_config
+from fem_models.damping import StructuralDamping, damping_from_dict
 from fem_models.hardware import Hardware, hardware_from_dict, load_hardware
 from masv.files import read_toml
 from masv.validation import ValidationError, check_keys
@@ -65,7 +67,7 @@ class Analysis:
     residual: bool = True               # exact residual flexibility in MASV
     cb_modes: int = 40                  # Exudyn Craig-Bampton fixed-interface modes
     static_modes: str = "RBE2"          # Exudyn static modes
-    zeta: float = 0.0                   # modal damping used on both sides for V6-V9
+    damping: StructuralDamping = StructuralDamping()   # structural damping, both formulations (SPEC 4.4)
     band_hz: tuple = (0.5, 30.0)        # V8 frequency-response band
     n_freq: int = 200                   # V8 frequencies
     eig_max_hz: float = 40.0            # V8 closed-loop eigenvalues below this
@@ -76,7 +78,9 @@ class Analysis:
     cutoffs_hz: tuple = (45.0, 60.0, 100.0, 200.0)   # V10 cutoff study
     maxh: float | None = None           # mesh size override (m); None: the hardware's
     condensation: str | None = None     # MASV static condensation "loaded" (SPEC 4.5) or "paper" (Eqs. 52-61);
-    #                                     None: "loaded" when any engine has thrust, else "paper"
+    #                                     None: "loaded" when K_tilde is non-zero (thrust, gravity, K_n), else "paper"
+    damped_static_modes: bool = True    # MASV's static modes and residual Kelvin-Voigt (damped) with C = beta K
+    #                                     (masv.model, beyond the paper); false: the paper's quasi-static form
 
     def __post_init__(self):
         # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
@@ -97,11 +101,13 @@ class Analysis:
                 raise ValidationError(f"analysis.{name}", f"expected a finite positive number, got {_shown(v)}")
         if not isinstance(self.residual, bool):
             raise ValidationError("analysis.residual", f"expected true or false, got {_shown(self.residual)}")
+        if not isinstance(self.damped_static_modes, bool):
+            raise ValidationError("analysis.damped_static_modes", f"expected true or false, got {_shown(self.damped_static_modes)}")
         if not isinstance(self.static_modes, str) or self.static_modes not in ("RBE2", "RBE3"):
             raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {_shown(self.static_modes)}")
         if not isinstance(self.step_actuator, str):
             raise ValidationError("analysis.step_actuator", f"expected an actuator name (a string), got {_shown(self.step_actuator)}")
-        check_zeta("analysis.zeta", self.zeta)
+        object.__setattr__(self, "damping", damping_from_dict(self.damping, "analysis.damping"))
         b = self.band_hz
         if (not isinstance(b, (list, tuple)) or len(b) != 2 or not all(_is_number(x) and math.isfinite(x) for x in b)
                 or not 0 < b[0] < b[1]):
@@ -122,10 +128,15 @@ class Analysis:
 
 def condensation_of(settings: Analysis, hardware) -> str:
     """The MASV static condensation of a run: the case's ``[analysis] condensation``, or by default
-    ``"loaded"`` (SPEC 4.5) when any engine has thrust, else the paper's (Eqs. 52-61)."""
+    ``"loaded"`` (SPEC 4.5) whenever ``K_tilde`` (SPEC 4.2) is non-zero: any engine with thrust, a
+    gimbal spring ``K_n`` (or damper ``D_n``, which acts on the damped static modes, ``masv.model``),
+    or gravity on an engine; else the paper's (Eqs. 52-61, identical there)."""
     if settings.condensation is not None:
         return settings.condensation
-    return "loaded" if any(e.thrust != 0 for e in hardware.engines) else "paper"
+    gravity = bool(np.any(np.asarray(hardware.gravity, float) != 0))
+    loaded = any(e.thrust != 0 or np.any(np.asarray(e.K_n) != 0) or np.any(np.asarray(e.D_n) != 0) or gravity
+                 for e in hardware.engines)
+    return "loaded" if loaded else "paper"
 
 
 def _is_int(v) -> bool:

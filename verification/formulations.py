@@ -67,6 +67,7 @@ class Formulations:
     kinematics: object = None
     exudyn: object = None
     linear: ExudynLinear | None = None
+    damping: object = None              # fem_models.damping.ResolvedDamping used by both formulations
 
     @property
     def actuator_params(self) -> dict:
@@ -105,12 +106,14 @@ def without_loads(hardware):
 
 
 def build_masv_model(modal, hardware, settings: Analysis, *, cutoff_hz="settings", residual=None,
-                     condensation=None):
+                     condensation=None, damped_static=None):
     """The MASV model of ``modal`` with the hardware's actuators at the case's cutoff (SPEC 4.2).
 
     ``cutoff_hz`` overrides the case's ``f_c`` (``None``: every computed mode dynamic, only the
     exact residual static: the diagnosis model); ``residual`` overrides the case's flag;
-    ``condensation`` the case's static condensation (:func:`verification.cases.condensation_of`)."""
+    ``condensation`` the case's static condensation (:func:`verification.cases.condensation_of`);
+    ``damped_static`` (None: the case's ``damped_static_modes``) the Kelvin-Voigt static modes of a
+    structurally damped case (:func:`static_damping_of`, beyond the paper)."""
     from masv.model import build_masv
 
     from .cases import condensation_of
@@ -118,7 +121,34 @@ def build_masv_model(modal, hardware, settings: Analysis, *, cutoff_hz="settings
     return build_masv(modal, {a.name: a.params for a in hardware.actuators},
                       cutoff_hz=settings.cutoff_hz if cutoff_hz == "settings" else cutoff_hz,
                       residual=settings.residual if residual is None else residual,
-                      condensation=condensation or condensation_of(settings, hardware))
+                      condensation=condensation or condensation_of(settings, hardware),
+                      structural_beta=static_damping_of(modal, settings) if damped_static is None
+                      else (static_damping_of(modal, settings, force=True) if damped_static else None))
+
+
+def static_damping_of(modal, settings: Analysis, *, force: bool = False):
+    """``beta`` (s) for MASV's Kelvin-Voigt static modes (:mod:`masv.model`), or None.
+
+    On when the case's damping is stiffness-proportional (SPEC 4.4) and ``analysis.damped_static_modes``
+    is true (the default; ``force`` ignores that flag).  ``beta`` is read back from the modal data the
+    formulation is built from, ``2 zeta_k / omega_k`` on its elastic modes, which :func:`damped` sets
+    to ``beta omega_k / 2`` exactly (modal data from elsewhere, with other ratios, give None: the
+    static modes' damping is then not that of ``C = beta K``)."""
+    if settings.damping.model != "stiffness" or not (settings.damped_static_modes or force):
+        return None
+    return stiffness_beta(modal)
+
+
+def stiffness_beta(modal):
+    """``beta`` (s) when ``modal``'s elastic ratios are those of ``C = beta K`` (``zeta_k = beta
+    omega_k / 2`` on every elastic mode, to 1e-9), else None."""
+    el = np.arange(modal.n_modes) >= modal.n_rigid
+    if not np.any(el):
+        return None
+    b = 2 * modal.zeta[el] / modal.omega[el]
+    if not np.all(np.isfinite(b)) or b[0] <= 0 or np.max(np.abs(b - b[0])) > 1e-9 * b[0]:
+        return None
+    return float(b[0])
 
 
 def all_modes_dynamic(f: Formulations):
@@ -127,8 +157,28 @@ def all_modes_dynamic(f: Formulations):
     return build_masv_model(f.modal, f.hardware, f.settings, cutoff_hz=None, residual=f.masv.partition.residual)
 
 
-def build_exudyn(mesh, hardware, settings: Analysis, progress=None):
-    """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7).
+def damped(modal, hardware, settings: Analysis):
+    """``(ResolvedDamping, modal data with its ratios)``: the case's structural damping (SPEC 4.4).
+
+    ``modal`` is the undamped modal data.  With the reference at the load resonance, ``f_ref`` is
+    the lowest load-resonance frequency of the undamped MASV model at the case's cutoff (SPEC 4.3;
+    undamped eigenfrequencies, so it does not depend on the damping being defined).  The ratios are
+    ``beta omega_k / 2`` exactly (stiffness model), 0 on the gimbal modes."""
+    from masv.analysis import load_resonance_frequencies_hz
+
+    spec = settings.damping
+    f_ref = None
+    if spec.needs_load_resonance:
+        f_ref = float(np.min(load_resonance_frequencies_hz(build_masv_model(modal, hardware, settings))))
+    res = spec.resolve(f_ref)
+    md = dataclasses.replace(modal, zeta=res.modal_ratios(modal.omega),
+                             provenance={**modal.provenance, "damping": res.describe()})
+    return res, md
+
+
+def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None):
+    """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7)
+    and the structural damping ``damping`` (a ``ResolvedDamping``; None: undamped).
 
     The linear checks (V6-V9) compare this model with MASV: the nonlinear options of issue 14 are
     switched off here (V12 builds its own model with them, :mod:`verification.suite.nonlinear`)."""
@@ -138,7 +188,20 @@ def build_exudyn(mesh, hardware, settings: Analysis, progress=None):
     if not hardware.nonlinear.off:
         hardware = dataclasses.replace(hardware, nonlinear=Nonlinear())
     return build_exudyn_model(mesh, hardware, n_modes=settings.cb_modes, static_modes=settings.static_modes,
-                              zeta=settings.zeta, progress=progress)
+                              progress=progress, **exudyn_damping(damping))
+
+
+def exudyn_damping(damping) -> dict:
+    """The keyword arguments of ``multibody.exudyn_model.build_exudyn_model`` for the structural
+    damping ``damping`` (a ``ResolvedDamping``, SPEC 4.4; None: undamped): ``stiffness_damping =
+    beta`` (``C_red = beta K_red``) or the modal design option ``zeta``."""
+    beta = zeta = 0.0
+    if damping is not None:
+        if damping.spec.model == "stiffness":
+            beta = damping.beta
+        else:
+            zeta = damping.spec.zeta
+    return {"zeta": zeta, "stiffness_damping": beta}
 
 
 def linearise(exudyn_model, equilibrium: bool = True) -> ExudynLinear:
@@ -198,18 +261,19 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
             mesh = build_structure(hw, maxh=settings.maxh, progress=progress)
         system = assemble_system(mesh, hw)
     with step(STAGES[1]):
-        modal = compute_modal_data(system, hw, n_modes=system.n_rigid + settings.fem_modes, zeta=settings.zeta,
+        modal = compute_modal_data(system, hw, n_modes=system.n_rigid + settings.fem_modes, zeta=0.0,
                                    residual=True, progress=progress)
     with step(STAGES[2]):
+        damping, modal = damped(modal, hw, settings)
         model = build_masv_model(modal, hw, settings)
     kin = kinematics_of(case) if kinematics else None
     ex = lin = None
     if exudyn:
         with step(STAGES[3]):
-            ex = build_exudyn(mesh, hw, settings, progress)
+            ex = build_exudyn(mesh, hw, settings, progress, damping)
         with step(STAGES[4]):
             lin = linearise(ex)
-    return Formulations(case, settings, hw, mesh, system, modal, model, kin, ex, lin)
+    return Formulations(case, settings, hw, mesh, system, modal, model, kin, ex, lin, damping)
 
 
 def unloaded(f: Formulations) -> Formulations:
@@ -221,7 +285,7 @@ def unloaded(f: Formulations) -> Formulations:
     hw0 = without_loads(f.hardware)
     md0 = dataclasses.replace(f.modal, gravity=np.zeros(3),
                               engines=tuple(dataclasses.replace(e, thrust=0.0) for e in f.modal.engines))
-    ex0 = build_exudyn(f.mesh, hw0, f.settings) if f.exudyn is not None else None
+    ex0 = build_exudyn(f.mesh, hw0, f.settings, damping=f.damping) if f.exudyn is not None else None
     return dataclasses.replace(f, hardware=hw0, modal=md0, masv=build_masv_model(md0, hw0, f.settings),
                                exudyn=ex0, linear=linearise(ex0, False) if ex0 is not None else None)
 

@@ -56,7 +56,7 @@ def v13(f, res: CaseResult) -> None:
     from fem_models.io.modal import imported_modal_data
     from fem_models.modes import solve_modes
 
-    from ..formulations import build_masv_model
+    from ..formulations import build_masv_model, damped
     from ..runner import fem_frequencies
 
     why = applies(f)
@@ -65,7 +65,8 @@ def v13(f, res: CaseResult) -> None:
             res.add_finding(f"V13 not applicable: {why}", "info", "V13")
         return
     system = f.system
-    md, w2, V, info = imported_modal_data(system, f.hardware.structure.file, zeta=f.settings.zeta, residual=True)
+    md, w2, V, info = imported_modal_data(system, f.hardware.structure.file, zeta=0.0, residual=True)
+    _, md = damped(md, f.hardware, f.settings)          # the case's structural damping, as f.modal
     n_r = md.n_rigid
     # the project's modes of the same matrices: as many as the case computes (a Nastran file may
     # hold thousands); each is paired with the best of ALL imported modes, so a mode at the edge

@@ -101,8 +101,10 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
     dwell = dict(DWELL, **(dwell or {}))
     act = next(a for a in hardware.actuators if a.name == (actuator or hardware.actuators[0].name))
     st = f.settings
+    from ..formulations import exudyn_damping
+
     ex = exudyn_model or build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
-                                            zeta=st.zeta, progress=progress)
+                                            progress=progress, **exudyn_damping(f.damping))
     fc = linear_notch_hz(f, hardware, act.name, band_hz)
     freqs = dwell_frequencies(fc, dwell)
     h = 1.0 / (dwell["steps_per_period"] * freqs[-1])
