@@ -10,9 +10,9 @@ from scipy.optimize import minimize_scalar
 from scipy.signal import argrelmin
 
 from . import signals
-from .frequency import frequency_response, port_response
+from .frequency import _frequencies, _indices, frequency_response, port_response, prepare_port_response
 from .margins import Margins, loop_margins
-from .model import MasvModel, loop_port
+from .model import MasvModel, loop_port, port_system
 from .validation import ValidationError
 
 
@@ -140,10 +140,81 @@ def loop_break_response(model: MasvModel, actuator, freqs_hz) -> np.ndarray:
     return H[:, 0, 0]
 
 
+def loop_break_evaluator(model: MasvModel, actuator):
+    """``L(freqs_hz) -> L_j(j w)``: :func:`loop_break_response` with the loop-broken port and the
+    frequency-independent part of the structured solve built once (``prepare_port_response``), for
+    the root searches of the margins; the same values as :func:`loop_break_response`."""
+    j = _actuator_index(model, actuator)
+    port = loop_port(model, j)
+    m = model.modal.n_actuators
+    ev = prepare_port_response(model, port, [port.n_ext_in - m + j], [port.n_ext_out - m + j])
+    return lambda freqs_hz: ev(2j * np.pi * np.atleast_1d(np.asarray(freqs_hz, float)))[:, 0, 0]
+
+
+def frequency_response_evaluator(model: MasvModel, inputs=None, outputs=None):
+    """``H(freqs_hz) -> H[f, out, in]``: :func:`masv.frequency.frequency_response` of the given
+    signals with the frequency-independent part built once (for searches point by point)."""
+    ev = prepare_port_response(model, model.port, _indices(model.ss.input_labels, inputs, "inputs"),
+                               _indices(model.ss.output_labels, outputs, "outputs"))
+    return lambda freqs_hz: ev(2j * np.pi * _frequencies(freqs_hz))
+
+
+class LoopBreaks:
+    """Every actuator's loop break from ONE structured solve per frequency (SPEC 4.3).
+
+    ``G(s)`` (m x m) is the transfer from the injected valve torques ``u_inj`` to the feedback
+    torques ``FB = k_fb x_a + k_d z_d'`` with every valve loop broken.  Closing the loops
+    ``k != j`` (``u_k = -FB_k``) and leaving ``j`` broken gives, with ``P`` the other loops,
+
+        L_j = G_jj - G_jP (I + G_PP)^-1 G_Pj           (the Schur complement of I + G in j)
+
+    the same ``L_j`` as :func:`loop_break_response` (one port per broken loop, one solve each), for
+    one bordered solve with m right-hand sides and m small (m-1) solves per frequency instead of m
+    bordered solves.  The two agree to rounding (``tests/test_sweep_metrics.py``).  ``G(j w)`` of
+    a frequency grid is kept, so the margins of every actuator on the same grid share it.
+    """
+
+    def __init__(self, model: MasvModel):
+        m = model.modal.n_actuators
+        port = port_system(model.modal, model.actuators, model.partition, model.K_0,
+                           loop_signals=True, broken=tuple(range(m)))
+        self.m = m
+        self._G = prepare_port_response(model, port, [port.n_ext_in - m + k for k in range(m)],
+                                        [port.n_ext_out - m + k for k in range(m)])
+        self._grid = (None, None)
+
+    def open_loops(self, freqs_hz) -> np.ndarray:
+        """``G[f, out, in]`` with every loop broken (the last grid's values are kept)."""
+        f = np.atleast_1d(np.asarray(freqs_hz, float))
+        key, G = self._grid
+        if key is not None and key.shape == f.shape and np.array_equal(key, f):
+            return G
+        G = self._G(2j * np.pi * f)
+        if f.size > 1:
+            self._grid = (f.copy(), G)
+        return G
+
+    def response(self, actuator: int, freqs_hz) -> np.ndarray:
+        """``L_j(j w)`` of actuator index ``actuator`` at ``freqs_hz``."""
+        G = self.open_loops(freqs_hz)
+        j = actuator
+        P = [k for k in range(self.m) if k != j]
+        if not P:
+            return G[:, j, j]
+        I_GPP = np.eye(len(P)) + G[:, P][:, :, P]
+        x = np.linalg.solve(I_GPP, G[:, P, j][:, :, None])[:, :, 0]
+        return G[:, j, j] - np.einsum("fk,fk->f", G[:, j, P], x)
+
+    def margins(self, actuator: int, f_min_hz=0.01, f_max_hz=1000.0, n=4000) -> Margins:
+        """:func:`loop_break_margins` of ``actuator`` on the same grid, from this solve."""
+        f = np.geomspace(f_min_hz, f_max_hz, n)
+        return loop_margins(lambda x: self.response(actuator, x), f)
+
+
 def loop_break_margins(model: MasvModel, actuator, f_min_hz=0.01, f_max_hz=1000.0, n=4000) -> Margins:
     """Gain/phase margins of the loop break of one actuator."""
     f = np.geomspace(f_min_hz, f_max_hz, n)
-    return loop_margins(lambda x: loop_break_response(model, actuator, x), f)
+    return loop_margins(loop_break_evaluator(model, actuator), f)
 
 
 def closed_loop_response(model: MasvModel, freqs_hz, outputs=None, inputs=None) -> np.ndarray:
@@ -162,9 +233,28 @@ def piston_antiresonance_hz(model: MasvModel, actuator, band_hz=(1.0, 40.0), n=2
     ins = [signals.command(name)]
     outs = [signals.actuator_signal("x_a", name)]
 
-    def mag_db(x):
-        return 20 * np.log10(np.abs(frequency_response(model, np.atleast_1d(x), ins, outs)[:, 0, 0]))
+    H = frequency_response_evaluator(model, ins, outs)
+    return _deepest_notch_hz(lambda x: 20 * np.log10(np.abs(H(np.atleast_1d(x))[:, 0, 0])), band_hz, n)
 
+
+def piston_antiresonances_hz(model: MasvModel, band_hz=(1.0, 40.0), n=2000) -> list[float]:
+    """:func:`piston_antiresonance_hz` of every actuator, from one structured solve per frequency
+    with every ``i_c`` as input and every ``x_a`` as output (the diagonal is used)."""
+    names = model.actuator_names
+    H = frequency_response_evaluator(model, [signals.command(a) for a in names],
+                                     [signals.actuator_signal("x_a", a) for a in names])
+    f = np.geomspace(band_hz[0], band_hz[1], n)
+    grid = 20 * np.log10(np.abs(np.diagonal(H(f), axis1=1, axis2=2)))      # (n, m)
+
+    def mag_db(j):
+        return lambda x: grid[:, j] if np.shape(x) == f.shape and np.array_equal(x, f) else \
+            20 * np.log10(np.abs(H(np.atleast_1d(x))[:, j, j]))
+
+    return [_deepest_notch_hz(mag_db(j), band_hz, n) for j in range(len(names))]
+
+
+def _deepest_notch_hz(mag_db, band_hz, n) -> float:
+    """The notch search of :func:`piston_antiresonance_hz` on ``mag_db(f_hz_array) -> dB``."""
     f = np.geomspace(band_hz[0], band_hz[1], n)
     g = mag_db(f)
     mins = argrelmin(g)[0]

@@ -76,7 +76,17 @@ def _row_basis(U: np.ndarray, tol: float = 1e-12) -> np.ndarray:
 
 
 def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out_idx) -> np.ndarray:
-    """Structured response of the interconnection of ``model``'s modes with ``port`` at points ``s``.
+    """Structured response of the interconnection of ``model``'s modes with ``port`` at points ``s``
+    (:func:`prepare_port_response` evaluated once)."""
+    return prepare_port_response(model, port, in_idx, out_idx)(s)
+
+
+def prepare_port_response(model: MasvModel, port: PortSystem, in_idx, out_idx):
+    """``evaluate(s) -> H[s, out, in]``: the structured response of :func:`port_response` with every
+    frequency-independent part (the subspace compression, the modal products, the constant blocks
+    of the bordered system) computed once, so that a root search calling it point by point
+    (``masv.margins.loop_margins``) pays only the per-frequency solve.  The same arithmetic as a
+    single call: the values are identical.
 
     ``in_idx``/``out_idx`` index the port's external inputs/outputs.  First the modal slopes ``w``
     and loads ``v`` are compressed to the subspaces the port actually uses for the selected
@@ -130,11 +140,19 @@ def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out
     rhs[orr:ow] = Er_in @ Dvu
     CvDv = np.hstack([Cv, Dvw, Dvu])                                  # (r_v, n_x + r_w + n_in)
     eye_x, eye_r = np.eye(n_x), np.eye(n_r)
-    out = np.empty((s.size, len(out_idx), n_in), complex)
-    for lo in range(0, s.size, _BLOCK):
-        sb = s[lo:lo + _BLOCK]
+    n_out = len(out_idx)
+    omega2_e, damping_e = model.omega[ela] ** 2, model.damping[ela]
+
+    def evaluate(s: np.ndarray) -> np.ndarray:
+        s = np.atleast_1d(s)
+        out = np.empty((s.size, n_out, n_in), complex)
+        for lo in range(0, s.size, _BLOCK):
+            out[lo:lo + _BLOCK] = _solve_block(s[lo:lo + _BLOCK])
+        return out
+
+    def _solve_block(sb):
         nb = sb.size
-        g = 1.0 / (sb[:, None] ** 2 + model.damping[ela] * sb[:, None] + model.omega[ela] ** 2)
+        g = 1.0 / (sb[:, None] ** 2 + damping_e * sb[:, None] + omega2_e)
         T = (g @ Pm).reshape(nb, r_w, r_v)
         T[:, is_vel, :] *= sb[:, None, None]
         TC = T @ CvDv                                                 # (nb, r_w, n_x + r_w + n_in)
@@ -149,8 +167,9 @@ def port_response(model: MasvModel, port: PortSystem, s: np.ndarray, in_idx, out
         rb = np.broadcast_to(rhs, (nb, N, n_in)).copy()
         rb[:, ow:] = TC[:, :, n_x + r_w:]
         X = np.linalg.solve(Mb, rb)
-        out[lo:lo + nb] = Cy @ X[:, ox:orr] + Dyw @ X[:, ow:] + Dyu
-    return out
+        return Cy @ X[:, ox:orr] + Dyw @ X[:, ow:] + Dyu
+
+    return evaluate
 
 
 def dense_frequency_response(A, B, C, D, freqs_hz) -> np.ndarray:
