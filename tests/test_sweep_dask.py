@@ -13,7 +13,7 @@ import pytest
 
 from verification.cases import load_case
 from verification.cli import main
-from verification.sweep.engine import run_dask
+from verification.sweep.engine import batch_bounds, run_dask, run_serial
 from verification.sweep.sampling import sample_table
 from verification.sweep.spec import spec_from_dict
 from verification.sweep.variant import structural_variant
@@ -65,6 +65,31 @@ def test_same_seed_same_table_with_1_and_2_workers(runs):
     assert [r["sample"] for r in two.rows] == list(range(12))
     assert not any(r["error"] for r in two.rows)
     _same(one, two)
+
+
+def test_rows_do_not_depend_on_the_batching_nor_on_dask(runs, cluster, sweep_inputs):
+    """Chunks of 1, 5 (a ragged last one) and 12 samples, and a plain loop in this process: the
+    same table to the last bit (each sample depends only on its values)."""
+    _, client = cluster
+    _, variant, params, values = sweep_inputs
+    _, two = runs
+    for size in (1, 5, 12):
+        run = run_dask(variant, params, values, client=client, batch_size=size)
+        assert run.n_tasks == math.ceil(12 / size)
+        _same(two, run)
+    ser = run_serial(variant, params, values)
+    _same(two, ser)
+    assert ser.cpu_s > 0 and two.cpu_s > 0
+
+
+@pytest.mark.parametrize("n,threads", [(1, 1), (7, 2), (12, 2), (2000, 1), (2000, 2), (2001, 2), (50, 3)])
+def test_default_batches_cover_every_sample_once_in_a_few_tasks_per_thread(n, threads):
+    b = batch_bounds(n, threads)
+    assert b[0][0] == 0 and b[-1][1] == n and all(x[1] == y[0] for x, y in zip(b, b[1:]))
+    sizes = [hi - lo for lo, hi in b]
+    assert min(sizes) >= 1 and max(sizes) - min(sizes) <= 1          # balanced within one sample
+    if n >= 24 * threads:
+        assert len(b) % threads == 0 and len(b) >= 4 * threads     # whole rounds, a few per thread
 
 
 def test_each_sample_reproduces_masv_margins(runs, sweep_inputs, tmp_path, capsys):

@@ -4,7 +4,8 @@ By default a ``distributed.LocalCluster`` on this machine (worker processes, one
 with ``scheduler="tcp://host:8786"`` the same sweep runs on a user's cluster through
 ``distributed.Client(address)`` (the workers need this package importable).  The structural
 variant (modal data: numpy arrays) is scattered to every worker once (``broadcast=True``); each
-task evaluates a batch of samples and returns their rows.  Dask reschedules the tasks of a worker
+task evaluates a batch of samples (a few tasks per worker thread, :func:`batch_bounds`) and
+returns their outputs as one float array.  Dask reschedules the tasks of a worker
 that dies (``distributed.scheduler.allowed-failures``), and each sample's result depends only on
 its values, so a lost worker changes neither the rows nor their order.
 
@@ -61,20 +62,33 @@ def evaluate_sample(variant: Variant, params, values) -> dict:
     return row
 
 
-def evaluate_batch(batch, variant: Variant, params) -> list:
-    """``[(index, row or None, error text)]`` of a batch ``[(index, values)]`` (runs on a worker)."""
-    out = []
-    for i, values in batch:
+def evaluate_batch(batch, variant: Variant, params, out_cols=None) -> tuple:
+    """``(indices, outputs, errors, cpu_s)`` of a batch ``(indices, values)`` (runs on a worker).
+
+    ``outputs`` is an (n, len(out_cols)) float array in ``out_cols`` order (NaN for a sample that
+    cannot be built or analysed, whose error text is in ``errors``): one array per batch goes back
+    to the client, not one dict of column names per sample.  ``cpu_s`` is the process CPU time the
+    batch took (the benchmark's per-sample cost per worker, meaningful on a loaded machine)."""
+    t0 = time.process_time()
+    idx, vals = batch
+    cols = out_cols or output_columns(variant.actuators, variant.modal.n_rigid)
+    out = np.full((len(idx), len(cols)), math.nan)
+    errors = [""] * len(idx)
+    for k, values in enumerate(vals):
         try:
-            out.append((i, evaluate_sample(variant, params, values), ""))
+            row = evaluate_sample(variant, params, values)
+            out[k] = [row[c] for c in cols]
         except Exception as exc:        # a sample that cannot be built is a row with its error
-            out.append((i, None, f"{type(exc).__name__}: {exc}"))
-    return out
+            errors[k] = f"{type(exc).__name__}: {exc}"
+    return np.asarray(idx), out, errors, time.process_time() - t0
 
 
 @dataclass(frozen=True)
 class SweepRun:
-    """What a sweep produced: the rows (in sample order), the column order and the timings."""
+    """What a sweep produced: the rows (in sample order), the column order and the timings.
+
+    ``cpu_s``: CPU seconds the samples took in the processes that evaluated them (summed over the
+    workers); ``n_tasks``: how many Dask tasks (batches) carried them."""
 
     rows: list              # dicts, one per sample
     input_columns: list
@@ -82,38 +96,72 @@ class SweepRun:
     wall_s: float
     n_workers: int
     scheduler: str
+    cpu_s: float = math.nan
+    n_tasks: int = 1
 
     def column(self, name) -> np.ndarray:
         return np.array([r.get(name, math.nan) for r in self.rows], dtype=float)
 
 
 def _rows(results, params, values, out_cols) -> list:
+    """Rows in sample order from the batches' ``(indices, outputs, errors, cpu)``."""
+    n = len(values)
+    outs = np.full((n, len(out_cols)), math.nan)
+    errs = [""] * n
+    for idx, out, err, _ in results:
+        outs[idx] = out
+        for i, e in zip(idx, err):
+            errs[int(i)] = e
+    stable = col("stable", "bool")
     rows = []
-    for i, row, err in sorted(results, key=lambda r: r[0]):
-        d = {"sample": int(i)}
+    for i in range(n):
+        d = {"sample": i}
         d.update({p.column: float(v) for p, v in zip(params, values[i])})
-        d.update(row if row is not None else {c: math.nan for c in out_cols})
-        d["error"] = err
+        d.update({c: float(x) for c, x in zip(out_cols, outs[i])})
+        if not errs[i]:
+            d[stable] = bool(d[stable])
+        d["error"] = errs[i]
         rows.append(d)
     return rows
 
 
-def batches(n: int, size: int) -> list:
-    return [list(range(k, min(k + size, n))) for k in range(0, n, size)]
+#: Default batching: about this many tasks per worker thread (so that the last round leaves
+#: little idle time and a lost worker costs one batch), and at least this many tasks in all so
+#: that the progress bar moves in steps of a few per cent.
+TASKS_PER_THREAD = 4
+MIN_TASKS = 24
+
+
+def batch_bounds(n: int, threads: int, batch_size: int | None = None) -> list:
+    """``[(start, stop)]`` of the batches of ``n`` samples: ``batch_size`` each, or by default
+    ``max(TASKS_PER_THREAD threads, MIN_TASKS)`` tasks rounded up to a multiple of ``threads``,
+    of equal size within one sample (``numpy.array_split``)."""
+    if n == 0:
+        return []
+    if batch_size:
+        return [(k, min(k + batch_size, n)) for k in range(0, n, batch_size)]
+    threads = max(threads, 1)
+    tasks = math.ceil(max(TASKS_PER_THREAD * threads, MIN_TASKS) / threads) * threads
+    edges = np.linspace(0, n, min(tasks, n) + 1).round().astype(int)
+    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
 def run_serial(variant: Variant, params, values: np.ndarray) -> SweepRun:
     """The same sweep as a plain loop in this process (the benchmark's reference, no Dask)."""
-    t0 = time.perf_counter()
-    res = evaluate_batch(list(enumerate(values)), variant, params)
     out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
-    return SweepRun(_rows(res, params, values, out_cols), [p.column for p in params], out_cols,
-                    time.perf_counter() - t0, 1, "serial loop")
+    t0 = time.perf_counter()
+    res = evaluate_batch((np.arange(len(values)), np.asarray(values)), variant, tuple(params), out_cols)
+    wall = time.perf_counter() - t0
+    return SweepRun(_rows([res], params, values, out_cols), [p.column for p in params], out_cols,
+                    wall, 1, "serial loop", res[3], 1)
 
 
 def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, scheduler: str | None = None,
              workers: int = 2, batch_size: int | None = None, progress=None) -> SweepRun:
     """Evaluate every sample on Dask.
+
+    The variant is scattered to every worker once (``broadcast=True``) and each task gets its
+    batch's sample values only (a few floats per sample); each task returns one float array.
 
     Parameters
     ----------
@@ -123,8 +171,8 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
         Address of a running scheduler (``tcp://host:8786``); else a LocalCluster of ``workers``
         processes with one thread each, closed at the end.
     batch_size : int, optional
-        Samples per task (default: about 4 tasks per worker, at most 16 samples, so a lost worker
-        costs little and the load stays balanced).
+        Samples per task (default: :func:`batch_bounds`, a few tasks per worker thread).  The rows
+        do not depend on it, nor on the number of workers.
     progress : callable(done, total), optional
         Called as batches complete (``distributed.as_completed``).
     """
@@ -133,24 +181,27 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
     if client is None:
         with dask_client(scheduler, workers) as c:
             return run_dask(variant, params, values, client=c, batch_size=batch_size, progress=progress)
-    n_w = max(len(client.scheduler_info()["workers"]), 1)
+    info = client.scheduler_info()["workers"]
+    n_w = max(len(info), 1)
+    threads = sum(w.get("nthreads", 1) for w in info.values()) or 1
+    values = np.asarray(values, float)
     n = len(values)
-    size = batch_size or max(1, min(16, math.ceil(n / (4 * n_w))))
+    out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
     t0 = time.perf_counter()
     shared = client.scatter(variant, broadcast=True, hash=False)
-    work = [[(i, values[i]) for i in b] for b in batches(n, size)]
-    futures = client.map(evaluate_batch, work, variant=shared, params=tuple(params), pure=False)
+    work = [(np.arange(a, b), values[a:b]) for a, b in batch_bounds(n, threads, batch_size)]
+    futures = client.map(evaluate_batch, work, variant=shared, params=tuple(params), out_cols=out_cols, pure=False)
     results, done = [], 0
     for fut in as_completed(futures):
         part = fut.result()
-        results += part
-        done += len(part)
+        results.append(part)
+        done += len(part[0])
         if progress:
             progress(done, n)
     wall = time.perf_counter() - t0
-    out_cols = output_columns(variant.actuators, variant.modal.n_rigid)
     addr = client.scheduler.address
-    return SweepRun(_rows(results, params, values, out_cols), [p.column for p in params], out_cols, wall, n_w, addr)
+    return SweepRun(_rows(results, params, values, out_cols), [p.column for p in params], out_cols, wall, n_w, addr,
+                    float(sum(r[3] for r in results)), len(work))
 
 
 @contextlib.contextmanager
