@@ -63,13 +63,14 @@ def evaluate_sample(variant: Variant, params, values) -> dict:
 
 
 def evaluate_batch(batch, variant: Variant, params, out_cols=None) -> tuple:
-    """``(indices, outputs, errors, cpu_s)`` of a batch ``(indices, values)`` (runs on a worker).
+    """``(indices, outputs, errors, (cpu_s, thread_cpu_s))`` of a batch ``(indices, values)`` (runs on a worker).
 
     ``outputs`` is an (n, len(out_cols)) float array in ``out_cols`` order (NaN for a sample that
     cannot be built or analysed, whose error text is in ``errors``): one array per batch goes back
-    to the client, not one dict of column names per sample.  ``cpu_s`` is the process CPU time the
-    batch took (the benchmark's per-sample cost per worker, meaningful on a loaded machine)."""
-    t0 = time.process_time()
+    to the client, not one dict of column names per sample.  ``cpu_s`` is the CPU time of the whole
+    process while the batch ran (with a Dask worker's own threads), ``thread_cpu_s`` that of the
+    thread that evaluated it: the benchmark's per-sample costs, meaningful on a loaded machine."""
+    t0, t0_thread = time.process_time(), time.thread_time()
     idx, vals = batch
     cols = out_cols or output_columns(variant.actuators, variant.modal.n_rigid)
     out = np.full((len(idx), len(cols)), math.nan)
@@ -80,15 +81,16 @@ def evaluate_batch(batch, variant: Variant, params, out_cols=None) -> tuple:
             out[k] = [row[c] for c in cols]
         except Exception as exc:        # a sample that cannot be built is a row with its error
             errors[k] = f"{type(exc).__name__}: {exc}"
-    return np.asarray(idx), out, errors, time.process_time() - t0
+    return np.asarray(idx), out, errors, (time.process_time() - t0, time.thread_time() - t0_thread)
 
 
 @dataclass(frozen=True)
 class SweepRun:
     """What a sweep produced: the rows (in sample order), the column order and the timings.
 
-    ``cpu_s``: CPU seconds the samples took in the processes that evaluated them (summed over the
-    workers); ``n_tasks``: how many Dask tasks (batches) carried them."""
+    ``cpu_s``: CPU seconds of the processes that evaluated the samples while they ran (summed over
+    the workers, their Dask threads included); ``task_cpu_s``: of the evaluating threads only;
+    ``n_tasks``: how many Dask tasks (batches) carried them."""
 
     rows: list              # dicts, one per sample
     input_columns: list
@@ -98,6 +100,7 @@ class SweepRun:
     scheduler: str
     cpu_s: float = math.nan
     n_tasks: int = 1
+    task_cpu_s: float = math.nan
 
     def column(self, name) -> np.ndarray:
         return np.array([r.get(name, math.nan) for r in self.rows], dtype=float)
@@ -153,7 +156,7 @@ def run_serial(variant: Variant, params, values: np.ndarray) -> SweepRun:
     res = evaluate_batch((np.arange(len(values)), np.asarray(values)), variant, tuple(params), out_cols)
     wall = time.perf_counter() - t0
     return SweepRun(_rows([res], params, values, out_cols), [p.column for p in params], out_cols,
-                    wall, 1, "serial loop", res[3], 1)
+                    wall, 1, "serial loop", res[3][0], 1, res[3][1])
 
 
 def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, scheduler: str | None = None,
@@ -201,19 +204,36 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
     wall = time.perf_counter() - t0
     addr = client.scheduler.address
     return SweepRun(_rows(results, params, values, out_cols), [p.column for p in params], out_cols, wall, n_w, addr,
-                    float(sum(r[3] for r in results)), len(work))
+                    float(sum(r[3][0] for r in results)), len(work), float(sum(r[3][1] for r in results)))
+
+
+#: Dask settings of the LocalCluster's workers: no statistical profiler (it samples every thread's
+#: stack every 10 ms in the worker process, CPU taken from the samples; a sweep has no use for it).
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
+def warm_up(client) -> None:
+    """Import the sweep's modules on every worker now (the first task would otherwise pay the
+    import of numpy, scipy, python-control and MASV: seconds on a loaded machine)."""
+    import importlib
+
+    client.run(importlib.import_module, "verification.sweep.engine")
 
 
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int = 2):
     """A ``distributed.Client``: to the running scheduler at ``scheduler``, or to a new
-    LocalCluster of ``workers`` processes with one thread each (closed on exit)."""
+    LocalCluster of ``workers`` processes with one thread each (closed on exit), its workers
+    configured by :data:`LOCAL_WORKER_CONFIG` and warmed up (:func:`warm_up`)."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
         with Client(scheduler) as c:
             yield c
         return
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+    with dask.config.set(LOCAL_WORKER_CONFIG), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
             Client(cl) as c:
+        warm_up(c)
         yield c
