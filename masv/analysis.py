@@ -179,9 +179,11 @@ class LoopBreaks:
         port = port_system(model.modal, model.actuators, model.partition, model.K_0,
                            loop_signals=True, broken=tuple(range(m)))
         self.m = m
+        self._model, self._port = model, port
         self._G = prepare_port_response(model, port, [port.n_ext_in - m + k for k in range(m)],
                                         [port.n_ext_out - m + k for k in range(m)])
         self._grid = (None, None)
+        self.grid_method = ""           # how the last margin grid was evaluated ("eigen" or "structured")
 
     def open_loops(self, freqs_hz) -> np.ndarray:
         """``G[f, out, in]`` with every loop broken (the last grid's values are kept)."""
@@ -205,9 +207,38 @@ class LoopBreaks:
         x = np.linalg.solve(I_GPP, G[:, P, j][:, :, None])[:, :, 0]
         return G[:, j, j] - np.einsum("fk,fk->f", G[:, j, P], x)
 
+    def eigen_grid(self, freqs_hz):
+        """``G`` on a grid from ONE eigendecomposition of the dense all-loops-broken model
+        (:func:`masv.frequency.eigen_frequency_response`, checked against direct solves; None
+        when that check fails and it would solve every frequency directly)."""
+        from .frequency import eigen_frequency_response
+        from .model import assemble_dense
+
+        md, port, m = self._model, self._port, self.m
+        A, B, C, D = assemble_dense(md.omega, md.damping, md.E_in, md.E_pos, md.E_vel, port)
+        H, info = eigen_frequency_response(A, B[:, -m:], C[-m:], D[-m:, -m:], freqs_hz)
+        return H if info["method"] == "eigen" else None
+
     def margins(self, actuator: int, f_min_hz=0.01, f_max_hz=1000.0, n=4000) -> Margins:
-        """:func:`loop_break_margins` of ``actuator`` on the same grid, from this solve."""
+        """:func:`loop_break_margins` of ``actuator`` on the same grid.
+
+        The grid only brackets the crossings: it is evaluated from one eigendecomposition
+        (:meth:`eigen_grid`, shared by every actuator), and every crossing is then solved by
+        ``brentq`` on the structured response (:meth:`response` at single frequencies), so the
+        margins are those of the structured solve.  If the eigen grid is refused by its check, or
+        disagrees with the structured response about a sign at a bracket's end (``brentq``
+        raises), the grid is the structured one, as in :func:`loop_break_margins`."""
         f = np.geomspace(f_min_hz, f_max_hz, n)
+        key, G = self._grid
+        if not (key is not None and key.shape == f.shape and np.array_equal(key, f)):
+            G = self.eigen_grid(f)
+            self._grid = (f.copy(), G) if G is not None else (None, None)
+            self.grid_method = "eigen" if G is not None else "structured"
+        if self.grid_method == "eigen":
+            try:
+                return loop_margins(lambda x: self.response(actuator, x), f)
+            except ValueError:                       # a bracket's sign differs: the structured grid
+                self._grid, self.grid_method = (None, None), "structured"
         return loop_margins(lambda x: self.response(actuator, x), f)
 
 

@@ -11,10 +11,12 @@ Cost (a sweep evaluates this thousands of times): every actuator's loop break co
 structured solve per frequency with all loops broken (:class:`masv.analysis.LoopBreaks`, the loop
 at a time by a Schur complement) and every notch from one multi-input solve
 (:func:`masv.analysis.piston_antiresonances_hz`); the frequency-independent part of each solve is
-built once per model (``masv.frequency.prepare_port_response``), not once per root-search step.
-On the core stage (8 actuators) that is 5.4x less CPU per sample than one port and one full
-setup per actuator and per step, with the margins equal to 2e-12 deg / 3e-14 dB and the notches to
-3e-12 Hz (``tests/test_sweep_metrics.py`` compares the two formulations).
+built once per model (``masv.frequency.prepare_port_response``), not once per root-search step;
+the 4,000-point margin grid, which only brackets the crossings, comes from one checked
+eigendecomposition and the crossings themselves from the structured solve.  On the core stage
+(8 actuators, quick settings) that is 0.45 s instead of 4.3 s CPU per sample, with the margins
+equal to 2e-12 deg / 3e-14 dB and the notches to 3e-12 Hz (``tests/test_sweep_metrics.py``
+compares the formulations).
 
 Units: Hz, dB, deg, 1 (damping ratio), 1/s (real part).  Functions compute; nothing is printed.
 """

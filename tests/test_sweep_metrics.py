@@ -81,3 +81,14 @@ def test_prepared_port_response_is_the_plain_one_bit_for_bit(model):
     ev = prepare_port_response(model, port, ins, outs)
     assert np.array_equal(ev(s), port_response(model, port, s, ins, outs))
     assert np.array_equal(ev(s[7:8]), port_response(model, port, s[7:8], ins, outs))
+
+
+def test_eigen_bracketing_grid_gives_the_margins_of_the_structured_grid(model, monkeypatch):
+    """The margin grid from one eigendecomposition only brackets the crossings: the margins are
+    the structured grid's to the last bit, and a refused eigen grid falls back to it."""
+    lb = LoopBreaks(model)
+    eig = [lb.margins(j) for j in range(lb.m)]
+    assert lb.grid_method == "eigen"
+    ref = LoopBreaks(model)
+    monkeypatch.setattr(ref, "eigen_grid", lambda f: None)
+    assert [ref.margins(j) for j in range(ref.m)] == eig and ref.grid_method == "structured"
