@@ -269,13 +269,24 @@ def piston_antiresonance_hz(model: MasvModel, actuator, band_hz=(1.0, 40.0), n=2
 
 
 def piston_antiresonances_hz(model: MasvModel, band_hz=(1.0, 40.0), n=2000) -> list[float]:
-    """:func:`piston_antiresonance_hz` of every actuator, from one structured solve per frequency
-    with every ``i_c`` as input and every ``x_a`` as output (the diagonal is used)."""
+    """:func:`piston_antiresonance_hz` of every actuator, with every ``i_c`` as input and every
+    ``x_a`` as output (the diagonal is used): the search grid from one eigendecomposition
+    (:func:`masv.frequency.eigen_frequency_response`, checked; it only chooses the notch and its
+    bracket), the minimisation on the structured solve (one setup for every actuator)."""
+    from .frequency import eigen_frequency_response
+
     names = model.actuator_names
-    H = frequency_response_evaluator(model, [signals.command(a) for a in names],
-                                     [signals.actuator_signal("x_a", a) for a in names])
+    ins = _indices(model.ss.input_labels, [signals.command(a) for a in names], "inputs")
+    outs = _indices(model.ss.output_labels, [signals.actuator_signal("x_a", a) for a in names], "outputs")
+    H = frequency_response_evaluator(model, [model.ss.input_labels[i] for i in ins],
+                                     [model.ss.output_labels[o] for o in outs])
     f = np.geomspace(band_hz[0], band_hz[1], n)
-    grid = 20 * np.log10(np.abs(np.diagonal(H(f), axis1=1, axis2=2)))      # (n, m)
+    # the grid only picks the deepest notch and its bracket: from one checked eigendecomposition
+    # of the closed loop (else the structured solve); the notch itself is refined on the latter
+    A, B, C, D = (np.asarray(x) for x in (model.ss.A, model.ss.B, model.ss.C, model.ss.D))
+    Hg, info = eigen_frequency_response(A, B[:, ins], C[outs], D[np.ix_(outs, ins)], f)
+    Hg = Hg if info["method"] == "eigen" else H(f)
+    grid = 20 * np.log10(np.abs(np.diagonal(Hg, axis1=1, axis2=2)))      # (n, m)
 
     def mag_db(j):
         return lambda x: grid[:, j] if np.shape(x) == f.shape and np.array_equal(x, f) else \

@@ -12,9 +12,10 @@ structured solve per frequency with all loops broken (:class:`masv.analysis.Loop
 at a time by a Schur complement) and every notch from one multi-input solve
 (:func:`masv.analysis.piston_antiresonances_hz`); the frequency-independent part of each solve is
 built once per model (``masv.frequency.prepare_port_response``), not once per root-search step;
-the 4,000-point margin grid, which only brackets the crossings, comes from one checked
-eigendecomposition and the crossings themselves from the structured solve.  On the core stage
-(8 actuators, quick settings) that is 0.45 s instead of 4.3 s CPU per sample, with the margins
+the 4,000-point margin grid and the 800-point notch grid, which only bracket the crossings and
+the notch, come from one checked eigendecomposition each, the crossings and the notch themselves
+from the structured solve (so the values are the structured solve's).  On the core stage
+(8 actuators, quick settings) that is 0.37 s instead of 4.3 s CPU per sample, with the margins
 equal to 2e-12 deg / 3e-14 dB and the notches to 3e-12 Hz (``tests/test_sweep_metrics.py``
 compares the formulations).
 
