@@ -207,9 +207,16 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
                     float(sum(r[3][0] for r in results)), len(work), float(sum(r[3][1] for r in results)))
 
 
-#: Dask settings of the LocalCluster's workers: no statistical profiler (it samples every thread's
-#: stack every 10 ms in the worker process, CPU taken from the samples; a sweep has no use for it).
-LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+#: Dask settings of a LocalCluster (its scheduler runs in this process, its workers in theirs): no
+#: statistical profiler (it samples every thread's stack every 10 ms in the worker process, CPU
+#: taken from the samples; a sweep has no use for it), and the event-loop tick (20 ms), memory
+#: monitor (100 ms) and system monitor (500 ms) slowed down: measured on rs25-simplex (1 worker,
+#: 300 samples) they took 2.2 % of the task CPU in the worker and 4.7 % in the scheduler/client
+#: process with the defaults, 1.0 % and 2.6 % with these.
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                       "distributed.admin.tick.interval": "500ms",
+                       "distributed.worker.memory.monitor-interval": "1s",
+                       "distributed.admin.system-monitor.interval": "2s"}
 
 
 def warm_up(client) -> None:
