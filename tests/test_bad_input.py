@@ -456,6 +456,7 @@ def test_bad_input_exits_2_naming_the_field_and_writes_nothing(base, muts, data,
     assert sorted(p.name for p in work.iterdir()) == ["case.toml"]   # nothing written beside
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv,expect", [
     (["frf", "--case", "rs25-simplex", "-n", "0"], "-n"),
     (["modes", "--case", "rs25-simplex", "--case", "single-engine"], "--case"),

@@ -23,6 +23,7 @@ def _case(name, *muts):
     return case_from_dict(doc)
 
 
+@pytest.mark.slow
 def test_each_embedded_file_is_found_by_its_case_and_only_by_it():
     keys = {(n, q): baseline_key(load_case(n), q) for n in case_names() for q in (False, True)}
     # default and quick differ (mesh and modes), simplex quick = default (no setting enters)

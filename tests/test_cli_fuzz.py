@@ -14,6 +14,7 @@ example's trimesh mass properties take milliseconds.
 from __future__ import annotations
 
 import string
+import pytest
 
 from hypothesis import HealthCheck, given, settings, strategies as st
 
@@ -111,12 +112,14 @@ FUZZ = settings(max_examples=60, derandomize=True, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
+@pytest.mark.slow
 @FUZZ
 @given(doc=mutated("simplex"), quick=st.booleans())
 def test_mutated_simplex_case_never_gives_a_traceback(doc, quick, tmp_path_factory, capsys):
     _run(tmp_path_factory, "simplex", doc, quick, capsys)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(doc=mutated("geometry"), quick=st.booleans())
 def test_mutated_single_engine_case_never_gives_a_traceback(doc, quick, tmp_path_factory, capsys):

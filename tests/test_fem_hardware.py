@@ -83,6 +83,7 @@ def test_engine_mass_properties_are_resolved_once_at_load():
     assert engine_mass_properties(e) is e.mass          # the accessor returns the stored field
 
 
+@pytest.mark.slow
 def test_cases_reference_the_shipped_hardware_once():
     for name in ("single-engine", "core-stage-ambient", "core-stage-hotfire"):
         text = raw(name)

@@ -76,6 +76,7 @@ def test_rigid_gamma_is_geometric_moment_arm(single):
     assert amp == pytest.approx(1 / np.sqrt(e.axes[:, 0] @ J @ e.axes[:, 0]), rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pm", ["rigid", "rbe3"])
 def test_residual_flexibility_equals_all_mode_sum(small, pm):
     """V4: R_res + computed modes == dense sum over ALL elastic modes (1e-8)."""
@@ -131,6 +132,7 @@ def test_single_engine_load_resonance_and_pendulum(single):
     np.testing.assert_allclose(f[:2], fp, rtol=0.02)
 
 
+@pytest.mark.slow
 def test_core_stage_ambient_and_hotfire():
     amb = load_config("core-stage-ambient")
     hot = load_config("core-stage-hotfire")

@@ -43,6 +43,7 @@ def _measured(ss, actuator, n, seed):
     return C.Measured(fr, H * (1 + 0.02 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))))
 
 
+@pytest.mark.slow
 def test_fit_recovers_hidden_bearing_within_its_intervals_and_they_shrink(setup):
     f, ss = setup
     a = f.hardware.actuators[0].name
@@ -58,6 +59,7 @@ def test_fit_recovers_hidden_bearing_within_its_intervals_and_they_shrink(setup)
     assert widths[1][0] < 0.75 * widths[0][0] and widths[1][1] < 0.75 * widths[0][1]
 
 
+@pytest.mark.slow
 def test_csv_and_uff_round_trip(tmp_path, setup):
     _, ss = setup
     m = _measured(ss, "E1-pitch", 20, seed=3)

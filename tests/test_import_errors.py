@@ -107,19 +107,26 @@ def test_non_symmetric_stiffness(exported, tmp_path):
 
 
 def test_indefinite_stiffness(exported, tmp_path):
-    """K - c v v^T with v the dilatation about the centroid (v_i = x_i - x_c: no rigid-body
-    component, sum v_i = 0 and sum d_i x v_i = 0), c twice the clamped Rayleigh quotient: still
-    symmetric with a positive diagonal and free of rigid-body stiffness, but indefinite."""
+    """K - c v v^T with v the dilatation of a patch S of 40 unclamped nodes about its centroid
+    (v_i = x_i - x_S on S, 0 elsewhere: no rigid-body component, sum v_i = 0 and
+    sum d_i x v_i = 0), c twice the Rayleigh quotient of v: still symmetric with a positive
+    diagonal and free of rigid-body stiffness, but v^T K_bad v = -v^T K v < 0, indefinite.
+    (The patch keeps K_bad sparse: a dilatation of the whole mesh made it dense and the check's
+    sparse LU took 40 s.)"""
     mesh = exported[0]
     iface = _copy(exported[2], tmp_path)
     u = unit_system("in-lbf-s")
     K = mesh.K / u.f_K
-    v = (mesh.nodes - mesh.nodes.mean(axis=0)).ravel()
-    vf = v.copy()
-    for c3 in range(3):
-        vf[3 * mesh.node_sets["clamp"].nodes + c3] = 0.0
-    c = 2.0 * float(vf @ (K @ vf)) / float(vf @ vf) ** 2
-    Kbad = sp.csr_matrix(K.toarray() - c * np.outer(v, v))
+    free = np.setdiff1d(np.arange(len(mesh.nodes)), mesh.node_sets["clamp"].nodes)
+    patch = free[np.argsort(np.linalg.norm(mesh.nodes[free] - mesh.nodes[free].mean(axis=0), axis=1))[:40]]
+    v = np.zeros(mesh.nodes.shape)
+    v[patch] = mesh.nodes[patch] - mesh.nodes[patch].mean(axis=0)
+    v = v.ravel()
+    c = 2.0 * float(v @ (K @ v)) / float(v @ v) ** 2
+    dofs = np.flatnonzero(v)
+    Kbad = (K - sp.csr_matrix((np.outer(c * v[dofs], v[dofs]).ravel(),
+                               (np.repeat(dofs, dofs.size), np.tile(dofs, dofs.size))), shape=K.shape)).tocsr()
+    assert float(v @ (Kbad @ v)) < 0
     _write_op4(tmp_path / "model.op4", gset_matrix(mesh.M / u.f_m), gset_matrix(Kbad))
     with pytest.raises(ValidationError, match=r"clamped K has 1 negative eigenvalue\(s\) \(indefinite K\)"):
         import_model(iface)

@@ -22,7 +22,8 @@ def _rel(A, B):
     return abs(A - B).max() / abs(B).max()
 
 
-@pytest.fixture(scope="module", params=sorted(CASES))
+@pytest.fixture(scope="module", params=[pytest.param(c, marks=pytest.mark.slow) if c.startswith("core-stage") else c
+                                        for c in sorted(CASES)])
 def native(request):
     hw = load_case(request.param).hardware
     mesh = build_structure(hw, maxh=CASES[request.param])
@@ -59,6 +60,7 @@ def test_round_trip(native, fmt, units, tmp_path):
     assert np.abs(md.R_res - modal.R_res).max() / np.abs(modal.R_res).max() < 1e-9
 
 
+@pytest.mark.slow
 def test_hotfire_has_the_ambient_structure():
     a, h = load_case("core-stage-ambient").hardware, load_case("core-stage-hotfire").hardware
     assert a.structure == h.structure
@@ -66,6 +68,7 @@ def test_hotfire_has_the_ambient_structure():
     assert [(x.name, tuple(x.structure_point)) for x in a.actuators] == [(x.name, tuple(x.structure_point)) for x in h.actuators]
 
 
+@pytest.mark.slow
 def test_imported_structure_checks_the_hardware(tmp_path):
     from fem_models.io.assemble import imported_structure
     from masv.validation import ValidationError

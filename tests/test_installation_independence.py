@@ -51,6 +51,7 @@ def test_slycot_is_installed_for_this_test():
         pytest.skip("slycot not installed (pip install '.[test]')")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case,quick", [("rs25-simplex", False), ("single-engine", True)])
 def test_two_runs_are_byte_identical_with_and_without_slycot(tmp_path, case, quick):
     import control

@@ -128,6 +128,7 @@ def hotfire_quick():
     return hw, st, md
 
 
+@pytest.mark.slow
 def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_does_not(hotfire_quick):
     """V8's cross paths of the hot-fire case at the case's cutoff (100 Hz), against MASV with every
     computed mode dynamic (the exact residual static in all three), where within 40 dB of the

@@ -116,6 +116,7 @@ def _open(browser, path: Path, viewport):
     return page, problems, external
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("view", list(VIEWPORTS))
 def test_report_in_browser(browser, reports, view, tmp_path):
     out, results = reports["faulty"]
@@ -178,6 +179,7 @@ def test_report_in_browser(browser, reports, view, tmp_path):
         page.close()
 
 
+@pytest.mark.slow
 def test_unstable_finding_is_never_under_an_all_passed_banner(browser, reports, tmp_path):
     out, _ = reports["unstable"]
     page, problems, external = _open(browser, out, VIEWPORTS["narrow"])

@@ -59,6 +59,7 @@ def runs(cluster, sweep_inputs):
     return one, two
 
 
+@pytest.mark.slow
 def test_same_seed_same_table_with_1_and_2_workers(runs):
     one, two = runs
     assert (one.n_workers, two.n_workers) == (1, 2)
@@ -67,6 +68,7 @@ def test_same_seed_same_table_with_1_and_2_workers(runs):
     _same(one, two)
 
 
+@pytest.mark.slow
 def test_each_sample_reproduces_masv_margins(runs, sweep_inputs, tmp_path, capsys):
     """Each row against `masv margins --config` on a case file with that sample's K_L and K_ac
     written into it (the command's own path: simplex case -> MASV -> loop_break_margins)."""
@@ -87,6 +89,7 @@ def test_each_sample_reproduces_masv_margins(runs, sweep_inputs, tmp_path, capsy
         assert row["load_resonance_1 [Hz]"] == pytest.approx(f_L, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_killing_a_worker_mid_sweep_loses_nothing(cluster, runs, sweep_inputs):
     cl, client = cluster
     _, variant, params, values = sweep_inputs
@@ -107,6 +110,7 @@ def test_killing_a_worker_mid_sweep_loses_nothing(cluster, runs, sweep_inputs):
     _same(two, run)
 
 
+@pytest.mark.slow
 def test_cli_sweep_on_a_running_scheduler_writes_table_and_report(cluster, tmp_path, capsys):
     """`masv sweep --scheduler ADDRESS` end to end on the module's cluster: Parquet and CSV with the
     same rows and the units, the HTML section with its figures embedded, the worst samples rebuilt."""

@@ -12,6 +12,7 @@ from verification.baseline import (BASELINE_DIR, baseline_checks, find_baseline,
 from verification.cases import case_names, load_case
 
 
+@pytest.mark.slow
 def test_every_embedded_case_has_default_and_quick_baselines():
     for name in case_names():
         case = load_case(name)

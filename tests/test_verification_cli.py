@@ -34,6 +34,7 @@ def single_quick():
     return run_case(load_case("single-engine"), quick=True)
 
 
+@pytest.mark.slow
 def test_single_engine_quick_case_passes_every_check(single_quick):
     r = single_quick
     assert r.error is None, r.error
@@ -60,6 +61,7 @@ def _perturb(monkeypatch, how):
     monkeypatch.setattr(modes, "compute_modal_data", perturbed)
 
 
+@pytest.mark.slow
 def test_wrong_moment_arm_is_caught(monkeypatch):
     _perturb(monkeypatch, "moment_arm")
     r = run_case(load_case("single-engine"), quick=True)
@@ -69,6 +71,7 @@ def test_wrong_moment_arm_is_caught(monkeypatch):
     assert "V8" in failed          # closed loop against Exudyn
 
 
+@pytest.mark.slow
 def test_wrong_gamma_sign_is_caught_and_reported(monkeypatch, tmp_path):
     _perturb(monkeypatch, "gamma_sign")
     out = tmp_path / "r.json"
@@ -123,6 +126,7 @@ def test_unknown_case_and_usage_errors_exit_2(capsys):
     assert run_cli(["frobnicate"]) == 2
 
 
+@pytest.mark.slow
 def test_small_commands_json(capsys):
     assert run_cli(["cases", "--json"]) == 0
     names = {c["name"] for c in json.loads(capsys.readouterr().out)}

@@ -252,6 +252,7 @@ _KILLS = [(st, sig, False) for st in STAGES if st != "old-moved-aside" for sig i
 _KILLS += [(st, sig, True) for st in ("marker-written", "old-moved-aside", "exchanged") for sig in ("INT", "TERM", "KILL")]
 
 
+@pytest.mark.slow
 def test_kill_at_every_stage_leaves_old_or_new_report(tmp_path):
     """SIGINT, SIGTERM and SIGKILL at every stage of publishing (with renameat2 and with the
     two-rename fallback): afterwards the old or the new report is complete under --out (the
@@ -287,6 +288,7 @@ def _cli(out: Path, **env):
                             stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stage, sig", [("figures-written", "INT"), ("marker-written", "TERM"),
                                         ("exchanged", "KILL")])
 def test_cli_killed_while_publishing(tmp_path, stage, sig):
@@ -302,6 +304,7 @@ def test_cli_killed_while_publishing(tmp_path, stage, sig):
     assert _temporaries(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_two_concurrent_runs_into_one_out(tmp_path):
     """Both end with exit 0; the second waits for the first's lock (and says so); one complete
     report remains, no temporary."""
