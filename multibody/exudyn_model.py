@@ -216,6 +216,50 @@ def compute_static_modes(fem: FEMinterface, clamp, interfaces, weights, n_modes:
         _compute_static_modes(fem, clamp, interfaces, weights, n_modes, static_modes)
 
 
+#: Craig-Bampton bases already computed in this process, by content (:func:`cached_static_modes`).
+_CB_CACHE: dict = {}
+#: Bases kept (each is 3 x nodes x modes doubles: 12 MB for the default core stage).
+CB_CACHE_SIZE = 4
+
+
+def _cb_key(fem: FEMinterface, clamp, interfaces, weights, n_modes: int, static_modes: str) -> str:
+    """SHA-256 of everything the Craig-Bampton basis depends on: node positions, M and K (values
+    and pattern), the clamp, the patches with their weights, the number of modes and the kind."""
+    import hashlib
+
+    h = hashlib.sha256(f"{int(n_modes)}|{static_modes}".encode())
+    parts = [fem.GetNodePositionsAsArray(), np.asarray(clamp)]
+    for mat in (fem.GetStiffnessMatrix(sparse=True), fem.GetMassMatrix(sparse=True)):
+        c = sps.csr_matrix(mat)
+        c.sort_indices()
+        parts += [c.indptr, c.indices, c.data]
+    parts += [np.asarray(i) for i in interfaces] + [np.asarray(w, float) for w in weights]
+    for a in parts:
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype}{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def cached_static_modes(fem: FEMinterface, clamp, interfaces, weights, n_modes: int, static_modes: str) -> None:
+    """:func:`compute_static_modes`, computed once per content in this process.
+
+    The basis depends on the mesh, the patches and the mode count only, never on the loads: the
+    unloaded and nonlinear variants of a case (``verification.formulations.unloaded``, V12) rebuild
+    the Exudyn model on the same mesh and reuse it (a copy: bit-identical to computing it again,
+    the solve being seeded)."""
+    key = _cb_key(fem, clamp, interfaces, weights, n_modes, static_modes)
+    hit = _CB_CACHE.get(key)
+    if hit is None:
+        compute_static_modes(fem, clamp, interfaces, weights, n_modes, static_modes)
+        hit = (np.array(fem.modeBasis["matrix"]), np.array(fem.eigenValues), fem.modeBasis.get("type", "HCBmodes"))
+        while len(_CB_CACHE) >= CB_CACHE_SIZE:
+            _CB_CACHE.pop(next(iter(_CB_CACHE)))
+        _CB_CACHE[key] = hit
+    fem.modeBasis = {"matrix": hit[0].copy(), "type": hit[2]}
+    fem.eigenValues = hit[1].copy()
+
+
 def _compute_static_modes(fem, clamp, interfaces, weights, n_modes: int, static_modes: str) -> None:
     clamp_w = np.full(len(clamp), 1.0 / len(clamp))
     if static_modes == "RBE2":
@@ -340,8 +384,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     patch_names = [f"gimbal:{e.name}" for e in hardware.engines] + [f"attach:{a.name}" for a in hardware.actuators]
     patches = {n: _node_set(fem, n) for n in patch_names}
     say(f"Craig-Bampton modes ({static_modes}, {len(patches)} patches, {n_modes} eigenmodes)")
-    compute_static_modes(fem, clamp, [patches[n][0] for n in patch_names], [patches[n][1] for n in patch_names],
-                         int(n_modes), static_modes)
+    cached_static_modes(fem, clamp, [patches[n][0] for n in patch_names], [patches[n][1] for n in patch_names],
+                        int(n_modes), static_modes)
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()

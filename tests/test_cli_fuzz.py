@@ -14,8 +14,8 @@ example's trimesh mass properties take milliseconds.
 from __future__ import annotations
 
 import string
-import pytest
 
+import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from masv.validation import ValidationError
