@@ -90,3 +90,16 @@ def test_axis_rotates_the_body():
     np.testing.assert_allclose(side.cg, [-down.cg[2], 0, 0], atol=1e-9)
     assert side.inertia_cg[0, 0] == pytest.approx(down.inertia_cg[2, 2], rel=1e-9)
     assert side.inertia_cg[2, 2] == pytest.approx(down.inertia_cg[0, 0], rel=1e-6)
+
+
+def test_mass_properties_cache_returns_the_computed_values_and_cannot_be_corrupted():
+    """Issue 12: the revolved-shell integration is done once per geometry; the cached result is
+    the uncached one bit for bit, for equal geometries only."""
+    from fem_models.hardware import nozzle as nz
+
+    g = nz.NozzleGeometry(sections=64, length=2.9)
+    m0, cg0, I0 = nz._engine_frame_mass_properties_uncached(g)
+    nz.nozzle_mass_properties(g)
+    again = nz.nozzle_mass_properties(nz.NozzleGeometry(sections=64, length=2.9))     # equal, not the same
+    assert again.mass == m0 and np.array_equal(again.cg, cg0) and np.array_equal(again.inertia_cg, I0)
+    assert nz.nozzle_mass_properties(nz.NozzleGeometry(sections=64, length=3.0)).mass != m0

@@ -24,6 +24,8 @@ The wall has constant thickness measured along the contour normal.  The faceting
 """
 from __future__ import annotations
 
+import functools
+
 import math
 
 import numpy as np
@@ -200,9 +202,32 @@ def nozzle_mass_properties(nozzle: NozzleGeometry, axis=(0.0, 0.0, -1.0)) -> Mas
     MassProperties
         ``mass`` (kg), ``cg`` (m, relative to the gimbal), ``inertia_cg`` (kg m^2, global axes).
     """
+    axis = unit_vector("axis", axis)
+    m, cg, I = _engine_frame_mass_properties(nozzle)
+    R = _rotation_from_minus_z(axis)
+    return MassProperties(mass=m, cg=R @ cg, inertia_cg=R @ I @ R.T)
+
+
+@functools.lru_cache(maxsize=64)
+def _engine_frame_mass_properties_cached(nozzle: NozzleGeometry):
+    m, cg, I = _engine_frame_mass_properties_uncached(nozzle)
+    cg.setflags(write=False)
+    I.setflags(write=False)
+    return m, cg, I
+
+
+def _engine_frame_mass_properties(nozzle: NozzleGeometry):
+    """Mass, cg and inertia about the cg in the engine frame (axis -z), computed once per geometry
+    in a process (``NozzleGeometry`` is a frozen dataclass of numbers: equal geometries are equal
+    keys).  The revolved shell costs ~0.6 s per engine at 512 sections, and every case load resolves
+    every engine (issue 12: 2.5 s of each core-stage load)."""
+    m, cg, I = _engine_frame_mass_properties_cached(nozzle)
+    return m, np.array(cg), np.array(I)
+
+
+def _engine_frame_mass_properties_uncached(nozzle: NozzleGeometry):
     import trimesh
 
-    axis = unit_vector("axis", axis)
     shell = shell_mesh(nozzle)
     mp = shell.mass_properties
     parts = [(float(mp.mass), np.asarray(mp.center_mass, float), np.asarray(mp.inertia, float))]
@@ -216,5 +241,4 @@ def nozzle_mass_properties(nozzle: NozzleGeometry, axis=(0.0, 0.0, -1.0)) -> Mas
         parts.append((nozzle.powerhead_mass, np.array([0.0, 0.0, -nozzle.powerhead_offset]),
                       np.asarray(cmp.inertia, float)))
     m, cg, I = combine(parts)
-    R = _rotation_from_minus_z(axis)
-    return MassProperties(mass=m, cg=R @ cg, inertia_cg=R @ I @ R.T)
+    return float(m), np.asarray(cg, float), np.asarray(I, float)
