@@ -96,6 +96,9 @@ def table(r: dict) -> str:
 
 
 def main(argv=None):
+    from verification.cli import _fast_exudyn
+
+    _fast_exudyn()                 # the module `masv verify` uses (before the first import of exudyn)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", nargs="+", default=["core-stage-ambient"])
     ap.add_argument("--modes", nargs="+", choices=["default", "quick"], default=["default", "quick"])
