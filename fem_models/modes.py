@@ -69,14 +69,66 @@ def arpack_start(n: int, dtype=float) -> np.ndarray:
     return v0.astype(dtype)
 
 
+class SparseCholesky:
+    """Sparse Cholesky factor of a symmetric positive definite matrix (NGSolve's ``sparsecholesky``:
+    its own fill-reducing ordering, supernodal, only ``L`` stored); ``solve(b)`` for ``b`` of shape
+    ``(n,)`` or ``(n, k)``.
+
+    Issue 12 (FEM at scale): SuperLU, even in symmetric mode with minimum-degree ordering of
+    ``A^T + A``, stores ``L`` and ``U`` with a poorer ordering.  Measured on a single-engine mesh of
+    58,949 DoF (one process, CPU s): SuperLU 27.8 s and 65.9 M nonzeros in ``L + U`` (about 0.8 GB),
+    this factor 7.9 s and 0.26 GB; the solutions agree to 1.3e-11 relative.  On the 200,000-DoF core
+    stage SuperLU's fill is what ran out (``benchmarks/fem.py --sweep``).
+    """
+
+    def __init__(self, A):
+        import ngsolve
+        import ngsolve.la as la
+
+        # one thread: with NGSolve's default pool the factor differs run to run at 1e-13 (measured),
+        # with one it is bit-identical run to run and process to process (the reports' promise)
+        ngsolve.SetNumThreads(1)
+
+        A = sp.coo_matrix(A)
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise ValidationError("A", f"expected a square matrix, got {A.shape}")
+        self.shape = (n, n)
+        self._A = la.SparseMatrixd.CreateFromCOO(A.row.astype(np.int64), A.col.astype(np.int64),
+                                                 A.data.astype(float), n, n)
+        self._inv = self._A.Inverse(inverse="sparsecholesky")
+        self._u, self._w = self._A.CreateColVector(), self._A.CreateColVector()
+
+    @property
+    def memory_bytes(self) -> int:
+        """Bytes held by the factor (NGSolve's own count)."""
+        return int(sum(m.host for m in self._inv.GetMemoryUsage()))
+
+    def _solve1(self, b: np.ndarray) -> np.ndarray:
+        self._u.FV().NumPy()[:] = b
+        self._w.data = self._inv * self._u
+        x = np.array(self._w.FV().NumPy())
+        if not np.all(np.isfinite(x)):
+            raise RuntimeError("sparse Cholesky: the matrix is singular or not positive definite")
+        return x
+
+    def solve(self, b) -> np.ndarray:
+        b = np.asarray(b, float)
+        if b.shape[0] != self.shape[0] or b.ndim not in (1, 2):
+            raise ValidationError("b", f"expected shape ({self.shape[0]},) or ({self.shape[0]}, k), got {b.shape}")
+        if b.ndim == 1:
+            return self._solve1(b)
+        return np.column_stack([self._solve1(b[:, j]) for j in range(b.shape[1])]) if b.shape[1] else b.copy()
+
+
 def spd_lu(A):
-    """Sparse LU of a symmetric positive definite matrix (``K - sigma M`` with ``sigma < 0``, the
-    stiffness with the gimbals held): SuperLU in symmetric mode, minimum-degree ordering of
-    ``A^T + A`` and diagonal pivots.  On the core stage (15k DoF) it has half the fill of the default
-    column ordering (COLAMD, meant for unsymmetric matrices) and factorises 2x faster; the
-    solutions agree to 4e-12."""
-    return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options={"SymmetricMode": True})
+    """Factor of a symmetric positive definite matrix (``K - sigma M`` with ``sigma < 0``, the
+    stiffness with the gimbals held) with a ``solve(b)`` method: :class:`SparseCholesky`.
+
+    Before issue 12's scale work this was SuperLU in symmetric mode with minimum-degree ordering
+    of ``A^T + A`` (half the fill of COLAMD on the 15k-DoF core stage); the sparse Cholesky has
+    again 3x less memory and is 3.5x faster at 59k DoF, solutions within 1.3e-11."""
+    return SparseCholesky(A)
 
 
 def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None):
