@@ -25,6 +25,10 @@ import pstats
 import sys
 import time
 from contextlib import contextmanager
+from pathlib import Path
+
+# benchmarks/multibody.py is named like the package: drop this directory so `import multibody` finds it
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 #: Per-step wall seconds before issue 12 (core-stage-ambient default, idle machine): the runner's
 #: first profile (``verification.runner.FEM_STEPS``), kept here because the runner's table is an
