@@ -131,20 +131,28 @@ def spd_lu(A):
     return SparseCholesky(A)
 
 
-def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None):
-    """The lowest ``n_modes`` eigenpairs ``(omega2 (k,), Phi (nq, k))`` by shift-invert Lanczos."""
+#: Default shift of the shift-invert Lanczos solve, (rad/s)^2: below zero, so ``K - sigma M`` is
+#: positive definite with the gimbal (zero-frequency) modes present.
+DEFAULT_SIGMA = -1.0 * (2 * np.pi) ** 2
+
+
+def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, progress=None, factor=None):
+    """The lowest ``n_modes`` eigenpairs ``(omega2 (k,), Phi (nq, k))`` by shift-invert Lanczos.
+
+    ``factor``: a factor of ``K - sigma M`` already computed (:func:`spd_lu`), reused when the solve
+    is repeated with more modes (``compute_modal_data(f_max_hz=...)``)."""
     nq = system.n_dofs
     n_modes = int(n_modes)
     if not 1 <= n_modes < nq - 1:
         raise ValidationError("n_modes", f"expected 1..{nq - 2}, got {n_modes}")
     if sigma is None:
         # below zero, a fraction of the smallest structural stiffness-to-mass ratio scale
-        sigma = -1.0 * (2 * np.pi) ** 2
+        sigma = DEFAULT_SIGMA
     if progress:
         progress(f"eigsh: {n_modes} modes of {nq} DoF (shift {sigma:.3g})")
     t0 = time.perf_counter()
     K, M = system.K.tocsc(), system.M.tocsc()
-    lu = spd_lu(K - sigma * M)                         # the shift-invert operator, one factorisation
+    lu = spd_lu(K - sigma * M) if factor is None else factor   # the shift-invert operator, one factorisation
     OPinv = spla.LinearOperator((nq, nq), matvec=lu.solve, dtype=float)
     w, V = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", v0=arpack_start(nq), OPinv=OPinv)
     del lu, OPinv
@@ -217,11 +225,13 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
     t0 = time.perf_counter()
     if f_max_hz is not None:
         k = max(n_r + 10, n_modes or 0)
+        factor = spd_lu(system.K.tocsc() - DEFAULT_SIGMA * system.M.tocsc())    # once for every repeat
         while True:
-            w2, V = solve_modes(system, min(k, system.n_dofs - 2), progress=progress)
+            w2, V = solve_modes(system, min(k, system.n_dofs - 2), progress=progress, factor=factor)
             if np.sqrt(max(w2[-1], 0.0)) > 2 * np.pi * f_max_hz or k >= system.n_dofs - 2:
                 break
             k = 2 * k
+        del factor
         keep = np.sqrt(np.maximum(w2, 0)) <= 2 * np.pi * f_max_hz
         keep[:n_r] = True
         w2, V = w2[keep], V[:, keep]

@@ -192,3 +192,15 @@ def test_modal_data_is_bit_identical_run_to_run(small):
         assert np.array_equal(e.psi_beta, f.psi_beta) and np.array_equal(e.phi_0, f.phi_0)
     f1 = full_fem_frequencies_hz(system, 6)
     assert np.array_equal(f1, full_fem_frequencies_hz(system, 6))
+
+
+def test_f_max_keeps_every_mode_below_it_and_only_those(small):
+    """``f_max_hz`` (the FEM size sweep's setting, one factorisation reused while the solve grows):
+    the kept modes are exactly those of a larger plain solve up to f_max, same frequencies."""
+    _, _, out = small
+    system, _ = out["rigid"]
+    wide = compute_modal_data(system, n_modes=40, residual=False)
+    f_max = 0.5 * (wide.frequencies_hz[20] + wide.frequencies_hz[21])     # between two modes
+    md = compute_modal_data(system, f_max_hz=f_max, residual=False)
+    assert md.n_modes == 21 and md.frequencies_hz[-1] <= f_max
+    np.testing.assert_allclose(md.frequencies_hz, wide.frequencies_hz[:21], rtol=1e-9, atol=1e-9)
