@@ -86,7 +86,8 @@ class SparseCholesky:
         import ngsolve.la as la
 
         # one thread: with NGSolve's default pool the factor differs run to run at 1e-13 (measured),
-        # with one it is bit-identical run to run and process to process (the reports' promise)
+        # with one it is bit-identical run to run and process to process (the reports' promise).
+        # The setting is the process's: NGSolve's assembly gives the same bits with it (checked).
         ngsolve.SetNumThreads(1)
 
         A = sp.coo_matrix(A)
