@@ -77,8 +77,9 @@ class SparseCholesky:
     Issue 12 (FEM at scale): SuperLU, even in symmetric mode with minimum-degree ordering of
     ``A^T + A``, stores ``L`` and ``U`` with a poorer ordering.  Measured on a single-engine mesh of
     58,949 DoF (one process, CPU s): SuperLU 27.8 s and 65.9 M nonzeros in ``L + U`` (about 0.8 GB),
-    this factor 7.9 s and 0.26 GB; the solutions agree to 1.3e-11 relative.  On the 200,000-DoF core
-    stage SuperLU's fill is what ran out (``benchmarks/fem.py --sweep``).
+    this factor 7.9 s and 0.26 GB; the solutions agree to 1.3e-11 relative.  SuperLU's fill is the
+    part of the FEM size sweep (``benchmarks/fem.py --sweep``) that grows fastest: with it
+    ``estimate_mesh`` puts the 203,000-DoF core stage at 9.5 GB.
     """
 
     def __init__(self, A):
