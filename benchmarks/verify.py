@@ -25,6 +25,10 @@ import pstats
 import sys
 import time
 from contextlib import contextmanager
+from pathlib import Path
+
+# benchmarks/multibody.py is named like the package: drop this directory so `import multibody` finds it
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 #: Per-step wall seconds before issue 12 (core-stage-ambient default, idle machine): the runner's
 #: first profile (``verification.runner.FEM_STEPS``), kept here because the runner's table is an
@@ -96,6 +100,9 @@ def table(r: dict) -> str:
 
 
 def main(argv=None):
+    from verification.cli import _fast_exudyn
+
+    _fast_exudyn()                 # the module `masv verify` uses (before the first import of exudyn)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", nargs="+", default=["core-stage-ambient"])
     ap.add_argument("--modes", nargs="+", choices=["default", "quick"], default=["default", "quick"])

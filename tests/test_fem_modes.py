@@ -76,6 +76,7 @@ def test_rigid_gamma_is_geometric_moment_arm(single):
     assert amp == pytest.approx(1 / np.sqrt(e.axes[:, 0] @ J @ e.axes[:, 0]), rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pm", ["rigid", "rbe3"])
 def test_residual_flexibility_equals_all_mode_sum(small, pm):
     """V4: R_res + computed modes == dense sum over ALL elastic modes (1e-8)."""
@@ -131,6 +132,7 @@ def test_single_engine_load_resonance_and_pendulum(single):
     np.testing.assert_allclose(f[:2], fp, rtol=0.02)
 
 
+@pytest.mark.slow
 def test_core_stage_ambient_and_hotfire():
     amb = load_config("core-stage-ambient")
     hot = load_config("core-stage-hotfire")
@@ -190,3 +192,15 @@ def test_modal_data_is_bit_identical_run_to_run(small):
         assert np.array_equal(e.psi_beta, f.psi_beta) and np.array_equal(e.phi_0, f.phi_0)
     f1 = full_fem_frequencies_hz(system, 6)
     assert np.array_equal(f1, full_fem_frequencies_hz(system, 6))
+
+
+def test_f_max_keeps_every_mode_below_it_and_only_those(small):
+    """``f_max_hz`` (the FEM size sweep's setting, one factorisation reused while the solve grows):
+    the kept modes are exactly those of a larger plain solve up to f_max, same frequencies."""
+    _, _, out = small
+    system, _ = out["rigid"]
+    wide = compute_modal_data(system, n_modes=40, residual=False)
+    f_max = 0.5 * (wide.frequencies_hz[20] + wide.frequencies_hz[21])     # between two modes
+    md = compute_modal_data(system, f_max_hz=f_max, residual=False)
+    assert md.n_modes == 21 and md.frequencies_hz[-1] <= f_max
+    np.testing.assert_allclose(md.frequencies_hz, wide.frequencies_hz[:21], rtol=1e-9, atol=1e-9)
