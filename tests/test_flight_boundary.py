@@ -346,6 +346,10 @@ def test_free_single_engine_case_passes_every_check():
     doc = tomllib.loads(case_path("single-engine").read_text())
     doc.update(name="single-engine-free", hardware=hw)
     doc["analysis"]["cutoff_hz"] = 300.0
+    # V10's cutoffs too: at 60-200 Hz (the clamped case's) the 107 Hz mode is static and the
+    # pendulum error is 0.3-0.5 % whatever the residual (measured; the quasi-static treatment of a
+    # mode near the cutoff), which V10's "residual beats truncation" and largest-cutoff checks catch
+    doc["quick"]["cutoffs_hz"] = [300.0, 400.0, 600.0]
     res = run_case(case_from_dict(doc), quick=True)
     failed = [(c.id, c.quantity) for c in res.checks if not c.passed]
     assert res.error is None and failed == []
