@@ -55,11 +55,14 @@ def test_imported_modes_give_the_projects_modal_data(known):
 
 
 def _v13(hw_case_path, tmp_path):
+    from verification.formulations import damped
+
     case = imported_case_file("single-engine", hw_case_path, tmp_path / "case.toml", quick=True)
     st = case.settings(True)
     hw = case.hardware
     system = assemble_system(imported_structure(hw.structure.file, hw), hw)
-    modal = compute_modal_data(system, hw, n_modes=2 + st.fem_modes, zeta=st.zeta)
+    modal = compute_modal_data(system, hw, n_modes=2 + st.fem_modes, zeta=0.0)
+    _, modal = damped(modal, hw, st)                   # the case's structural damping, as formulations.build
     f = types.SimpleNamespace(hardware=hw, system=system, settings=st, modal=modal,
                               masv=build_masv_model(modal, hw, st))
     res = CaseResult("x")
