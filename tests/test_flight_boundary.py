@@ -331,6 +331,7 @@ def test_case_with_free_structure_and_loads_rejected(tmp_path):
         case_from_dict({"name": "x", "kind": "fem", "hardware": data})
 
 
+@pytest.mark.slow
 def test_free_single_engine_case_passes_every_check():
     """The whole suite (V3-V10) on a free single engine with a payload: every check passes, the
     rigid-body modes are checked (V3 mass, V6 frequencies, V8 eigenvalues) and V11 has no baseline

@@ -244,6 +244,7 @@ def test_notch_from_dwell_points_recovers_a_known_zero_pair():
         notch_from_points(f * 1.5, H(f * 1.5))
 
 
+@pytest.mark.slow
 def test_dwells_on_the_linear_exudyn_model_find_the_linearisation_notch(coarse):
     from multibody.exudyn_model import build_exudyn_model
     from verification.identify import dwell_test, linear_notch_hz, notch_from_points

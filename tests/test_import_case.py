@@ -71,6 +71,7 @@ def single_engine_native():
     return run_case(load_case("single-engine"), quick=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmt, units, route", [("nastran", "in-lbf-s", "interface"), ("abaqus", "SI", "npz")])
 def test_single_engine_imported_verifies_like_native(single_engine_native, fmt, units, route, tmp_path):
     native = single_engine_native
@@ -103,6 +104,7 @@ def test_single_engine_imported_verifies_like_native(single_engine_native, fmt, 
         assert not v13 and any(f.check_id == "V13" and "not applicable" in f.text for f in imported.findings)
 
 
+@pytest.mark.slow
 def test_imported_case_cli_runs_verify_config(tmp_path):
     """``masv verify --config`` on a case naming an interface TOML: exit 0/1 like any case, a
     report, and V4 on the model itself."""
