@@ -119,8 +119,15 @@ def hotfire_quick():
     from verification.cases import load_case
     from verification.formulations import build, static_damping_of
 
+    import dataclasses
+
     case = load_case("core-stage-hotfire")
-    st = case.settings(True)
+    # 24 FEM modes (the quick case had 24 until it took the default's 40, see its [quick]): the
+    # static set is then the modes from f_c to ~150 Hz, whose thrust stiffness is what the paper's
+    # condensation drops.  With 40 modes the static set reaches higher and the loaded condensation
+    # differs from all-dynamic by 0.25 / 0.05 / 0.15 dB (measured): the static modes' neglected
+    # inertia (paper Section 4), not the thrust; V8 compares with Exudyn, not with this reference.
+    st = dataclasses.replace(case.settings(True), fem_modes=24)
     f = build(case, st, exudyn=False, kinematics=False)
     return f.hardware, st, f.modal, static_damping_of(f.modal, st)
 
