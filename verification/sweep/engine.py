@@ -213,11 +213,18 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
 #: taken from the samples; a sweep has no use for it), and the event-loop tick (20 ms), memory
 #: monitor (100 ms) and system monitor (500 ms) slowed down: measured on rs25-simplex (1 worker,
 #: 300 samples) they took 2.2 % of the task CPU in the worker and 4.7 % in the scheduler/client
-#: process with the defaults, 1.0 % and 2.6 % with these.
+#: process with the defaults, 1.0 % and 2.6 % with these.  The nanny's environment keeps Dask's
+#: one-thread BLAS settings but not its ``MALLOC_TRIM_THRESHOLD_=65536``: setting that variable
+#: turns off glibc's dynamic mmap threshold, so every large temporary array is mmap'ed and
+#: page-faulted afresh; measured on core-stage-ambient --quick (48 samples, idle machine) the
+#: worker's CPU per sample was 0.278 s with it and 0.215 s without, against 0.197 s in a plain
+#: loop (overhead +41 % -> +12 % CPU).
 LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
                        "distributed.admin.tick.interval": "500ms",
                        "distributed.worker.memory.monitor-interval": "1s",
-                       "distributed.admin.system-monitor.interval": "2s"}
+                       "distributed.admin.system-monitor.interval": "2s",
+                       "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1,
+                                                               "OPENBLAS_NUM_THREADS": 1}}
 
 
 def warm_up(client) -> None:
