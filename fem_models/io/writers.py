@@ -84,6 +84,16 @@ def gset_matrix(A: sp.csr_matrix) -> sp.csr_matrix:
     return (P @ A @ P.T).tocsr()
 
 
+def _prepare(mesh: StructureMesh, out_dir, units: str):
+    """What every mesh writer starts from: the unit system, the (created) output directory, the
+    element block, the node coordinates and the material in the model's units."""
+    u = unit_system(units)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    typ, conn = _element_block(mesh)
+    return u, out, typ, conn, mesh.nodes / u.f_L, _material_model(mesh, u)
+
+
 def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str = "large",
                   interface_extra: str = "") -> dict:
     """Write ``model.bdf``, ``model.op4`` and ``interface.toml`` to ``out_dir`` (module docstring).
@@ -94,14 +104,9 @@ def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str
 
     from .op4 import write_bigmat
 
-    u = unit_system(units)
     if field not in ("large", "free"):
         raise ValidationError("field", f"expected 'large' or 'free', got {field!r}")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    typ, conn = _element_block(mesh)
-    xyz = mesh.nodes / u.f_L
-    E, nu, rho = _material_model(mesh, u)
+    u, out, typ, conn, xyz, (E, nu, rho) = _prepare(mesh, out_dir, units)
     f = io.StringIO()
     f.write(f"$ masv export: {mesh.n_nodes} grids, {conn.shape[0]} CTETRA ({typ}), units {u.name}\n"
             f"$ mass and stiffness (g-set, grid ids ascending) in model.op4: MGG, KGG\nBEGIN BULK\n")
@@ -152,12 +157,7 @@ def write_mtx(A: sp.csr_matrix, path) -> Path:
 
 def write_abaqus(mesh: StructureMesh, out_dir, *, units: str = "SI", interface_extra: str = "") -> dict:
     """Write ``model.inp``, ``model_MASS1.mtx``, ``model_STIF1.mtx`` and ``interface.toml``."""
-    u = unit_system(units)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    typ, conn = _element_block(mesh)
-    xyz = mesh.nodes / u.f_L
-    E, nu, rho = _material_model(mesh, u)
+    u, out, typ, conn, xyz, (E, nu, rho) = _prepare(mesh, out_dir, units)
     f = io.StringIO()
     f.write(f"*HEADING\nmasv export: {mesh.n_nodes} nodes, {conn.shape[0]} {typ}, units {u.name}\n")
     f.write("*NODE, NSET=NALL\n")
