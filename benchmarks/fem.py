@@ -33,14 +33,19 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run(maxh, n_modes_list):
+def build_timed(maxh: float):
+    """The core-stage hardware, its mesh at ``maxh`` and FE system, with the time (s) of each."""
     hw = load_config("core-stage-ambient")
     t0 = time.perf_counter()
     mesh = build_structure(hw, maxh=maxh)
     t_mesh = time.perf_counter() - t0
     t0 = time.perf_counter()
     system = assemble_system(mesh, hw)
-    t_sys = time.perf_counter() - t0
+    return hw, mesh, system, t_mesh, time.perf_counter() - t0
+
+
+def run(maxh, n_modes_list):
+    hw, mesh, system, t_mesh, t_sys = build_timed(maxh)
     print(f"\n== core_stage maxh={maxh}: mesh DoF {mesh.n_dofs}, system DoF {system.n_dofs}; "
           f"mesh+assembly {t_mesh:.2f} s, coupling {t_sys:.2f} s")
     tracemalloc.start()
@@ -86,13 +91,7 @@ def one_size(maxh: float) -> dict:
     """One size of the sweep, in this process: the figures as a dict (printed as JSON by the child)."""
     from fem_models.structures import estimate_mesh
 
-    hw = load_config("core-stage-ambient")
-    t0 = time.perf_counter()
-    mesh = build_structure(hw, maxh=maxh)
-    t_mesh = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    system = assemble_system(mesh, hw)
-    t_sys = time.perf_counter() - t0
+    hw, mesh, system, t_mesh, t_sys = build_timed(maxh)
     t0 = time.perf_counter()
     md = compute_modal_data(system, f_max_hz=SWEEP_F_MAX_HZ, residual=True)
     t_md = time.perf_counter() - t0
