@@ -102,9 +102,12 @@ class Eigenvalue:
     damping_ratio: float
 
 
-def closed_loop_eigenvalues(model: MasvModel) -> list[Eigenvalue]:
-    """Eigenvalues of the closed servo loops, sorted by natural frequency (one of each conjugate pair)."""
-    ev = np.linalg.eigvals(model.ss.A)
+def closed_loop_eigenvalues(model: MasvModel, ev=None) -> list[Eigenvalue]:
+    """Eigenvalues of the closed servo loops, sorted by natural frequency (one of each conjugate pair).
+
+    ``ev``: the eigenvalues of ``model.ss.A`` when the caller already has them (computed here
+    otherwise)."""
+    ev = np.linalg.eigvals(model.ss.A) if ev is None else np.asarray(ev, complex)
     ev = ev[ev.imag >= -1e-9 * np.maximum(abs(ev), 1)]
     ev = ev[np.argsort(abs(ev))]
     out = []

@@ -90,10 +90,11 @@ def model_metrics(model: MasvModel, *, notch_band_hz=NOTCH_BAND_HZ, notch_points
         acts[name] = ActuatorMetrics(m.gain_margin_db, m.phase_crossover_hz, m.phase_margin_deg, m.gain_crossover_hz,
                                      notches[j])
     n = model.modal.n_gimbal_modes
-    ev = np.linalg.eigvals(model.ss.A)
-    ev = ev[~rigid_body_eigenvalues(ev, model.modal.n_body_modes, model.modal.rigid_tol_hz)]   # free vehicle
+    ev_all = np.linalg.eigvals(model.ss.A)                 # once: stability and the damping ratios
+    ev = ev_all[~rigid_body_eigenvalues(ev_all, model.modal.n_body_modes, model.modal.rigid_tol_hz)]   # free vehicle
     unstable = ev.real > UNSTABLE_RTOL * np.maximum(np.abs(ev), 1.0)
-    osc = [e for e in closed_loop_eigenvalues(model) if abs(e.value.imag) > 0 and e.frequency_hz <= damping_max_hz]
+    osc = [e for e in closed_loop_eigenvalues(model, ev_all)
+           if abs(e.value.imag) > 0 and e.frequency_hz <= damping_max_hz]
     least = min(osc, key=lambda e: e.damping_ratio) if osc else None
     return ModelMetrics(
         actuators=acts,
