@@ -69,6 +69,7 @@ def test_swapping_two_actuators_names_changes_the_key():
     (("hardware", "gravity"), [0.0, 0.0, -9.81]), (("hardware", "structure", "params", "arm_depth"), 0.14),
     (("hardware", "structure", "material", "E"), 2.1e11), (E0 + ("nozzle", "sections"), 256),
     (A0 + ("engine_point",), [0.75, 0.0, -0.56]),
+    (("analysis", "condensation"), "paper"), (("analysis", "damped_static_modes"), False),   # both move V11 (issue 10)
 ])
 def test_what_determines_the_values_changes_the_key(path, value):
     assert baseline_key(_case("single-engine", (path, value)), False) != baseline_key(load_case("single-engine"), False)
@@ -79,6 +80,7 @@ def test_what_determines_the_values_changes_the_key(path, value):
     (("analysis", "band_hz"), [1.0, 20.0]), (("analysis", "n_freq"), 100), (("analysis", "cutoffs_hz"), [60.0, 100.0]),
     (("analysis", "eig_max_hz"), 30.0), (("analysis", "step_actuator"), "E1-yaw"),
     (("analysis", "maxh"), 0.1),                      # the structure's own maxh, written as an override
+    (("analysis", "condensation"), "loaded"),         # the default's effective condensation, written out
     (A0 + ("overrides",), {"K_ac": 1.2e8}),           # the preset's own value, written out
     (E0 + ("thrust",), 0),                            # 0 as a TOML integer
     (E0 + ("gimbal",), [-0.0, 0.0, 0.0]),             # -0.0
@@ -89,8 +91,9 @@ def test_what_does_not_determine_the_values_keeps_the_key(path, value):
 
 def test_the_key_document_names_the_settings_it_includes():
     doc = key_document(load_case("single-engine"), True)
-    assert doc["settings"] == {"maxh": 0.2, "fem_modes": 24.0, "cutoff_hz": 100.0, "residual": True,
-                               "damping": {"model": "stiffness", "zeta": 0.005, "f_ref_hz": "load_resonance"}}
+    assert doc["settings"] == {"maxh": 0.2, "fem_modes": 24.0, "cutoff_hz": 250.0, "residual": True,
+                               "damping": {"model": "stiffness", "zeta": 0.005, "f_ref_hz": "load_resonance"},
+                               "condensation": "loaded", "damped_static_modes": True}
     assert "name" not in doc["hardware"] and "description" not in doc["hardware"]
 
 

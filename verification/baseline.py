@@ -14,10 +14,11 @@ float with ``repr``, ``-0.0`` as ``0.0``) of :func:`key_document`:
   on: the effective mesh size ``maxh`` (the ``[analysis]``/``[quick]`` override, else the
   structure's), ``fem_modes`` (which modes exist), ``cutoff_hz`` and ``residual`` (the MASV
   partition that gives the pendulum and load-resonance frequencies) and ``damping`` (the
-  structural damping of SPEC 4.4, model, ratio and reference: it moves the piston antiresonance).
-  Not yet in the key (issue 10, left for the next baseline regeneration of every case):
-  ``condensation`` and ``damped_static_modes``, which move the V11 values too (a case that sets
-  them differs from the embedded default only through them finds the default's baseline).  Left out: the case and hardware names and descriptions (no
+  structural damping of SPEC 4.4, model, ratio and reference: it moves the piston antiresonance),
+  the effective static ``condensation`` (:func:`verification.cases.condensation_of`: ``"loaded"``
+  or ``"paper"``, so a case that leaves it to the default and one that names the same form share
+  a baseline) and ``damped_static_modes`` (the Kelvin-Voigt static modes, ``masv.model``); both
+  move the V11 values (issue 10).  Left out: the case and hardware names and descriptions (no
   physics), the Exudyn settings ``cb_modes``/``static_modes`` and the V8-V10 settings (V11
   compares MASV only), and the preset name of an actuator (its parameters are hashed).
 - Simplex cases: the actuator parameters and the rigid load (``J_n``, ``R``, ``K_L``, ``K_n``,
@@ -53,7 +54,7 @@ VERSION = 2
 QUANTITIES = {"pendulum_hz": "pendulum mode", "load_resonance_hz": "load-resonance mode",
               "antiresonance_hz": "piston antiresonance"}
 #: The analysis settings that determine the V11 values of a FEM case (module docstring).
-KEY_SETTINGS = ("maxh", "fem_modes", "cutoff_hz", "residual", "damping")
+KEY_SETTINGS = ("maxh", "fem_modes", "cutoff_hz", "residual", "damping", "condensation", "damped_static_modes")
 _ENGINE_FIELDS = ("name", "gimbal", "pitch_axis", "yaw_axis", "thrust", "thrust_direction", "K_n", "D_n")
 _ACTUATOR_FIELDS = ("name", "engine", "structure_point", "engine_point")
 
@@ -114,8 +115,11 @@ def key_document(case, quick: bool) -> dict:
     hw = canonical_hardware(case.hardware)
     maxh = st.maxh if st.maxh is not None else case.hardware.structure.maxh
     hw["structure"].pop("maxh", None)       # the effective mesh size is in the settings
-    settings = {k: _canon(getattr(st, k)) for k in KEY_SETTINGS if k != "maxh"}
+    from .cases import condensation_of
+
+    settings = {k: _canon(getattr(st, k)) for k in KEY_SETTINGS if k not in ("maxh", "condensation")}
     settings["maxh"] = _canon(maxh)
+    settings["condensation"] = condensation_of(st, case.hardware)
     return {"kind": "fem", "hardware": hw, "settings": settings}
 
 
