@@ -141,6 +141,7 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
     He = exudyn_response(ss_ex, freqs, ins, outs)
     i0, o0 = ins.index(sig.command(first.name)), outs.index(sig.actuator_signal("x_a", first.name))
     direct = np.abs(Hm[:, o0, i0]).max()
+    direct_rows = []
     for i_name, o_name in pairs:
         i, o = ins.index(i_name), outs.index(o_name)
         peak = np.abs(Hm[:, o, i]).max()
@@ -161,12 +162,15 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
                       f"peaks {20 * np.log10(peak / level):.1f} dB relative to the direct stroke response)")))
             continue
         db, deg, npts = response_differences(Hm[:, o, i], He[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
+        if (i_name, o_name) in direct_pairs:
+            direct_rows.append(direct_path_row(freqs, Hm[:, o, i], He[:, o, i], q))
         note = (f"{npts} of {freqs.size} frequencies {st.band_hz[0]:g}-{st.band_hz[1]:g} Hz within "
                 f"{tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak")
         res.checks.append(bound_check("V8", f"{q} magnitude", "dB", db, "dB", tol.V8_MAG_DB, "MASV", "Exudyn linearised",
                                       note=note, signals=io))
         res.checks.append(bound_check("V8", f"{q} phase", "deg", deg, "deg", tol.V8_PHASE_DEG, "MASV", "Exudyn linearised",
                                       note=note, signals=io))
+    _direct_paths(direct_rows, st, res)
     _diagnosis(f, freqs, ins, outs, He, res, unloaded, say)
     _response_figures(hw, freqs, ins, outs, Hm, He, res)
     say(f"V8: loop breaks of {len(names)} actuators (Exudyn loop of {names[0]} at {LOOP_BREAK_GRID[2]} frequencies)")
@@ -182,6 +186,32 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
     res.tables["margins"] = {"columns": ["actuator", "gain margin dB", "at Hz", "phase margin deg", "at Hz"], "rows": rows}
     margin_findings(rows, res)
     res.add_figure("nichols", plots.nichols(loops, f"servo loop break {names[0]} (other loops closed)", margins), "V8")
+
+
+def direct_path_row(freqs, H_masv, H_exudyn, label) -> list:
+    """One row of the ``direct_paths`` table: the largest magnitude (dB) and phase (deg) difference of
+    Exudyn against MASV where ``|H_MASV|`` is within ``V8_DYNAMIC_RANGE_DB`` of its peak (the
+    quantity of issue 10's response target), and the frequencies where each occurs."""
+    mag = np.abs(H_masv)
+    keep = mag >= mag.max() * 10 ** (-tol.V8_DYNAMIC_RANGE_DB / 20)
+    db = np.where(keep, np.abs(20 * np.log10(np.abs(H_exudyn) / np.where(keep, mag, 1.0))), -np.inf)
+    deg = np.where(keep, np.abs(np.degrees(np.angle(H_exudyn / np.where(keep, H_masv, 1.0)))), -np.inf)
+    return [label, float(db.max()), float(freqs[np.argmax(db)]), float(deg.max()), float(freqs[np.argmax(deg)])]
+
+
+def _direct_paths(rows, st, res: CaseResult) -> None:
+    """The direct paths' agreement as a table and one summary line (issue 10's 0.2 dB / 1 deg target
+    is V8's tolerance, :data:`verification.tolerances.V8_MAG_DB`)."""
+    if not rows:
+        return
+    res.tables["direct_paths"] = {"columns": ["direct path x_a/i_c", f"max |dB| within {tol.V8_DYNAMIC_RANGE_DB:g} dB of peak",
+                                              "at Hz", "max |deg|", "at Hz"], "rows": rows}
+    w_db = max(rows, key=lambda r: r[1])
+    w_deg = max(rows, key=lambda r: r[3])
+    res.add_finding(f"direct stroke responses, Exudyn against MASV at f_c = {st.cutoff_hz:g} Hz: largest magnitude difference "
+                    f"{w_db[1]:.3f} dB ({w_db[0]} at {w_db[2]:.2f} Hz), largest phase difference {w_deg[3]:.2f} deg "
+                    f"({w_deg[0]} at {w_deg[4]:.2f} Hz), where within {tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak "
+                    f"(tolerance {tol.V8_MAG_DB:g} dB / {tol.V8_PHASE_DEG:g} deg; table direct_paths)", "info", "V8")
 
 
 def _response_figures(hw, freqs, ins, outs, Hm, He, res: CaseResult) -> None:
