@@ -127,14 +127,16 @@ def hotfire_quick():
     # condensation drops.  With 40 modes the static set reaches higher and the loaded condensation
     # differs from all-dynamic by 0.25 / 0.05 / 0.15 dB (measured): the static modes' neglected
     # inertia (paper Section 4), not the thrust; V8 compares with Exudyn, not with this reference.
-    st = dataclasses.replace(case.settings(True), fem_modes=24)
+    # f_c = 100 Hz, the case's cutoff when this was measured (the case's 250 Hz, above the
+    # actuator-attachment modes, would leave no static modes among 24: issue 10, README).
+    st = dataclasses.replace(case.settings(True), fem_modes=24, cutoff_hz=100.0)
     f = build(case, st, exudyn=False, kinematics=False)
     return f.hardware, st, f.modal, static_damping_of(f.modal, st)
 
 
 @pytest.mark.slow
 def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_does_not(hotfire_quick):
-    """V8's cross paths of the hot-fire case at the case's cutoff (100 Hz), against MASV with every
+    """V8's cross paths of the hot-fire case at f_c = 100 Hz, against MASV with every
     computed mode dynamic (the exact residual static in all), where within 40 dB of the path's peak:
     the loaded condensation within 0.1 dB, the paper's not (the thrust stiffness of the static modes
     dropped).  Damped (beta = 1.76e-4 s) with the Kelvin-Voigt static modes, measured: loaded

@@ -4,6 +4,8 @@ Closed-loop eigenvalues below ``eig_max_hz`` (matched one to one), frequency res
 direct path ``x_a[j]/i_c[j]``, of cross-coupling paths between actuators and of the gimbal angles,
 over ``band_hz`` where each response is within ``V8_DYNAMIC_RANGE_DB`` of its own peak, and the
 servo loop break of every actuator (paper Fig. 5: margins; the Nichols overlay for the first).
+The direct paths' agreement (largest dB and deg within ``V8_DYNAMIC_RANGE_DB`` of the peak, and
+where) is also a table, ``direct_paths``, and one summary finding: issue 10's 0.2 dB / 1 deg target.
 
 A failing response check gets a computed diagnosis: the same comparison with every computed mode
 dynamic in MASV (is the static partition the cause?) and, if that does not explain it, with gravity
