@@ -127,3 +127,16 @@ def test_v8_fails_a_seeded_0p3_db_error_on_one_direct_path(engine):
     first = f"x_a[{f.hardware.actuators[0].name}]/i_c[{f.hardware.actuators[0].name}] magnitude"
     assert first in failed
     assert all(q.startswith(f"x_a[{f.hardware.actuators[0].name}]") for q in failed), failed
+
+
+def test_the_condensation_finding_names_the_largest_static_share(engine):
+    """At f_c = 100 Hz the attachment modes are static and named (41 %); at the case's f_c the
+    largest static share is far smaller."""
+    from masv.partition import partition_modes
+    from verification.suite.condensation import largest_static_share
+
+    md = engine.modal
+    k, hz, share, name = largest_static_share(md, partition_modes(md, 100.0))
+    assert 200.0 < hz < engine.settings.cutoff_hz and share > 0.2 and name in md.actuator_names
+    assert largest_static_share(md, engine.masv.partition)[2] < 0.05
+    assert largest_static_share(md, partition_modes(md, None)) is None

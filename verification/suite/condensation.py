@@ -58,6 +58,23 @@ def preload_effect(f, res: CaseResult) -> None:
                         "reference configuration with the loads' stiffness (SPEC 4.2), table preload_effect", "info", "V8")
 
 
+def largest_static_share(modal, partition):
+    """``(mode index, Hz, share, actuator)`` of the static mode carrying the largest share of one
+    actuator's structural compliance ``gamma_kj^2 / omega_k^2`` over ``sum_elastic + R_res,jj``, or
+    None when the static set is empty.  Quasi-static, a mode loses its inertia, about
+    ``(f / f_k)^2`` of its share at frequency ``f``: on a lightly damped load resonance a share of
+    20-40 % at 200-240 Hz is enough for 0.25-0.34 dB on the direct strokes near 10 Hz (issue 10)."""
+    sta = np.asarray(partition.static)
+    if not sta.size:
+        return None
+    el = np.arange(modal.n_modes) >= modal.n_rigid
+    c = modal.gamma ** 2 / np.where(el, modal.omega, np.inf)[:, None] ** 2          # (K, m), 0 on rigid modes
+    total = c.sum(0) + (np.diag(modal.R_res) if modal.R_res is not None else 0.0)
+    share = c[sta] / np.where(total > 0, total, np.inf)
+    k, j = np.unravel_index(int(np.argmax(share)), share.shape)
+    return int(sta[k]), float(modal.frequencies_hz[sta[k]]), float(share[k, j]), modal.actuator_names[j]
+
+
 def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
     """Tables ``condensation_responses`` (per V8 path: loaded and paper condensation against the
     all-dynamic MASV model, dB) and ``condensation_pendulum`` (per pendulum mode, Hz; the full FEM
@@ -114,6 +131,16 @@ def condensation_cost(f, res: CaseResult, f_fem=None) -> None:
                         f"the V8 paths, the paper's (Eqs. 52-61) by {wp:.3g} dB"
                         + (f", the paper's with quasi-static (undamped) static modes by {max(r[3] for r in rows):.3g} dB"
                            if kv else "")
+                        + _share_note(f)
                         + f"; this run uses the {used} condensation"
                         + (" with Kelvin-Voigt (damped) static modes, beyond the paper" if kv else "")
                         + " (tables condensation_responses, condensation_pendulum)", "info", "V8")
+
+
+def _share_note(f) -> str:
+    big = largest_static_share(f.modal, f.masv.partition)
+    if big is None:
+        return ""
+    k, hz, share, name = big
+    return (f"; the static mode with the largest share of an actuator's structural compliance is mode {k + 1} "
+            f"({hz:.1f} Hz, {share:.1%} of {name}'s), whose inertia the quasi-static condensation drops")
