@@ -48,12 +48,13 @@ RIGID_BODY_REL = 1e-3
 #: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).
 V8_FREQ_REL = 0.01
 #: Issue 10's response target, 0.2 dB / 1 deg wherever within V8_DYNAMIC_RANGE_DB of the peak (was
-#: 0.5 dB / 3 deg).  What limits the agreement is MASV's quasi-static static modes: at f_c = 100 Hz
-#: the actuator-attachment modes near 220-240 Hz (20-40 % of each actuator's structural compliance)
+#: 0.5 dB / 3 deg).  What limited the agreement was MASV's quasi-static static modes: at f_c = 100 Hz
+#: the actuator-attachment modes at 203-240 Hz (20-41 % of each actuator's structural compliance)
 #: lose their inertia, which shifts the 0.5 %-damped load resonance by ~2e-4 and the direct strokes
-#: by 0.25-0.34 dB near 9.7 Hz; with the embedded cases' f_c = 250 Hz above them the direct paths
-#: agree to <= 0.05 dB / 0.2 deg (README, issue 10), so 0.2 dB keeps a factor >= 4 and fails a
-#: 0.3 dB error on one path.
+#: by 0.21-0.34 dB near 9.7 Hz.  With the embedded cases' f_c = 250 Hz above them (measured on all
+#: four FEM cases, default and --quick) the direct paths agree to <= 0.034 dB / 0.20 deg and the
+#: gimbal-angle paths to <= 0.029 dB / 0.28 deg: a factor >= 5.8 in magnitude and >= 3.5 in phase;
+#: a 0.3 dB error on one direct path fails (tests/test_v8_response_target.py).
 V8_MAG_DB = 0.2
 V8_PHASE_DEG = 1.0
 #: V8: closed-loop damping ratios |zeta_MASV - zeta_Exudyn| of the matched eigenvalues (absolute).
