@@ -205,7 +205,8 @@ class LoopBreaks:
     def __init__(self, model: MasvModel):
         m = model.modal.n_actuators
         port = port_system(model.modal, model.actuators, model.partition, model.K_0,
-                           loop_signals=True, broken=tuple(range(m)))
+                           loop_signals=True, broken=tuple(range(m)), structural_beta=model.structural_beta,
+                           static_loaded=model.static_loaded)         # the same port as loop_port's
         self.m = m
         self._model, self._port = model, port
         self._G = prepare_port_response(model, port, [port.n_ext_in - m + k for k in range(m)],

@@ -27,12 +27,15 @@ from masv.params import rs25_reference
 from tests.modal_factory import random_modal
 
 
-@pytest.fixture(scope="module", params=[3, 8])
+@pytest.fixture(scope="module", params=[(3, None), (8, None), (3, 2e-5)])
 def model(request):
-    rng = np.random.default_rng(request.param)
+    seed, beta = request.param
+    rng = np.random.default_rng(seed)
     a, _ = rs25_reference()
-    # 2 engines, 4 actuators, a few static modes above the cutoff
-    return build_masv(random_modal(rng, n_engines=2, n_elastic=14), a, cutoff_hz=150.0)
+    # 2 engines, 4 actuators, a few static modes above the cutoff; with beta the static modes are
+    # Kelvin-Voigt port states (C = beta K, loaded condensation): LoopBreaks must build the same port
+    return build_masv(random_modal(rng, n_engines=2, n_elastic=14), a, cutoff_hz=150.0, structural_beta=beta,
+                      condensation="paper" if beta is None else "loaded")
 
 
 def test_all_loop_breaks_equal_one_loop_at_a_time(model):
