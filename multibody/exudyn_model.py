@@ -217,6 +217,38 @@ def _seeded_arpack():
         spla.eigsh = original
 
 
+def skew_matrix(v) -> np.ndarray:
+    """``exudyn.rigidBodyUtilities.ComputeSkewMatrix`` without its Python loop over nodes and columns.
+
+    A vector of ``3 n`` components gives the (3 n, 3) stack of the nodes' ``[v_i]x``; a (3 n, m)
+    matrix gives (3 n, 3 m), column ``j`` of ``v`` in block column ``j``.  The same entries, signs
+    of zero included (the unset ones are +0.0, the negated ones ``-v``), so the arrays are
+    bit-identical to Exudyn's (tested); on the core stage (5,628 nodes x 112 modes) Exudyn's loops
+    took 2.5 s CPU of the model build."""
+    v = np.asarray(v, float)
+    cols = v.reshape(-1, 1) if v.ndim == 1 else v
+    n, m = cols.shape[0] // 3, cols.shape[1]
+    x, y, z = (cols[k:3 * n:3] for k in range(3))             # (n, m) each
+    sm = np.zeros((n, 3, m, 3))                                # node, row, column of v, column of [v]x
+    sm[:, 0, :, 1], sm[:, 0, :, 2] = -z, y
+    sm[:, 1, :, 0], sm[:, 1, :, 2] = z, -x
+    sm[:, 2, :, 0], sm[:, 2, :, 1] = -y, x
+    return sm.reshape(3 * n, 3 * m)
+
+
+@contextlib.contextmanager
+def _fast_skew():
+    """``exudyn.FEM.ComputeSkewMatrix`` is :func:`skew_matrix` while inside (restored on exit)."""
+    import exudyn.FEM as exu_fem
+
+    original = exu_fem.ComputeSkewMatrix
+    exu_fem.ComputeSkewMatrix = skew_matrix
+    try:
+        yield
+    finally:
+        exu_fem.ComputeSkewMatrix = original
+
+
 def compute_static_modes(fem: FEMinterface, clamp, interfaces, weights, n_modes: int, static_modes: str) -> None:
     """Set ``fem.modeBasis`` / ``fem.eigenValues`` to the Craig-Bampton basis (module docstring).
 
@@ -410,7 +442,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     mbs = SC.AddSystem()
     g = np.asarray(hardware.gravity, float)
     say("reduced matrices")
-    cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType=exu.NodeType.RotationRxyz)
+    with _fast_skew():
+        cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType=exu.NodeType.RotationRxyz)
     objs = cms.AddObjectFFRFreducedOrder(mbs, positionRef=[0, 0, 0], initialVelocity=[0, 0, 0],
                                          initialAngularVelocity=[0, 0, 0], gravity=list(g))
     oF, nR, nG = objs["oFFRFreducedOrder"], objs["nRigidBody"], objs["nGenericODE2"]

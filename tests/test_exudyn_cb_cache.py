@@ -61,3 +61,21 @@ def test_model_from_the_cache_is_the_model_computed_afresh(mesh, hw):
     cached.fem.modeBasis["matrix"][:] = 0.0
     again = em.build_exudyn_model(mesh, h0, n_modes=4)
     assert np.array_equal(again.fem.modeBasis["matrix"], fresh.fem.modeBasis["matrix"])
+
+
+def test_skew_matrix_is_exudyns_bit_for_bit():
+    """The vectorised skew matrices of the reduced-order interface equal Exudyn's loops exactly
+    (signs of zero included), and ``[v]x w = v x w`` node by node."""
+    from exudyn.rigidBodyUtilities import ComputeSkewMatrix
+
+    rng = np.random.default_rng(12)
+    for v in (rng.standard_normal(30), rng.standard_normal((30, 7)), np.array([0.0, 1.0, -2.0, 3.0, 0.0, 0.0]),
+              np.zeros((6, 2)), [1.0, 2.0, 3.0]):
+        a, b = ComputeSkewMatrix(np.asarray(v) if not isinstance(v, list) else v), em.skew_matrix(v)
+        assert a.shape == b.shape and np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b))
+    v, w = rng.standard_normal(12), rng.standard_normal(3)
+    np.testing.assert_allclose(em.skew_matrix(v) @ w, np.cross(v.reshape(4, 3), w).ravel(), rtol=1e-14)
+    import exudyn.FEM as exu_fem
+    with em._fast_skew():
+        assert exu_fem.ComputeSkewMatrix is em.skew_matrix
+    assert exu_fem.ComputeSkewMatrix is ComputeSkewMatrix            # restored
