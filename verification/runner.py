@@ -16,7 +16,7 @@ import traceback
 from contextlib import contextmanager
 from pathlib import Path
 
-from masv.analysis import load_resonance_modes, pendulum_modes, piston_antiresonance_hz
+from masv.analysis import load_resonance_modes, pendulum_modes, piston_antiresonances_hz
 from masv.validation import ValidationError
 
 from .baseline import v11
@@ -139,8 +139,7 @@ def fem_frequencies(model) -> dict:
     n = model.modal.n_gimbal_modes
     return {"pendulum_hz": [float(x) for x in pendulum_modes(model, n).frequencies_hz],
             "load_resonance_hz": [float(x) for x in load_resonance_modes(model, n).frequencies_hz],
-            "antiresonance_hz": [piston_antiresonance_hz(model, j, band_hz=ANTIRESONANCE_BAND_HZ, n=ANTIRESONANCE_POINTS)
-                                 for j in range(model.modal.n_actuators)],
+            "antiresonance_hz": piston_antiresonances_hz(model, band_hz=ANTIRESONANCE_BAND_HZ, n=ANTIRESONANCE_POINTS),
             "actuators": list(model.actuator_names)}
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from masv import plots
 from masv import signals as sig
-from masv.analysis import loop_break_margins, loop_break_response, rigid_body_eigenvalues
+from masv.analysis import LoopBreaks, loop_break_response, rigid_body_eigenvalues
 from masv.frequency import balanced_frequency_response, eigen_frequency_response, frequency_response
 
 from .. import figures
@@ -172,8 +172,9 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
     say(f"V8: loop breaks of {len(names)} actuators (Exudyn loop of {names[0]} at {LOOP_BREAK_GRID[2]} frequencies)")
     fl = np.geomspace(*LOOP_BREAK_GRID)
     rows, loops, margins = [], {}, {}
+    breaks = LoopBreaks(model)      # every actuator's margins from one grid (loop_break_margins' values to 1e-13)
     for j, name in enumerate(names):
-        mg = loop_break_margins(model, j)
+        mg = breaks.margins(j)
         rows.append([name, mg.gain_margin_db, mg.phase_crossover_hz, mg.phase_margin_deg, mg.gain_crossover_hz])
         if j == 0:       # the Nichols overlay: the Exudyn loop of the first actuator (a dense solve per frequency)
             loops = {f"MASV {name}": loop_break_response(model, j, fl),
