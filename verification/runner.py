@@ -10,6 +10,7 @@ time spent and an estimate of the time left.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import time
 import traceback
@@ -144,9 +145,24 @@ def fem_frequencies(model) -> dict:
 
 
 def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=()):
-    from .formulations import build, mesh_sha256, unloaded
+    from .formulations import build, build_exudyn, linearise, STAGES
 
-    f = build(case, st, progress=say, step=step)
+    f = build(case, st, exudyn=False, progress=say, step=step)
+    pending = time_response.start_step_simulation(f)    # V9's simulation on the other core, from now on
+    try:
+        with step(STAGES[3]):
+            ex = build_exudyn(f.mesh, f.hardware, st, say, f.damping)
+        with step(STAGES[4]):
+            f = dataclasses.replace(f, exudyn=ex, linear=linearise(ex))
+        _fem_checks(case, f, quick, res, step, say, baselines, pending)
+    finally:
+        if pending is not None:
+            pending.close()
+
+
+def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baselines, pending):
+    from .formulations import mesh_sha256, unloaded
+
     res.findings += suspicious(case, quick, f.mesh)        # physically suspicious but valid input
     res.provenance["mesh_sha256"] = mesh_sha256(f.mesh)
     res.settings["fe_dofs"] = int(f.mesh.n_dofs)
@@ -178,7 +194,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         condensation.preload_effect(f, res)
         condensation.condensation_cost(f, res, f_fem[: f.modal.n_gimbal_modes])
     with step("V9 step response"):
-        time_response.v9(f, res, progress=say)
+        time_response.v9(f, res, progress=say, pending=pending)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_gimbal_modes], res)
     if f.hardware.structure.imported:                      # issue 11: modes given beside the matrices

@@ -4,13 +4,21 @@ One actuator is stepped by ``step_amplitude`` (0.1 mA: about 1 mm of stroke with
 actuator) for ``step_duration``; the RMS of the difference over the peak is bounded for its
 stroke, its engine's pitch angle and its force.  The Exudyn response is taken relative to its
 static (loaded) equilibrium.
+
+The simulation is the longest single step of a core-stage run and needs only the mesh, the
+hardware, the settings and the damping: :func:`start_step_simulation` runs it in a worker process
+(a fresh Exudyn model built from the same inputs, while the main process builds its own for the
+linearisation and V3-V8; the time histories are bit-identical to a simulation of the main
+process's model, tested) and :func:`v9` takes its result.  ``MASV_SERIAL=1`` or a one-core machine
+runs it in the main process.
 """
 from __future__ import annotations
 
-import control
+import os
+import sys
+
 import numpy as np
 
-from masv import plots
 from masv import signals as sig
 
 from .. import tolerances as tol
@@ -19,20 +27,89 @@ from ..compare import rms_of_peak
 
 
 def _linear_step(model, outs, name, t, amp) -> np.ndarray:
+    import control
+
     sub = model.ss[[model.ss.output_labels.index(o) for o in outs], model.ss.input_labels.index(sig.command(name))]
     return np.atleast_2d(control.forced_response(sub, T=t - t[0], U=amp * np.ones_like(t)).outputs)
 
 
-def v9(f, res: CaseResult, progress=None) -> None:
+def _step_actuator(hw, st) -> str:
+    return st.step_actuator or hw.actuators[0].name
+
+
+def step_simulation(exudyn_model, hw, st, progress=None):
+    """V9's Exudyn run: a step of ``st.step_amplitude`` on the step actuator for ``st.step_duration``
+    at ``st.step_h`` (``multibody.simulate.simulate``, from the static equilibrium)."""
     from multibody.simulate import simulate
+
+    return simulate(exudyn_model, {_step_actuator(hw, st): (lambda t, a=st.step_amplitude: a)}, st.step_duration,
+                    st.step_h, progress=progress)
+
+
+def _worker_init(exudyn_fast: bool) -> None:
+    if exudyn_fast:                 # the module the main process uses (decided before `import exudyn`)
+        sys.exudynFast = True
+
+
+def _worker_step_simulation(mesh, hw, st, damping):
+    from ..formulations import build_exudyn
+
+    return step_simulation(build_exudyn(mesh, hw, st, damping=damping), hw, st)
+
+
+def parallel() -> bool:
+    """Whether :func:`start_step_simulation` uses a worker process (two cores or more, and not
+    ``MASV_SERIAL=1``)."""
+    return (os.cpu_count() or 1) > 1 and os.environ.get("MASV_SERIAL", "") != "1"
+
+
+class PendingSimulation:
+    """V9's simulation running in a worker process; :meth:`result` waits for it, :meth:`close`
+    ends the worker (also when the run stops before V9)."""
+
+    def __init__(self, f):
+        import multiprocessing
+
+        fast = ("exudyn.exudynCPPfast" in sys.modules if "exudyn" in sys.modules
+                else bool(getattr(sys, "exudynFast", False)))
+        self._pool = multiprocessing.get_context("spawn").Pool(1, initializer=_worker_init, initargs=(fast,))
+        self._job = self._pool.apply_async(_worker_step_simulation, (f.mesh, f.hardware, f.settings, f.damping))
+
+    def result(self):
+        try:
+            return self._job.get()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+
+def start_step_simulation(f):
+    """Start V9's simulation of the formulations ``f`` (mesh, hardware, settings, damping: the
+    Exudyn model is built in the worker) in a worker process; None when :func:`parallel` is false."""
+    return PendingSimulation(f) if parallel() else None
+
+
+def v9(f, res: CaseResult, progress=None, pending: PendingSimulation | None = None) -> None:
+    """V9 on the formulations ``f``; ``pending``: the simulation started by
+    :func:`start_step_simulation` (None: simulated here, on ``f.exudyn``)."""
+    from masv import plots
 
     from ..formulations import all_modes_dynamic
 
     model, hw, st = f.masv, f.hardware, f.settings
-    name = st.step_actuator or hw.actuators[0].name
+    name = _step_actuator(hw, st)
     eng = next(a.engine for a in hw.actuators if a.name == name)
     amp = st.step_amplitude
-    sim = simulate(f.exudyn, {name: (lambda t, a=amp: a)}, st.step_duration, st.step_h, progress=progress)
+    if pending is not None:
+        (progress or (lambda s: None))("V9: waiting for the step simulation (worker process)")
+        sim = pending.result()
+    else:
+        sim = step_simulation(f.exudyn, hw, st, progress=progress)
     t = np.asarray(sim.time)
     outs = [sig.actuator_signal("x_a", name), sig.beta(eng, "pitch"), sig.actuator_signal("f", name)]
     y_m = _linear_step(model, outs, name, t, amp)
