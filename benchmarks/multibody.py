@@ -8,7 +8,14 @@ difference over its peak).  Prints a table (wall s, simulated s per wall s, ms p
 iterations and Jacobian evaluations per run, error) and the JSON record.
 Uses the fast Exudyn module (``sys.exudynFast = True`` before importing exudyn).
 
+``--solver-sweep`` (issue 12): on core-stage-ambient at h = 1e-4 s, each of Exudyn's solver
+settings in :data:`SOLVER_VARIANTS` (and Craig-Bampton mode counts ``--sweep-modes``) against the
+default of ``multibody.simulate``: wall and CPU time, simulated s per wall s and per CPU s, Newton
+iterations and Jacobians, the stroke error against h = 2.5e-5 s (same settings) and the largest
+stroke difference from the default settings' run (fraction of peak).
+
 Usage: python benchmarks/multibody.py [--t-end 0.3] [--cases single-engine core-stage-ambient] [--out file.json]
+       python benchmarks/multibody.py --solver-sweep [--t-end 0.1] [--sweep-modes 10 40]
 """
 from __future__ import annotations
 
@@ -66,6 +73,84 @@ def run_case(name: str, t_end: float, n_modes: int, steps=(1e-3, None, 1e-4), h_
     return out
 
 
+def solver_variants():
+    """``{label: solver_settings}`` of the sweep (``multibody.simulate``'s defaults first)."""
+    import exudyn as exu
+
+    ti = "timeIntegration."
+    return {
+        "default (dense LU, modified Newton, 1 Jacobian per run, rho_inf 0.9)": {},
+        "EigenSparse linear solver": {"linearSolver.solverType": exu.LinearSolverType.EigenSparse},
+        "computeLoadsJacobian = 0": {ti + "computeLoadsJacobian": 0},
+        "sensors every 4th step": {"solution.sensors.writePeriod": 4e-4},
+        "trapezoidal (rho_inf = 1)": {ti + "generalizedAlpha.spectralRadius": 1.0},
+        "no initial accelerations": {ti + "generalizedAlpha.computeInitialAccelerations": False},
+        "Newton relative tolerance 1e-5": {ti + "newton.relativeTolerance": 1e-5},
+        "maxModifiedNewtonIterations = 3": {ti + "newton.maxModifiedNewtonIterations": 3},
+        "Jacobian update every step": {ti + "newton.modifiedNewtonJacUpdatePerStep": True},
+        "full Newton": {ti + "newton.useModifiedNewton": False},
+        "item-wise numerical differentiation": {ti + "newton.numericalDifferentiation.doSystemWideDifferentiation": False},
+        "2 threads": {"parallel.numberOfThreads": 2},
+    }
+
+
+def _stroke(r, a0):
+    return r.time, r.x_a[a0] - r.x_a[a0][0]
+
+
+def solver_sweep(t_end: float, n_modes: int, sweep_modes=(), h=1e-4, h_ref=2.5e-5, name="core-stage-ambient") -> dict:
+    """Each solver variant (and Craig-Bampton mode count) on ``name`` at ``h`` (module docstring)."""
+    hw = load_config(name)
+    mesh = build_structure(hw)
+    a0 = hw.actuator_names[0]
+    cmd = {a0: lambda t: 1e-4}
+    rows, base = [], None
+
+    def measure(model, label, settings, ref):
+        c0 = time.process_time()
+        r = simulate(model, cmd, t_end, h, solver_settings=settings)
+        cpu = time.process_time() - c0            # includes the static equilibrium (outside wall_time)
+        t, x = _stroke(r, a0)
+        tr, xr = _stroke(ref, a0)
+        peak = np.abs(xr).max()
+        err = float(np.sqrt(np.mean((x - np.interp(t, tr, xr)) ** 2)) / peak)
+        diff = float("nan") if base is None else float(np.abs(x - np.interp(t, *base)).max() / peak)
+        return {"variant": label, "cb_coordinates": model.metadata["n_modes_total"], "wall_s": r.wall_time,
+                "cpu_s": cpu, "sim_s_per_wall_s": r.realtime_factor, "ms_per_step": 1e3 * r.wall_time / r.metadata["steps"],
+                "newton_iterations": r.metadata.get("newton_iterations"),
+                "jacobian_evaluations": r.metadata.get("jacobian_evaluations"),
+                "rms_err_over_peak_x_a": err, "max_diff_from_default_over_peak": diff}, r
+
+    model = build_exudyn_model(mesh, hw, n_modes=n_modes)
+    for label, settings in solver_variants().items():
+        ref = simulate(model, cmd, t_end, h_ref, solver_settings=settings)
+        row, r = measure(model, label, settings, ref)
+        if base is None:
+            base = _stroke(r, a0)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    for m in sweep_modes:
+        mm = build_exudyn_model(mesh, hw, n_modes=m)
+        ref = simulate(mm, cmd, t_end, h_ref)
+        row, _ = measure(mm, f"{m} fixed-interface modes (default settings)", {}, ref)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    return {"case": name, "t_end": t_end, "h": h, "h_ref": h_ref, "n_modes": n_modes,
+            "load_average_1min": __import__("os").getloadavg()[0], "rows": rows}
+
+
+def sweep_table(sw: dict) -> str:
+    rows = [f"{sw['case']}, h = {sw['h']:g} s, t_end = {sw['t_end']:g} s, error = RMS(x_a - x_a[h_ref = {sw['h_ref']:g} s]) "
+            f"/ peak; 1-min load average {sw['load_average_1min']:.1f}",
+            "| variant | CB coordinates | wall s | CPU s | sim-s/wall-s | Newton | Jacobians | err x_a | max diff from default |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for r in sw["rows"]:
+        rows.append(f"| {r['variant']} | {r['cb_coordinates']} | {r['wall_s']:.2f} | {r['cpu_s']:.2f} | "
+                    f"{r['sim_s_per_wall_s']:.4f} | {r['newton_iterations']} | {r['jacobian_evaluations']} | "
+                    f"{r['rms_err_over_peak_x_a']:.2e} | {r['max_diff_from_default_over_peak']:.1e} |")
+    return "\n".join(rows)
+
+
 def table(results) -> str:
     rows = ["| case | FE nodes | CB modes | build s | h s | wall s | sim-s/wall-s | ms/step | Newton | Jacobians | err x_a |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -83,7 +168,15 @@ def main(argv=None):
     ap.add_argument("--n-modes", type=int, default=20)
     ap.add_argument("--cases", nargs="+", default=["single-engine", "core-stage-ambient"])
     ap.add_argument("--out", default=None)
+    ap.add_argument("--solver-sweep", action="store_true", help="compare Exudyn's solver settings (core stage)")
+    ap.add_argument("--sweep-modes", nargs="*", type=int, default=[10, 40])
     args = ap.parse_args(argv)
+    if args.solver_sweep:
+        sw = solver_sweep(args.t_end, args.n_modes, args.sweep_modes)
+        print(sweep_table(sw))
+        if args.out:
+            atomic_write_text(args.out, json.dumps(sw, indent=2))
+        return
     results = [run_case(c, args.t_end, args.n_modes) for c in args.cases]
     text = json.dumps(results, indent=2)
     print(f"t_end = {args.t_end} s, error = RMS(x_a - x_a[h_ref]) / peak, h_ref = {results[0]['h_ref']} s")

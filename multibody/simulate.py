@@ -75,9 +75,20 @@ def suggest_step(f_max_hz: float, steps_per_period: int = 20) -> float:
     return 1.0 / (steps_per_period * f_max_hz)
 
 
+def _settings_field(ss, path: str):
+    """``(object, attribute)`` of the dotted ``path`` in the ``exu.SimulationSettings`` ``ss``."""
+    *parents, leaf = path.split(".")
+    obj = ss
+    for p in parents:
+        obj = getattr(obj, p, None)
+    if obj is None or not hasattr(obj, leaf):
+        raise ValidationError("solver_settings", f"unknown SimulationSettings field {path!r}")
+    return obj, leaf
+
+
 def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
              progress: Callable[[str], None] | None = None, spectral_radius: float = 0.9,
-             relative_tolerance: float = 1e-6) -> SimulationResult:
+             relative_tolerance: float = 1e-6, solver_settings: dict | None = None) -> SimulationResult:
     """Simulate from the static equilibrium with command currents ``commands[act](t)`` (A).
 
     Parameters
@@ -88,12 +99,18 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
         actuators get zero command.
     t_end, h : float
         End time and fixed step size, s.
+    solver_settings : dict, optional
+        Further ``exudyn.SimulationSettings`` values by dotted path, set after this function's own
+        (e.g. ``{"linearSolver.solverType": exu.LinearSolverType.EigenSparse}``): the solver
+        comparison of ``benchmarks/multibody.py``.  An unknown path is a ``ValidationError``.
     """
     if not (t_end > 0 and h > 0 and h <= t_end):
         raise ValidationError("t_end/h", f"expected 0 < h <= t_end, got h={h}, t_end={t_end}")
     unknown = sorted(set(commands) - set(model.actuators))
     if unknown:
         raise ValidationError("commands", f"unknown actuators {unknown}; actuators: {list(model.actuators)}")
+    for path in solver_settings or {}:
+        _settings_field(exu.SimulationSettings(), path)          # an unknown field: refused before any work
     say = progress or (lambda s: None)
     mbs = model.mbs
     static_equilibrium(model)
@@ -119,6 +136,9 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     ss.solution.sensors.writePeriod = h
     ss.show.computationTime = False
     ss.show.statistics = False
+    for path, value in (solver_settings or {}).items():
+        obj, leaf = _settings_field(ss, path)
+        setattr(obj, leaf, value)
     marks = {"next": 0.1}
 
     def pre_step(mbs_, t):
@@ -169,4 +189,5 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
                              "relative_tolerance": relative_tolerance, "steps": n,
                              "static_modes": model.metadata.get("static_modes"),
                              "jacobian": "system-wide numerical differentiation, modified Newton",
+                             "solver_settings": {k: str(v) for k, v in (solver_settings or {}).items()},
                              **stats})

@@ -228,6 +228,28 @@ def test_small_step_nonlinear_matches_linearisation(model, hw, tmp_path, monkeyp
     assert list(tmp_path.iterdir()) == []
 
 
+def test_solver_settings_reach_exudyn_and_unknown_ones_are_refused(model, hw, tmp_path, monkeypatch):
+    """``solver_settings`` of ``simulate`` (the benchmark's solver comparison): the trapezoidal rule
+    (rho_inf = 1) is a different integrator, so the history moves, but only by its discretisation
+    error (the step agrees to 1 % of peak); the same settings twice give the same history; an unknown
+    field is refused before any work."""
+    from masv.validation import ValidationError
+
+    monkeypatch.chdir(tmp_path)
+    a0 = hw.actuator_names[0]
+    cmd = {a0: lambda t: 1e-4}
+    with pytest.raises(ValidationError, match="solver_settings"):
+        simulate(model, cmd, t_end=0.01, h=5e-4, solver_settings={"timeIntegration.noSuchField": 1})
+    ga = simulate(model, cmd, t_end=0.05, h=5e-4)
+    tr = simulate(model, cmd, t_end=0.05, h=5e-4, solver_settings={"timeIntegration.generalizedAlpha.spectralRadius": 1.0})
+    tr2 = simulate(model, cmd, t_end=0.05, h=5e-4, solver_settings={"timeIntegration.generalizedAlpha.spectralRadius": 1.0})
+    x, y = ga.x_a[a0] - ga.x_a[a0][0], tr.x_a[a0] - tr.x_a[a0][0]
+    assert not np.array_equal(x, y)
+    assert np.abs(x - y).max() < 0.01 * np.abs(x).max()
+    np.testing.assert_array_equal(tr.x_a[a0], tr2.x_a[a0])
+    assert tr.metadata["solver_settings"] == {"timeIntegration.generalizedAlpha.spectralRadius": "1.0"}
+
+
 # -- static modes ----------------------------------------------------------------------------
 
 def test_rbe3_is_softer_than_rigid_fittings_and_clamp_is_dirichlet(hw, model, parts):
