@@ -2,12 +2,14 @@
 
 Runs :func:`verification.runner.run_case` on each case (default and/or ``--quick`` settings) and
 prints, per step of the runner ("FEM mesh", "V4 residual vs all modes", ...), the wall time, the
-CPU time of this process (all its threads: on a machine loaded by other jobs the CPU time is the
+CPU time of the main process (all its threads: on a machine loaded by other jobs the CPU time is the
 steadier figure), the share of the run's wall time, and the step's figure of the baseline profile
 (``BASELINE``: main before issue 12, core-stage-ambient default, idle 2-core machine, the figures
 of ``verification.runner.FEM_STEPS`` as first measured).  The totals are compared with the targets
 of issue 12: default under 30 s, ``--quick`` under 15 s, and with the baseline totals (80 s
-default, 60 s quick, idle), as ratios.
+default, 60 s quick, idle), as ratios.  The worker processes of ``verification.workers`` (V3's beam
+and V4 from the start, V9's simulation) are timed as a whole: their CPU seconds are printed beside
+the main process's, and the step that waits for a worker shows only the wait.
 
 ``--cprofile N`` also prints the N functions with the largest cumulative time (cProfile).
 
@@ -58,6 +60,14 @@ def _timed_steps(cpu: dict):
     return Steps
 
 
+def _children_cpu() -> float:
+    """CPU seconds of this process's finished worker processes (``verification.workers``)."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def run(case_name: str, quick: bool, say) -> dict:
     from verification import runner
     from verification.cases import case_path, load_case_file
@@ -67,15 +77,18 @@ def run(case_name: str, quick: bool, say) -> dict:
     original = runner._Steps
     runner._Steps = _timed_steps(cpu)
     try:
+        k0 = _children_cpu()
         c0, t0 = time.process_time(), time.perf_counter()
         res = runner.run_case(case, quick=quick, progress=say)
         wall, cpu_total = time.perf_counter() - t0, time.process_time() - c0
+        cpu_workers = _children_cpu() - k0
     finally:
         runner._Steps = original
     if res.error:
         raise SystemExit(f"{case_name}: the case errored: {res.error}")
     steps = {k: v for k, v in res.timings.items() if k != "total"}
     return {"case": case_name, "mode": "quick" if quick else "default", "wall_s": wall, "cpu_s": cpu_total,
+            "cpu_workers_s": cpu_workers,
             "load_average_1min": os.getloadavg()[0], "passed": sum(c.passed for c in res.checks),
             "checks": len(res.checks),
             "steps": [{"step": k, "wall_s": v, "cpu_s": cpu.get(k, float("nan")), "share": v / wall,
@@ -84,7 +97,8 @@ def run(case_name: str, quick: bool, say) -> dict:
 
 def table(r: dict) -> str:
     mode = r["mode"]
-    rows = [(f"{r['case']} ({mode}): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, {r['passed']}/{r['checks']} "
+    rows = [(f"{r['case']} ({mode}): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU in the main process + "
+             f"{r['cpu_workers_s']:.1f} s in worker processes (V3 beam + V4, V9 simulation), {r['passed']}/{r['checks']} "
              f"checks pass, 1-min load average {r['load_average_1min']:.1f} on {os.cpu_count()} cores"),
             "| step | wall s | CPU s | share of run | baseline s (idle) | baseline / now (wall) |",
             "|---|---|---|---|---|---|"]
@@ -95,7 +109,8 @@ def table(r: dict) -> str:
                     f"{'' if b is None else f'{b:.1f}'} | {ratio} |")
     rows.append(f"total: {r['wall_s']:.1f} s wall; target {TARGET_TOTAL[mode]:.0f} s "
                 f"({'met' if r['wall_s'] <= TARGET_TOTAL[mode] else 'NOT met'}); baseline {BASELINE_TOTAL[mode]:.0f} s idle, "
-                f"{BASELINE_TOTAL[mode] / r['wall_s']:.2f}x faster (wall; CPU {BASELINE_TOTAL[mode] / r['cpu_s']:.2f}x)")
+                f"{BASELINE_TOTAL[mode] / r['wall_s']:.2f}x faster (wall; main + worker CPU "
+                f"{BASELINE_TOTAL[mode] / (r['cpu_s'] + r['cpu_workers_s']):.2f}x)")
     return "\n".join(rows)
 
 

@@ -145,22 +145,28 @@ def fem_frequencies(model) -> dict:
 
 
 def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=()):
+    from . import workers
     from .formulations import build, build_exudyn, linearise, STAGES
 
-    f = build(case, st, exudyn=False, progress=say, step=step)
-    pending = time_response.start_step_simulation(f)    # V9's simulation on the other core, from now on
+    # steps that need only their inputs run on the machine's other core (verification.workers):
+    # V3's beam and V4 from the start, V9's simulation once the mesh and the damping are known
+    fe_pending = None if case.hardware.structure.imported else workers.start(fem.fe_checks, case.hardware)
+    pending = None
     try:
+        f = build(case, st, exudyn=False, progress=say, step=step)
+        pending = time_response.start_step_simulation(f)
         with step(STAGES[3]):
             ex = build_exudyn(f.mesh, f.hardware, st, say, f.damping)
         with step(STAGES[4]):
             f = dataclasses.replace(f, exudyn=ex, linear=linearise(ex))
-        _fem_checks(case, f, quick, res, step, say, baselines, pending)
+        _fem_checks(case, f, quick, res, step, say, baselines, pending, fe_pending)
     finally:
-        if pending is not None:
-            pending.close()
+        for p in (fe_pending, pending):
+            if p is not None:
+                p.close()
 
 
-def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baselines, pending):
+def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baselines, pending, fe_pending):
     from .formulations import mesh_sha256, unloaded
 
     res.findings += suspicious(case, quick, f.mesh)        # physically suspicious but valid input
@@ -176,12 +182,17 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
     res.settings["exudyn_cb_modes"] = f.n_cb_modes
     res.settings["exudyn_reduced_coordinates"] = f.n_reduced_coordinates
 
+    fe_done = None
     with step("V3 FEM vs analytic"):
-        fem.v3(f.mesh, res)
+        fe_done = fe_pending.result() if fe_pending is not None else None
+        fem.v3(f.mesh, res, beam=fe_done)
         if f.system.boundary == "free":
             fem.v3_rigid_body(f, res)
     with step("V4 residual vs all modes"):
-        fem.v4(f.hardware, res, f.system)
+        if fe_done is not None:
+            fem.v4_from(fe_done, res)
+        else:
+            fem.v4(f.hardware, res, f.system)
     with step("V5 geometry"):
         geometry.v5(f, res)
     with step("V6 spring eigenfrequencies"):

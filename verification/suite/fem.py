@@ -44,10 +44,9 @@ def cantilever_root() -> float:
     return float(sopt.brentq(lambda x: math.cos(x) * math.cosh(x) + 1.0, 1.5, 2.2, xtol=1e-15))
 
 
-def v3(mesh, res: CaseResult):
-    from fem_models.modes import arpack_start
-    from fem_models.structures import cantilever_box
-
+def v3(mesh, res: CaseResult, beam: CaseResult | None = None):
+    """V3 on ``mesh``: its mass, then the yardstick beam (:func:`v3_beam`), or the beam checks of
+    ``beam`` (the result of :func:`fe_checks` from a worker process)."""
     rho = mesh.material.rho
     V, kinds = 0.0, []
     for typ, conn in sorted(mesh.elements.items()):    # an imported model may have Tet4 (CTETRA/C3D4)
@@ -60,6 +59,18 @@ def v3(mesh, res: CaseResult):
         kinds.append(typ)
     res.checks.append(relative_check("V3", "structure mass", "kg", rho * V, f"rho x isoparametric {'+'.join(kinds)} volume",
                                      mesh.total_mass(), "FE mass matrix e^T M e", tol.V3_MASS_REL))
+    if beam is None:
+        v3_beam(res)
+    else:
+        res.checks += [c for c in beam.checks if c.id == "V3"]
+
+
+def v3_beam(res: CaseResult) -> None:
+    """V3's yardstick beam: first bending against Euler-Bernoulli, convergence under refinement
+    (needs nothing of the case)."""
+    from fem_models.modes import arpack_start
+    from fem_models.structures import cantilever_box
+
     L, b, h, E, nu, rho_b = (BEAM[k] for k in ("L", "b", "h", "E", "nu", "rho"))
     lam = cantilever_root()
     errs = []
@@ -162,3 +173,19 @@ def v4(hw, res: CaseResult, system=None):
                                   f"({hw.name}, {system.M.shape[0]} DoF)", "1", err, "relative", tol.V4_REL,
                                   "dense sum over all elastic modes", "one-factorisation residual (SPEC 6.4)",
                                   note=f"max entry error / max entry; model: {why}"))
+
+
+def fe_checks(hw) -> CaseResult:
+    """V3's beam and V4 on ``hw`` (an embedded structure: V4 meshes its own coarse model), into a
+    scratch result: what a worker process computes from the start of a run (both need nothing the
+    run builds), for :func:`v3` (``beam``) and :func:`v4_from` to take."""
+    res = CaseResult("fe-checks", "")
+    v3_beam(res)
+    v4(hw, res)
+    return res
+
+
+def v4_from(done: CaseResult, res: CaseResult) -> None:
+    """V4's checks and findings of :func:`fe_checks`' result ``done``, in their order."""
+    res.checks += [c for c in done.checks if c.id == "V4"]
+    res.findings += list(done.findings)

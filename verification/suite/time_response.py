@@ -7,15 +7,11 @@ static (loaded) equilibrium.
 
 The simulation is the longest single step of a core-stage run and needs only the mesh, the
 hardware, the settings and the damping: :func:`start_step_simulation` runs it in a worker process
-(a fresh Exudyn model built from the same inputs, while the main process builds its own for the
-linearisation and V3-V8; the time histories are bit-identical to a simulation of the main
-process's model, tested) and :func:`v9` takes its result.  ``MASV_SERIAL=1`` or a one-core machine
-runs it in the main process.
+(:mod:`verification.workers`: a fresh Exudyn model built from the same inputs, while the main
+process builds its own for the linearisation and V3-V8; the time histories are bit-identical to a
+simulation of the main process's model) and :func:`v9` takes its result.
 """
 from __future__ import annotations
-
-import os
-import sys
 
 import numpy as np
 
@@ -46,55 +42,22 @@ def step_simulation(exudyn_model, hw, st, progress=None):
                     st.step_h, progress=progress)
 
 
-def _worker_init(exudyn_fast: bool) -> None:
-    if exudyn_fast:                 # the module the main process uses (decided before `import exudyn`)
-        sys.exudynFast = True
-
-
 def _worker_step_simulation(mesh, hw, st, damping):
     from ..formulations import build_exudyn
 
     return step_simulation(build_exudyn(mesh, hw, st, damping=damping), hw, st)
 
 
-def parallel() -> bool:
-    """Whether :func:`start_step_simulation` uses a worker process (two cores or more, and not
-    ``MASV_SERIAL=1``)."""
-    return (os.cpu_count() or 1) > 1 and os.environ.get("MASV_SERIAL", "") != "1"
-
-
-class PendingSimulation:
-    """V9's simulation running in a worker process; :meth:`result` waits for it, :meth:`close`
-    ends the worker (also when the run stops before V9)."""
-
-    def __init__(self, f):
-        import multiprocessing
-
-        fast = ("exudyn.exudynCPPfast" in sys.modules if "exudyn" in sys.modules
-                else bool(getattr(sys, "exudynFast", False)))
-        self._pool = multiprocessing.get_context("spawn").Pool(1, initializer=_worker_init, initargs=(fast,))
-        self._job = self._pool.apply_async(_worker_step_simulation, (f.mesh, f.hardware, f.settings, f.damping))
-
-    def result(self):
-        try:
-            return self._job.get()
-        finally:
-            self.close()
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
-
-
 def start_step_simulation(f):
-    """Start V9's simulation of the formulations ``f`` (mesh, hardware, settings, damping: the
-    Exudyn model is built in the worker) in a worker process; None when :func:`parallel` is false."""
-    return PendingSimulation(f) if parallel() else None
+    """Start V9's simulation of the formulations ``f`` in a worker process
+    (:mod:`verification.workers`; the Exudyn model is built there from ``f``'s mesh, hardware,
+    settings and damping); None when steps run in the main process."""
+    from .. import workers
+
+    return workers.start(_worker_step_simulation, f.mesh, f.hardware, f.settings, f.damping)
 
 
-def v9(f, res: CaseResult, progress=None, pending: PendingSimulation | None = None) -> None:
+def v9(f, res: CaseResult, progress=None, pending=None) -> None:
     """V9 on the formulations ``f``; ``pending``: the simulation started by
     :func:`start_step_simulation` (None: simulated here, on ``f.exudyn``)."""
     from masv import plots
