@@ -10,13 +10,14 @@ time spent and an estimate of the time left.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import time
 import traceback
 from contextlib import contextmanager
 from pathlib import Path
 
-from masv.analysis import load_resonance_modes, pendulum_modes, piston_antiresonance_hz
+from masv.analysis import load_resonance_modes, pendulum_modes, piston_antiresonances_hz
 from masv.validation import ValidationError
 
 from .baseline import v11
@@ -139,15 +140,35 @@ def fem_frequencies(model) -> dict:
     n = model.modal.n_gimbal_modes
     return {"pendulum_hz": [float(x) for x in pendulum_modes(model, n).frequencies_hz],
             "load_resonance_hz": [float(x) for x in load_resonance_modes(model, n).frequencies_hz],
-            "antiresonance_hz": [piston_antiresonance_hz(model, j, band_hz=ANTIRESONANCE_BAND_HZ, n=ANTIRESONANCE_POINTS)
-                                 for j in range(model.modal.n_actuators)],
+            "antiresonance_hz": piston_antiresonances_hz(model, band_hz=ANTIRESONANCE_BAND_HZ, n=ANTIRESONANCE_POINTS),
             "actuators": list(model.actuator_names)}
 
 
 def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=()):
-    from .formulations import build, mesh_sha256, unloaded
+    from . import workers
+    from .formulations import build, build_exudyn, linearise, STAGES
 
-    f = build(case, st, progress=say, step=step)
+    # steps that need only their inputs run on the machine's other core (verification.workers):
+    # V3's beam and V4 from the start, V9's simulation once the mesh and the damping are known
+    fe_pending = None if case.hardware.structure.imported else workers.start(fem.fe_checks, case.hardware)
+    pending = None
+    try:
+        f = build(case, st, exudyn=False, progress=say, step=step)
+        pending = time_response.start_step_simulation(f)
+        with step(STAGES[3]):
+            ex = build_exudyn(f.mesh, f.hardware, st, say, f.damping)
+        with step(STAGES[4]):
+            f = dataclasses.replace(f, exudyn=ex, linear=linearise(ex))
+        _fem_checks(case, f, quick, res, step, say, baselines, pending, fe_pending)
+    finally:
+        for p in (fe_pending, pending):
+            if p is not None:
+                p.close()
+
+
+def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baselines, pending, fe_pending):
+    from .formulations import mesh_sha256, unloaded
+
     res.findings += suspicious(case, quick, f.mesh)        # physically suspicious but valid input
     res.provenance["mesh_sha256"] = mesh_sha256(f.mesh)
     res.settings["fe_dofs"] = int(f.mesh.n_dofs)
@@ -161,12 +182,17 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
     res.settings["exudyn_cb_modes"] = f.n_cb_modes
     res.settings["exudyn_reduced_coordinates"] = f.n_reduced_coordinates
 
+    fe_done = None
     with step("V3 FEM vs analytic"):
-        fem.v3(f.mesh, res)
+        fe_done = fe_pending.result() if fe_pending is not None else None
+        fem.v3(f.mesh, res, beam=fe_done)
         if f.system.boundary == "free":
             fem.v3_rigid_body(f, res)
     with step("V4 residual vs all modes"):
-        fem.v4(f.hardware, res, f.system)
+        if fe_done is not None:
+            fem.v4_from(fe_done, res)
+        else:
+            fem.v4(f.hardware, res, f.system)
     with step("V5 geometry"):
         geometry.v5(f, res)
     with step("V6 spring eigenfrequencies"):
@@ -179,7 +205,7 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         condensation.preload_effect(f, res)
         condensation.condensation_cost(f, res, f_fem[: f.modal.n_gimbal_modes])
     with step("V9 step response"):
-        time_response.v9(f, res, progress=say)
+        time_response.v9(f, res, progress=say, pending=pending)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_gimbal_modes], res)
     if f.hardware.structure.imported:                      # issue 11: modes given beside the matrices
