@@ -4,11 +4,28 @@ python-control's ``stability_margins`` is SISO and needs a system object; the MA
 evaluated by the structured frequency response, so the crossings are found here on a grid and
 refined by root finding on the exact response:
 
-* phase crossover: ``L(j w)`` crosses the negative real axis (``Im L = 0``, ``Re L < 0``); the gain
-  margin there is ``-20 log10 |L|`` dB;
-* gain crossover: ``|L(j w)| = 1``; the phase margin there is ``180 deg + arg L`` wrapped to (-180, 180].
+* phase crossover ``k``: ``L(j w)`` crosses the negative real axis (``Im L = 0``, ``Re L < 0``);
+  its signed gain margin is ``g_k = -20 log10 |L|`` dB (positive: the gain may rise by ``g_k``,
+  negative: it may fall by ``|g_k|`` before that crossing reaches -1);
+* gain crossover ``k``: ``|L(j w)| = 1``; its signed phase margin is ``p_k = 180 deg + arg L``
+  wrapped to [-180, 180) (positive: phase lag may grow by ``p_k``; negative: the crossing lies
+  in the upper half plane, ``|p_k|`` of phase LEAD from -1).
 
-The reported margins are the smallest over all crossings.
+**The rule (deliberate, the same for both margins).**  A margin is the distance of the loop's
+crossings from the critical point -1: the reported gain margin is ``min_k |g_k|`` (dB) and the
+reported phase margin ``min_k |p_k|`` (deg), the smallest pure gain change (up or down) or pure
+phase change (lag or lead) that puts some crossing on -1; with no crossing in the band it is
+``inf``.  Both are therefore >= 0, continuous in the loop's parameters while the set of crossings
+persists, and a tie between two crossings (equal distance) changes neither value: the reported
+crossover frequency is then the lower one (ties within ``TIE_RTOL`` of the distance).
+
+Why not the signed value of the nearest crossing (the previous rule): below about 6.6 Hz the
+RS-25 loop has gain crossovers at ``p = +82`` and ``p = -83`` deg (the second one with arg L = +97 deg, past the pendulum resonance); the nearest one switched
+between them as the load stiffness moved, so the sign flipped between neighbouring samples and a
+near-tie decided the octave verdict's edge.  Whether the nominal loop is stable is not a margin's
+business: the closed-loop eigenvalues decide it (``masv.metrics.ModelMetrics.stable``), and a
+margin is read as the robustness of a stable loop.  The signed per-crossing values are kept
+(``gain_margins_db``, ``phase_margins_deg``).
 """
 from __future__ import annotations
 
@@ -16,6 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
+
+#: Two crossings whose distances from -1 differ by less than this fraction are a tie: the lower
+#: crossover frequency is reported (the margin's value is the same either way).
+TIE_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -28,6 +49,8 @@ class Margins:
     gain_crossover_hz: float
     phase_crossings_hz: tuple
     gain_crossings_hz: tuple
+    gain_margins_db: tuple = ()       # signed g_k at each phase crossover (module docstring)
+    phase_margins_deg: tuple = ()     # signed p_k at each gain crossover
 
     def as_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
@@ -58,14 +81,19 @@ def loop_margins(evaluate, freqs_hz) -> Margins:
         gain_x.append(fx)
         ph = np.degrees(np.angle(scalar(fx)))
         pm.append((ph + 180.0 + 180.0) % 360.0 - 180.0)
-    if gm:
-        k = int(np.argmin(np.abs(gm)))
-        gm_db, f_pc = gm[k], phase_x[k]
-    else:
-        gm_db, f_pc = np.inf, np.nan
-    if pm:
-        k = int(np.argmin(np.abs(pm)))
-        pm_deg, f_gc = pm[k], gain_x[k]
-    else:
-        pm_deg, f_gc = np.inf, np.nan
-    return Margins(float(gm_db), float(f_pc), float(pm_deg), float(f_gc), tuple(phase_x), tuple(gain_x))
+    gm_db, f_pc = _nearest(gm, phase_x)
+    pm_deg, f_gc = _nearest(pm, gain_x)
+    return Margins(float(gm_db), float(f_pc), float(pm_deg), float(f_gc), tuple(phase_x), tuple(gain_x),
+                   tuple(float(g) for g in gm), tuple(float(p) for p in pm))
+
+
+def _nearest(signed, freqs) -> tuple:
+    """``(min_k |signed_k|, its frequency)``; ties (:data:`TIE_RTOL`) go to the lowest frequency,
+    ``(inf, nan)`` without crossings."""
+    if not signed:
+        return np.inf, np.nan
+    d = np.abs(np.asarray(signed, float))
+    dmin = d.min()
+    ties = np.flatnonzero(d <= dmin * (1.0 + TIE_RTOL))
+    k = min(ties, key=lambda i: freqs[i])
+    return dmin, freqs[k]

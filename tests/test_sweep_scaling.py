@@ -78,18 +78,40 @@ def test_octave_verdict_on_known_tables():
     f = np.linspace(4.0, 15.0, 45)
     good = [_row(x, 30.0) for x in f]
     v = octave_verdict(good)
-    assert v["holds"] and v["holds_strict"] and v["positive_range_hz"] == [4.0, 15.0]
-    # margins negative below 6.5 Hz: holds over "about" 6-12 Hz (6.6-10.9), not strictly
-    low = [_row(x, 30.0 if x > 6.5 else -5.0) for x in f]
+    assert v["holds"] and v["holds_strict"] and v["tolerated_range_hz"] == [4.0, 15.0]
+    assert v["lower_edge_hz"] is None and v["upper_edge_hz"] is None
+    # phase margin below the 30 deg requirement under 6.5 Hz: holds over "about" 6-12 Hz (6.6-10.9),
+    # not strictly; the lower edge is bracketed by the last failing and the first tolerated sample
+    low = [_row(x, 30.0 if x > 6.5 else 29.0) for x in f]
     v = octave_verdict(low)
     assert v["holds"] and not v["holds_strict"]
-    assert v["positive_range_hz"][0] == pytest.approx(f[f > 6.5][0]) and v["failing_below_hz"] == pytest.approx(f[f <= 6.5][-1])
-    assert v["min_pm_deg"] == -5.0
-    # an unstable sample at 9 Hz breaks it
-    mid = [_row(x, 30.0, stable=abs(x - 9.0) > 0.2) for x in f]
-    assert not octave_verdict(mid)["holds"]
+    lo_edge = [f[f <= 6.5][-1], f[f > 6.5][0]]
+    assert v["tolerated_range_hz"][0] == pytest.approx(lo_edge[1]) and v["lower_edge_hz"] == pytest.approx(lo_edge)
+    assert "resolution 0.25 Hz" in verdict_text(v)
+    assert v["min_pm_deg"] == 29.0
+    # the same table with a 0 deg requirement: tolerated everywhere
+    assert octave_verdict(low, required_pm_deg=0.0)["holds_strict"]
+    # the gain margin requirement: 5.9 dB < 6 dB fails, 6 dB is met
+    assert not octave_verdict([_row(x, 30.0, gm=5.9) for x in f])["holds"]
+    assert octave_verdict([_row(x, 30.0, gm=6.0) for x in f])["holds_strict"]
+    # an unstable sample at 9 Hz breaks it, whatever its margins
+    mid = [_row(x, 80.0, gm=20.0, stable=abs(x - 9.0) > 0.2) for x in f]
+    v = octave_verdict(mid)
+    assert not v["holds"] and v["failing_samples"] == sum(abs(x - 9.0) <= 0.2 for x in f)
     # a sweep that never reaches 12 Hz cannot confirm the claim
     short = octave_verdict([_row(x, 30.0) for x in np.linspace(5, 9, 20)])
     assert not short["holds"] and not short["band_sampled"]
     assert "NOT CHECKED" in verdict_text(short)
     assert "HOLDS over 6-12 Hz" in verdict_text(octave_verdict(good))
+
+
+@pytest.mark.parametrize("key,value", [("required_phase_margin_deg", -1.0), ("required_gain_margin_db", float("inf")),
+                                       ("required_gain_margin_db", "6 dB")])
+def test_bad_margin_requirement_names_its_field(key, value):
+    from masv.validation import ValidationError
+    from verification.sweep.spec import spec_from_dict
+
+    with pytest.raises(ValidationError) as e:
+        spec_from_dict({"sweep": {key: value}, "parameter": [
+            {"name": "load_stiffness_scale", "distribution": "uniform", "low": 0.5, "high": 2.0}]})
+    assert e.value.field == f"sweep.{key}"

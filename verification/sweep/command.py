@@ -79,9 +79,12 @@ def cmd_sweep(args) -> int:
             say(f"rebuilding the {len(worst)} worst sample(s) by {metric} "
                 + ("in Exudyn (V6-V9)" if case.kind == "fem" else "(simplex: V1, V2)"))
             verification = verify_worst(client, case, settings, variant, params, values, run.rows, worst, progress=say)
-    verdict = report.octave_verdict(run.rows)
+    verdict = report.octave_verdict(run.rows, required_pm_deg=spec.required_phase_margin_deg,
+                                    required_gm_db=spec.required_gain_margin_db)
     meta = {"case": case.name, "quick": bool(args.quick), "samples": len(values), "method": spec.method,
-            "seed": spec.seed, "metric": metric, "spec": str(args.spec), "parameters": [dataclasses.asdict(p) for p in params],
+            "seed": spec.seed, "metric": metric, "spec": str(args.spec),
+            "required_gain_margin_db": spec.required_gain_margin_db,
+            "required_phase_margin_deg": spec.required_phase_margin_deg, "parameters": [dataclasses.asdict(p) for p in params],
             "workers": run.n_workers, "scheduler": run.scheduler, "wall_s": run.wall_s}
     out = Path(args.out)
     pq_path, csv_path = report.write_table(run, out, meta)

@@ -5,9 +5,24 @@ Table: one row per sample, every input and output; each column name carries its 
 sweep's settings as JSON (key ``masv_sweep``).  The CSV has the same columns.
 
 The paper (Section 5) states that the RS-25 servoloop tolerates load resonances "roughly one
-octave, between about 6 Hz and 12 Hz".  :func:`octave_verdict` checks it on the sweep: the range
-of the lowest load-resonance frequency ``f_L`` over which every sample keeps positive gain and
-phase margins on every actuator and a stable closed loop, and the smallest margins inside 6-12 Hz.
+octave, between about 6 Hz and 12 Hz".  :func:`octave_verdict` checks it on the sweep.  The rule:
+
+* a sample is **tolerated** when its closed loop is stable (every eigenvalue in the left half
+  plane, ``masv.metrics``) and every actuator's loop-break margins meet the requirement: least
+  gain margin >= ``required_gm_db`` and least phase margin >= ``required_pm_deg``.  The margins
+  are distances of the crossings from -1, the minimum over all crossings (``masv.margins``):
+  >= 0, and continuous in the parameters, so neighbouring samples no longer flip sign at a
+  near-tie of two crossovers.  The default requirement is the classic flight-control one,
+  6 dB and 30 deg (:data:`REQUIRED_GM_DB`, :data:`REQUIRED_PM_DEG`; not from the paper, which
+  states no number; a spec may set ``[sweep] required_gain_margin_db`` and
+  ``required_phase_margin_deg``, 0 for "stable, with any margin");
+* the **tolerated range** is the widest interval of sampled ``f_L`` without a failing sample;
+  each of its edges is bracketed by the failing sample below (above) it and the range's first
+  (last) sample: the edge lies in that bracket, whose width is the verdict's **resolution**
+  there (``lower_edge_hz``, ``upper_edge_hz``; None where no sample fails on that side);
+* the claim **holds strictly** when the sweep reaches both ends of the band and every sample in
+  6-12 Hz is tolerated, and **holds** ("about") when that is so on the band narrowed by
+  :data:`ABOUT` at each end.  The smallest margins inside the band are reported.
 """
 from __future__ import annotations
 
@@ -26,6 +41,9 @@ from .engine import col
 OCTAVE_HZ = (6.0, 12.0)
 #: "about 6 Hz and 12 Hz": the verdict also reads the band narrowed by this fraction at each end.
 ABOUT = 0.1
+#: The default margin requirement of a tolerated sample (module docstring), dB and deg.
+REQUIRED_GM_DB = 6.0
+REQUIRED_PM_DEG = 30.0
 
 F_L = col("lowest_load_resonance", "Hz")
 PM = col("least_phase_margin", "deg")
@@ -54,29 +72,31 @@ def write_table(run, out_dir, metadata: dict) -> tuple[Path, Path]:
     return pq_path, csv_path
 
 
-def _good(r) -> bool:
-    return r[PM] > 0 and r[GM] > 0 and bool(r[STABLE])
+def _good(r, required_pm_deg=REQUIRED_PM_DEG, required_gm_db=REQUIRED_GM_DB) -> bool:
+    return r[PM] >= required_pm_deg and r[GM] >= required_gm_db and bool(r[STABLE])
 
 
 def _ok(rows) -> list:
     return [r for r in rows if not r["error"]]
 
 
-def octave_verdict(rows, band_hz=OCTAVE_HZ) -> dict:
-    """The load-resonance range with positive margins (see module docstring).
+def octave_verdict(rows, band_hz=OCTAVE_HZ, required_pm_deg: float = REQUIRED_PM_DEG,
+                   required_gm_db: float = REQUIRED_GM_DB) -> dict:
+    """The load-resonance range the loop tolerates and the verdict on the band (module docstring).
 
-    ``positive_range_hz``: the widest interval of sampled ``f_L`` containing no sample with a
-    non-positive gain or phase margin or an unstable loop (between the neighbouring failing
-    samples, or the sampled extremes); ``holds_strict``: every sample in the band is good and the
-    sweep reaches both ends of the band (within :data:`ABOUT`); ``holds``: the same on the band
-    narrowed by :data:`ABOUT` at each end (the paper's "about"); ``min_pm_deg`` / ``min_gm_db``
-    inside the band."""
+    ``tolerated_range_hz``: the widest interval of sampled ``f_L`` without a failing sample;
+    ``lower_edge_hz`` / ``upper_edge_hz``: ``[failing f_L, tolerated f_L]`` brackets of its edges
+    (the resolution is their width), None where nothing fails on that side; ``holds_strict``:
+    every sample in the band tolerated and the band reached at both ends (within :data:`ABOUT`);
+    ``holds``: the same on the band narrowed by :data:`ABOUT` at each end; ``min_pm_deg`` /
+    ``min_gm_db`` inside the band."""
     ok = _ok(rows)
+    req = {"required_pm_deg": float(required_pm_deg), "required_gm_db": float(required_gm_db)}
     if not ok:
-        return {"holds": False, "holds_strict": False, "reason": "no successful sample"}
+        return {"holds": False, "holds_strict": False, "reason": "no successful sample", **req}
     f = np.array([r[F_L] for r in ok])
-    good = np.array([_good(r) for r in ok])
-    order = np.argsort(f)
+    good = np.array([_good(r, required_pm_deg, required_gm_db) for r in ok])
+    order = np.argsort(f, kind="stable")
     f, good = f[order], good[order]
     best, start = None, None
     for k in range(f.size + 1):
@@ -88,22 +108,21 @@ def octave_verdict(rows, band_hz=OCTAVE_HZ) -> dict:
                 best = (lo_k, hi_k)
             start = None
     in_band = [r for r in ok if band_hz[0] <= r[F_L] <= band_hz[1]]
-    covered = bool(f.size and f[0] <= band_hz[0] * 1.1 and f[-1] >= band_hz[1] / 1.1)
-    out = {"band_hz": list(band_hz), "samples": int(f.size), "sampled_f_L_hz": [float(f[0]), float(f[-1])],
+    covered = bool(f.size and f[0] <= band_hz[0] * (1 + ABOUT) and f[-1] >= band_hz[1] / (1 + ABOUT))
+    out = {"band_hz": list(band_hz), **req, "samples": int(f.size), "sampled_f_L_hz": [float(f[0]), float(f[-1])],
            "failing_samples": int(np.sum(~good)), "band_sampled": covered,
            "samples_in_band": len(in_band)}
     if best is None:
-        out.update(positive_range_hz=None, holds=False, holds_strict=False)
+        out.update(tolerated_range_hz=None, lower_edge_hz=None, upper_edge_hz=None, holds=False, holds_strict=False)
     else:
         lo, hi = float(f[best[0]]), float(f[best[1]])
-        out["positive_range_hz"] = [lo, hi]
-        # the open ends: the failing neighbours bound the range
-        out["failing_below_hz"] = float(f[best[0] - 1]) if best[0] > 0 else None
-        out["failing_above_hz"] = float(f[best[1] + 1]) if best[1] + 1 < f.size else None
-        # strictly: every sample in [6, 12] Hz positive; "about": in the band narrowed by ABOUT at each end
+        out["tolerated_range_hz"] = [lo, hi]
+        # the edges: between the failing neighbour and the range's end sample (the resolution)
+        out["lower_edge_hz"] = [float(f[best[0] - 1]), lo] if best[0] > 0 else None
+        out["upper_edge_hz"] = [hi, float(f[best[1] + 1])] if best[1] + 1 < f.size else None
         about = [r for r in ok if band_hz[0] * (1 + ABOUT) <= r[F_L] <= band_hz[1] / (1 + ABOUT)]
-        out["holds_strict"] = bool(covered and all(_good(r) for r in in_band))
-        out["holds"] = bool(covered and all(_good(r) for r in about))
+        out["holds_strict"] = bool(covered and all(_good(r, required_pm_deg, required_gm_db) for r in in_band))
+        out["holds"] = bool(covered and all(_good(r, required_pm_deg, required_gm_db) for r in about))
     if in_band:
         i_pm = min(in_band, key=lambda r: r[PM])
         i_gm = min(in_band, key=lambda r: r[GM])
@@ -116,14 +135,17 @@ def verdict_text(v: dict) -> str:
     if "reason" in v:
         return f"octave claim not checked: {v['reason']}"
     lo, hi = v["band_hz"]
-    rng = v.get("positive_range_hz")
+    rng = v.get("tolerated_range_hz")
+    req = f"stable, gain margin >= {v['required_gm_db']:g} dB, phase margin >= {v['required_pm_deg']:g} deg"
     s = (f"Paper claim: load resonances tolerated over about {lo:g}-{hi:g} Hz.  The sweep sampled f_L "
          f"{v['sampled_f_L_hz'][0]:.2f}-{v['sampled_f_L_hz'][1]:.2f} Hz ({v['samples']} samples, "
-         f"{v['samples_in_band']} in the band).  ")
-    s += (f"Positive gain and phase margins and a stable loop for f_L {rng[0]:.2f}-{rng[1]:.2f} Hz"
-          + (f" (a failing sample at {v['failing_below_hz']:.2f} Hz below" if v.get("failing_below_hz") else " (none failing below")
-          + (f", at {v['failing_above_hz']:.2f} Hz above)." if v.get("failing_above_hz") else ", none above).")
-          if rng else "No range of f_L with positive margins.")
+         f"{v['samples_in_band']} in the band); tolerated means {req} on every actuator.  ")
+
+    def edge(e, side):
+        return (f"the {side} edge lies between {e[0]:.2f} and {e[1]:.2f} Hz (resolution {abs(e[1] - e[0]):.2f} Hz)"
+                if e else f"no sample fails {'below' if side == 'lower' else 'above'}")
+    s += (f"Tolerated for f_L {rng[0]:.2f}-{rng[1]:.2f} Hz: {edge(v['lower_edge_hz'], 'lower')}, "
+          f"{edge(v['upper_edge_hz'], 'upper')}." if rng else "No sampled f_L is tolerated.")
     if "min_pm_deg" in v:
         s += (f"  Within {lo:g}-{hi:g} Hz the smallest phase margin is {v['min_pm_deg']:.1f} deg (at f_L "
               f"{v['min_pm_at_f_L_hz']:.2f} Hz) and the smallest gain margin {v['min_gm_db']:.1f} dB (at "
@@ -152,7 +174,7 @@ def _img(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
-def margins_figure(rows, band_hz=OCTAVE_HZ):
+def margins_figure(rows, band_hz=OCTAVE_HZ, required_pm_deg=REQUIRED_PM_DEG, required_gm_db=REQUIRED_GM_DB):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -160,12 +182,14 @@ def margins_figure(rows, band_hz=OCTAVE_HZ):
     ok = _ok(rows)
     f = np.array([r[F_L] for r in ok])
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for ax, c, lab in ((axs[0], GM, "least gain margin, dB"), (axs[1], PM, "least phase margin, deg")):
+    good = np.array([_good(r, required_pm_deg, required_gm_db) for r in ok], bool)
+    for ax, c, lab, req in ((axs[0], GM, "least gain margin, dB", required_gm_db),
+                            (axs[1], PM, "least phase margin, deg", required_pm_deg)):
         y = np.array([r[c] for r in ok])
         fin = np.isfinite(y)
         ax.axvspan(*band_hz, color="0.9", label=f"paper: {band_hz[0]:g}-{band_hz[1]:g} Hz")
-        ax.axhline(0, color="k", lw=0.8)
-        ax.scatter(f[fin], y[fin], s=10, c=np.where(y[fin] > 0, "tab:blue", "tab:red"))
+        ax.axhline(req, color="k", lw=0.8, ls="--", label=f"required: {req:g}")
+        ax.scatter(f[fin], y[fin], s=10, c=np.where(good[fin], "tab:blue", "tab:red"))
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axs[0].legend(loc="best", fontsize=8)
@@ -221,9 +245,11 @@ def html_section(run, verdict: dict, worst: list, verification: dict, meta: dict
              f"<p>{len(run.rows)} samples ({html.escape(meta['method'])}, seed {meta['seed']}), {n_err} failed to "
              f"build; {run.n_workers} Dask worker(s) at {html.escape(run.scheduler)}, {run.wall_s:.1f} s. Parameters: "
              + ", ".join(html.escape(c) for c in run.input_columns) + ".</p>",
-             f"<figure><img alt='margins against load resonance' src='data:image/png;base64,{_img(margins_figure(run.rows))}'>"
-             "<figcaption>Least loop-break gain and phase margins over all actuators against the lowest load-resonance "
-             "frequency; red: non-positive.</figcaption></figure>",
+             f"<figure><img alt='margins against load resonance' src='data:image/png;base64,"
+             f"{_img(margins_figure(run.rows, OCTAVE_HZ, verdict.get('required_pm_deg', REQUIRED_PM_DEG), verdict.get('required_gm_db', REQUIRED_GM_DB)))}'>"
+             "<figcaption>Least loop-break gain and phase margins over all actuators (distance of the crossings from "
+             "-1, the least over crossings) against the lowest load-resonance frequency; red: a sample not tolerated "
+             "(a margin below the requirement, dashed, or an unstable loop).</figcaption></figure>",
              f"<figure><img alt='histograms' src='data:image/png;base64,{_img(histograms_figure(run.rows))}'>"
              "<figcaption>Distributions over the sweep.</figcaption></figure>"]
     keys = ["sample"] + run.input_columns + [PM, GM, F_L, col("least_damping_ratio", "1"), STABLE]

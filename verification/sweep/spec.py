@@ -8,6 +8,8 @@ Layout::
     seed = 1
     metric = "least_phase_margin"   # ranking of the worst samples (smallest first)
     verify_worst = 2          # K worst samples rebuilt in Exudyn and checked (V6-V9); 0: none
+    required_gain_margin_db = 6.0     # the octave verdict's requirement of a tolerated sample
+    required_phase_margin_deg = 30.0  # (verification.sweep.report; 0: stable with any margin)
 
     [[parameter]]
     name = "actuator.K_ac"    # every actuator; "actuator[E1-pitch].K_ac" for one
@@ -102,6 +104,8 @@ class SweepSpec:
     metric: str = "least_phase_margin"
     verify_worst: int = 2
     source: str = ""
+    required_gain_margin_db: float = 6.0
+    required_phase_margin_deg: float = 30.0
 
     @property
     def grid(self) -> tuple:
@@ -206,7 +210,8 @@ def spec_from_dict(data: dict, source: str = "") -> SweepSpec:
     sw = data.get("sweep", {})
     if not isinstance(sw, dict):
         raise ValidationError("sweep", "expected a table")
-    allowed = {"samples", "method", "seed", "metric", "verify_worst"}
+    allowed = {"samples", "method", "seed", "metric", "verify_worst", "required_gain_margin_db",
+               "required_phase_margin_deg"}
     bad = sorted(set(sw) - allowed)
     if bad:
         raise ValidationError("sweep", f"unknown keys {bad}; allowed: {sorted(allowed)}")
@@ -226,8 +231,15 @@ def spec_from_dict(data: dict, source: str = "") -> SweepSpec:
     if metric not in METRICS:
         raise ValidationError("sweep.metric", f"expected one of {list(METRICS)}, got {metric!r}")
     seed = _integer("sweep.seed", sw.get("seed", 0), 0)
+    req = {}
+    for key in ("required_gain_margin_db", "required_phase_margin_deg"):
+        if key in sw:
+            v = _number(f"sweep.{key}", sw[key])
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValidationError(f"sweep.{key}", f"expected a finite margin >= 0, got {sw[key]!r}")
+            req[key] = v
     return SweepSpec(params, _integer("sweep.samples", sw.get("samples", 64), 1), method, seed, metric,
-                     _integer("sweep.verify_worst", sw.get("verify_worst", 2), 0), source)
+                     _integer("sweep.verify_worst", sw.get("verify_worst", 2), 0), source, **req)
 
 
 def load_spec(path) -> SweepSpec:
