@@ -143,12 +143,39 @@ def prepare_port_response(model: MasvModel, port: PortSystem, in_idx, out_idx):
     n_out = len(out_idx)
     omega2_e, damping_e = model.omega[ela] ** 2, model.damping[ela]
 
+    # the single-frequency path of a root search (most calls): 2-D arrays, no per-call broadcast
+    # copies; the same operations as _solve_block on one frequency
+    x_diag = (np.arange(ox, orr), np.arange(ox, orr))
+    r_diag = (np.arange(orr, ow), np.arange(orr, ow))
+    base_x = base[x_diag].copy()
+    Er_out_c = Er_out.astype(complex)
+
     def evaluate(s: np.ndarray) -> np.ndarray:
         s = np.atleast_1d(s)
+        if s.size == 1:
+            return _solve_one(complex(s[0]))[None]
         out = np.empty((s.size, n_out, n_in), complex)
         for lo in range(0, s.size, _BLOCK):
             out[lo:lo + _BLOCK] = _solve_block(s[lo:lo + _BLOCK])
         return out
+
+    def _solve_one(sv):
+        g = 1.0 / (sv ** 2 + damping_e * sv + omega2_e)
+        T = (g @ Pm).reshape(r_w, r_v)
+        T[is_vel, :] *= sv
+        TC = T @ CvDv
+        M = base.copy()
+        M[x_diag] = base_x + sv
+        M[r_diag] = sv ** 2 + d_r * sv + w2_r
+        Sr = Er_out_c.copy()
+        Sr[is_vel, :] *= sv
+        M[ow:, orr:ow] = -Sr
+        M[ow:, ox:orr] = -TC[:, :n_x]
+        M[ow:, ow:] -= TC[:, n_x:n_x + r_w]
+        r = rhs.copy()
+        r[ow:] = TC[:, n_x + r_w:]
+        X = np.linalg.solve(M, r)
+        return Cy @ X[ox:orr] + Dyw @ X[ow:] + Dyu
 
     def _solve_block(sb):
         nb = sb.size
@@ -216,6 +243,41 @@ EIGEN_MAX_COND = 1e10
 EIGEN_CHECKS = 4
 
 
+#: Frequency blocks of :func:`_modal_sum` hold at most this many bytes of temporaries (well inside
+#: the 2 MiB L2 cache of a core here): the whole grid at once made a (n_f, n, n_in) complex
+#: temporary of 37 MB on the core stage (4,000 frequencies, 72 states, 8 inputs), streamed through
+#: memory, which two concurrent sweep samples compete for.
+MODAL_BLOCK_BYTES = 256 * 1024
+
+
+def _modal_sum(Cm, lam, Bm, D, s) -> tuple[np.ndarray, np.ndarray]:
+    """``H[f] = Cm diag(1 / (s_f - lam)) Bm + D`` and ``near[f] = min_k |s_f - lam_k| / |lam_k|``.
+
+    ``H[f, (o, i)] = sum_k g[f, k] P[k, (o, i)]`` with ``g = 1 / (s - lam)`` and the modal
+    products ``P[k, (o, i)] = Cm[o, k] Bm[k, i]`` formed once: one well-shaped matrix product per
+    frequency block (:data:`MODAL_BLOCK_BYTES` of ``g``), written straight into ``H``."""
+    n_f, n, n_out, n_in = s.size, lam.size, Cm.shape[0], Bm.shape[1]
+    P = (Cm.T[:, :, None] * Bm[:, None, :]).reshape(n, n_out * n_in)
+    blk = max(1, MODAL_BLOCK_BYTES // (16 * n))
+    H = np.empty((n_f, n_out * n_in), complex)
+    near = np.empty(n_f)
+    inv_mod = 1.0 / np.maximum(np.abs(lam), 1e-300)
+    g = np.empty((blk, n), complex)
+    a = np.empty((blk, n))
+    for lo in range(0, n_f, blk):
+        b = min(blk, n_f - lo)
+        gb, ab = g[:b], a[:b]
+        np.subtract(s[lo:lo + b, None], lam[None, :], out=gb)
+        np.abs(gb, out=ab)
+        ab *= inv_mod
+        np.min(ab, axis=1, out=near[lo:lo + b])
+        np.divide(1.0, gb, out=gb)
+        np.matmul(gb, P, out=H[lo:lo + b])
+    H = H.reshape(n_f, n_out, n_in)
+    H += D
+    return H, near
+
+
 def eigen_frequency_response(A, B, C, D, freqs_hz, rtol: float = EIGEN_RTOL) -> tuple[np.ndarray, dict]:
     """``C (sI - A)^-1 B + D`` from ONE eigendecomposition of the balanced state matrix.
 
@@ -245,9 +307,7 @@ def eigen_frequency_response(A, B, C, D, freqs_hz, rtol: float = EIGEN_RTOL) -> 
     if np.isfinite(cond) and cond <= EIGEN_MAX_COND:
         Bm = np.linalg.solve(V, Bb.astype(complex))
         Cm = Cb @ V
-        G = 1.0 / (s[:, None] - lam[None, :])                      # (n_f, n)
-        H = np.einsum("ok,fk,ki->foi", Cm, G, Bm, optimize=True) + D
-        near = np.min(np.abs(s[:, None] - lam[None, :]) / np.maximum(np.abs(lam[None, :]), 1e-300), axis=1)
+        H, near = _modal_sum(Cm, lam, Bm, D, s)
         pick = set(np.argsort(near)[:EIGEN_CHECKS].tolist())
         pick |= set(np.linspace(0, f.size - 1, EIGEN_CHECKS).round().astype(int).tolist())
         pick = sorted(pick)
