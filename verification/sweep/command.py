@@ -6,7 +6,8 @@
 Every input is validated before the FEM is built (exit 2 naming the field).  Writes
 ``sweep.parquet``, ``sweep.csv``, ``sweep.html`` (self-contained) and ``sweep.json`` (verdict,
 worst samples and their verification) into ``--out``.  Exit 0 when the worst samples' cross-checks
-pass, 1 when one fails (unstable samples or negative margins are results, shown in the verdict).
+pass, 1 when one fails (unstable samples or margins below the requirement are results, shown in
+the verdict).
 Progress (a bar) goes to stderr.
 """
 from __future__ import annotations
