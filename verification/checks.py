@@ -119,8 +119,8 @@ class Finding:
     """A plain-language statement about the models.
 
     ``severity``: "critical" for what must be seen next to the verdict whatever the checks say
-    (an unstable eigenvalue, a negative stability margin), "warning" for physically suspicious
-    input or a barely damped mode, "info" for diagnoses and notes.  ``check_id`` ties a finding to
+    (an unstable eigenvalue), "warning" for physically suspicious input, a barely damped mode or a
+    loop-break margin below the requirement, "info" for diagnoses and notes.  ``check_id`` ties a finding to
     the checks it explains ("V8"), or is "" when it concerns the whole case.
     """
 

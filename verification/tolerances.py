@@ -112,4 +112,13 @@ V13_GAMMA_REL = 1e-4
 #: load-resonance frequencies (each set includes every mode below the cutoff and the exact residual).
 V13_MASV_REL = 1e-6
 
+#: Loop-break margin requirement (not a tolerance between formulations): the classic
+#: flight-control 6 dB / 30 deg (the paper states no number).  A loop break below it is a warning
+#: finding of a case (``suite.stability.margin_findings``), and the default requirement of a
+#: tolerated sweep sample (``sweep.report.octave_verdict``).  Margins are distances of the
+#: crossings from -1 (``masv.margins``), never negative: instability is judged from the
+#: closed-loop eigenvalues (the critical "UNSTABLE" finding), not from a margin's sign.
+REQUIRED_GAIN_MARGIN_DB = 6.0
+REQUIRED_PHASE_MARGIN_DEG = 30.0
+
 ALL = {k: v for k, v in globals().items() if k[:1] == "V" and k[1].isdigit()}

@@ -13,6 +13,7 @@ from masv.analysis import unstable_eigenvalues
 from masv.model import build_masv
 
 from ..checks import CaseResult
+from ..tolerances import REQUIRED_GAIN_MARGIN_DB, REQUIRED_PHASE_MARGIN_DEG
 from ..compare import damping_ratio, upper_eigenvalues
 
 #: Load modes with less damping than this are reported as findings.
@@ -65,10 +66,17 @@ def stability_findings(model, res: CaseResult, ss_ex=None) -> None:
 
 
 def margin_findings(rows, res: CaseResult) -> None:
-    """A negative gain or phase margin of any actuator's loop break is a critical finding.
+    """A loop break below the margin requirement (``tolerances.REQUIRED_GAIN_MARGIN_DB`` /
+    ``REQUIRED_PHASE_MARGIN_DEG``) is a warning finding.  Margins are distances from -1 (never
+    negative, ``masv.margins``); an unstable loop is the critical finding of
+    :func:`stability_findings`, from the closed-loop eigenvalues.
 
     ``rows``: ``[actuator, gain margin dB, at Hz, phase margin deg, at Hz]`` as in the margins table."""
-    bad = [r for r in rows if (np.isfinite(r[1]) and r[1] < 0) or (np.isfinite(r[3]) and r[3] < 0)]
-    for r in bad:
-        res.add_finding(f"NEGATIVE MARGIN: loop break {r[0]} has gain margin {r[1]:.2f} dB at {r[2]:.3f} Hz and "
-                        f"phase margin {r[3]:.2f} deg at {r[4]:.3f} Hz", "critical")
+    gm_req, pm_req = REQUIRED_GAIN_MARGIN_DB, REQUIRED_PHASE_MARGIN_DEG
+    for r in rows:
+        low_gm = np.isfinite(r[1]) and r[1] < gm_req
+        low_pm = np.isfinite(r[3]) and r[3] < pm_req
+        if low_gm or low_pm:
+            what = " and ".join(w for w, bad in ((f"gain margin {r[1]:.2f} dB at {r[2]:.3f} Hz (< {gm_req:g} dB)", low_gm),
+                                                  (f"phase margin {r[3]:.2f} deg at {r[4]:.3f} Hz (< {pm_req:g} deg)", low_pm)) if bad)
+            res.add_finding(f"LOW MARGIN: loop break {r[0]} has {what}", "warning")

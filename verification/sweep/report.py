@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..tolerances import REQUIRED_GAIN_MARGIN_DB, REQUIRED_PHASE_MARGIN_DEG
 from .engine import col
 
 #: The paper's tolerated band of load resonances, Hz (Section 5).
@@ -42,8 +43,8 @@ OCTAVE_HZ = (6.0, 12.0)
 #: "about 6 Hz and 12 Hz": the verdict also reads the band narrowed by this fraction at each end.
 ABOUT = 0.1
 #: The default margin requirement of a tolerated sample (module docstring), dB and deg.
-REQUIRED_GM_DB = 6.0
-REQUIRED_PM_DEG = 30.0
+REQUIRED_GM_DB = REQUIRED_GAIN_MARGIN_DB
+REQUIRED_PM_DEG = REQUIRED_PHASE_MARGIN_DEG
 
 F_L = col("lowest_load_resonance", "Hz")
 PM = col("least_phase_margin", "deg")
