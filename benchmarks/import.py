@@ -63,7 +63,7 @@ def rss_gb() -> float:
 def import_stages(d: str, hw) -> dict:
     """The stages of ``import_model`` for a Nastran interface, timed one by one (no profiler: its
     per-call overhead inflates pyyeti's Python card loop several times)."""
-    from fem_models.io.assemble import build_mesh, check_rigid_body, check_semidefinite
+    from fem_models.io.assemble import build_mesh, check_rigid_body, check_semidefinite, held_dofs
     from fem_models.io.interface import load_interface
     from fem_models.io.nastran import read_bulk, read_matrices, translational_dofs
 
@@ -85,8 +85,9 @@ def import_stages(d: str, hw) -> dict:
     check_rigid_body(mesh.K, mesh.nodes)
     t["  of which rigid-body check K r"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    check_semidefinite(mesh.K, mesh.node_sets["clamp"].nodes)
-    t["  of which semi-definite check (LU)"] = time.perf_counter() - t0
+    check_semidefinite(mesh.K, held_dofs(mesh.nodes, mesh.node_sets["clamp"].nodes, interface.boundary), mesh.M,
+                       boundary=interface.boundary)
+    t["  of which semi-definite check (PARDISO inertia)"] = time.perf_counter() - t0
     return t
 
 

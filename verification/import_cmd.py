@@ -78,9 +78,9 @@ def cmd_export(args) -> int:
     else:
         mesh = build_structure(case.hardware, maxh=args.maxh)
     if args.format == "nastran":
-        paths = write_nastran(mesh, args.out, units=args.units, field=args.field)
+        paths = write_nastran(mesh, args.out, units=args.units, field=args.field, boundary=case.hardware.boundary)
     else:
-        paths = write_abaqus(mesh, args.out, units=args.units)
+        paths = write_abaqus(mesh, args.out, units=args.units, boundary=case.hardware.boundary)
     print(f"exported {case.name} ({mesh.n_nodes} nodes, {mesh.n_dofs} DoF) in {args.units}:")
     for k, v in paths.items():
         print(f"  {k}: {v}")

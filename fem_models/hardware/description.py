@@ -277,10 +277,6 @@ class StructureSpec:
             if not isinstance(self.file, str) or Path(self.file).suffix not in IMPORTED_SUFFIXES:
                 raise ValidationError("structure.file", f"expected a masv-femesh '.npz' (from `masv import`) or an "
                                                         f"interface description '.toml', got {self.file!r}")
-            if self.boundary != "clamped":
-                raise ValidationError("structure.boundary", "an imported structure is verified clamped (its "
-                                                            "interface's clamped grids); a free imported model is "
-                                                            "not supported yet")
             if self.generator or self.maxh is not None or self.params:
                 raise ValidationError("structure.file", "an imported structure takes no 'generator', 'maxh' or "
                                                         "'params': the file is the mesh")

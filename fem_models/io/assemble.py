@@ -10,9 +10,10 @@ what a wrong file or a wrong map would break before any expensive work downstrea
 * rigid-body consistency of K: for the 6 rigid motions ``r`` of the free structure (built from the
   grid coordinates) ``|K r| <= RIGID_TOL |K| |r|``: a DoF map that does not match the matrices
   (permuted nodes, wrong order of components) fails here;
-* K positive semi-definite: the clamped stiffness ``K_ff`` (clamp DoF removed) is factorised
-  without pivoting in symmetric mode (``splu``, ``diag_pivot_thresh = 0``) and the signs of the
-  pivots count its negative eigenvalues (Sylvester's law of inertia): "indefinite K" otherwise;
+* K positive semi-definite with the boundary's null space (:mod:`fem_models.io.inertia`: MKL
+  PARDISO's inertia of the stiffness held on the clamp, or, free, on a statically determinate
+  support): "indefinite K" naming the number of negative eigenvalues, or "a mechanism" naming the
+  zero-frequency modes beyond the boundary's (none clamped, the 6 rigid-body modes free);
 * patches: ids in the model, disjoint, non-collinear, centroid on the hardware point (1e-9 m)
   when a hardware description is named (:func:`fem_models.structures.check_node_sets`).
 """
@@ -23,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from masv.validation import ValidationError
 
 from ..hardware import MaterialParams, load_hardware
 from ..mesh import NodeSet, StructureMesh
+from .inertia import check_semidefinite, determinate_support
 from .interface import Interface, load_interface
 
 RIGID_TOL = 1e-8
@@ -101,30 +102,12 @@ def check_rigid_body(K: sp.csr_matrix, nodes: np.ndarray, where: str = "model.st
     return worst
 
 
-def check_semidefinite(K: sp.csr_matrix, clamp_nodes: np.ndarray, where: str = "model.stiffness") -> int:
-    """Clamped ``K_ff`` must be positive definite: count negative pivots of a symmetric LU
-    without pivoting (inertia); error if any, or if the clamped matrix is singular."""
-    n = K.shape[0]
-    fixed = np.zeros(n, bool)
-    for c in range(3):
-        fixed[3 * clamp_nodes + c] = True
-    free = np.flatnonzero(~fixed)
-    Kff = K[free][:, free].tocsc()
-    try:
-        lu = spla.splu(Kff, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
-    except RuntimeError as exc:
-        raise ValidationError(where, f"the clamped stiffness is singular ({exc}): a mechanism, or a clamp that does "
-                                     "not hold every rigid motion") from exc
-    if not (np.array_equal(lu.perm_r, lu.perm_c)):
-        raise ValidationError(where, "could not factorise the clamped stiffness symmetrically (zero pivot): "
-                                     "K is indefinite or singular")
-    d = lu.U.diagonal()
-    neg = int(np.sum(d < 0))
-    if neg:
-        raise ValidationError(where, f"expected a positive semi-definite stiffness, the clamped K has {neg} negative "
-                                     "eigenvalue(s) (indefinite K)")
-    return neg
+def held_dofs(nodes: np.ndarray, clamp_nodes: np.ndarray, boundary: str = "clamped") -> np.ndarray:
+    """DoF held in the semi-definite check: the clamp's (clamped), or a statically determinate
+    support of 6 DoF (free, :func:`fem_models.io.inertia.determinate_support`)."""
+    if boundary == "free":
+        return determinate_support(nodes)
+    return (3 * np.asarray(clamp_nodes, dtype=np.int64)[:, None] + np.arange(3)).ravel()
 
 
 def _patch_nodes(spec, where, pos, nsets, kind="grids") -> np.ndarray:
@@ -143,7 +126,7 @@ def _patch_nodes(spec, where, pos, nsets, kind="grids") -> np.ndarray:
 
 def _where(name: str, interface: Interface) -> str:
     if name == "clamp":
-        return "clamp"
+        return "clamp" if interface.boundary == "clamped" else "vehicle_interface"
     kind = name.split(":", 1)[0]
     names = [p.name for p in interface.patches if p.name.startswith(kind + ":")]
     return f"{kind}[{names.index(name)}]"
@@ -210,12 +193,13 @@ def build_mesh(interface: Interface, ids: np.ndarray, xyz_model: np.ndarray, ele
                                               f"{list(given)} differs from the hardware's {e.name} {label} {list(np.asarray(hw))}")
     check_node_sets(node_sets, nodes, points)
     prov = {"importer": f"fem_models.io ({interface.format})", "units": u.describe(),
-            "interface": interface.source, "n_nodes": f"{ids.size}", "n_dofs": f"{n3}"}
+            "interface": interface.source, "n_nodes": f"{ids.size}", "n_dofs": f"{n3}", "boundary": interface.boundary}
     prov.update(provenance or {})
     mesh = StructureMesh(nodes=nodes, M=M, K=K, elements=elements, surface_trigs=trigs, node_sets=node_sets,
                          material=material, provenance=prov)
     check_rigid_body(mesh.K, mesh.nodes)
-    check_semidefinite(mesh.K, mesh.node_sets["clamp"].nodes)
+    check_semidefinite(mesh.K, held_dofs(mesh.nodes, mesh.node_sets["clamp"].nodes, interface.boundary), mesh.M,
+                       boundary=interface.boundary)
     return mesh
 
 
@@ -306,6 +290,10 @@ def imported_structure(path, hardware) -> StructureMesh:
 
     path = Path(path)
     mesh = import_model(path, hardware=hardware) if path.suffix == ".toml" else load_mesh(path)
+    boundary = mesh.provenance.get("boundary", "clamped")
+    if boundary != hardware.boundary:
+        raise ValidationError("structure.boundary", f"the case's structure is {hardware.boundary}, the imported model "
+                                                    f"{path.name} was imported {boundary} (its interface's boundary)")
     points = {f"gimbal:{e.name}": e.gimbal for e in hardware.engines}
     points.update({f"attach:{a.name}": a.structure_point for a in hardware.actuators})
     try:

@@ -7,6 +7,8 @@ Layout (paths relative to the interface file)::
 
     format = "nastran"                # or "abaqus"
     units = "in-lbf-s"                # required: see fem_models.io.units.UNIT_SYSTEMS
+    boundary = "clamped"              # optional: "clamped" (test stand, [clamp]) or "free"
+                                      #   (flight, [vehicle_interface] instead of [clamp])
 
     [model]                           # nastran
     bulk = "vehicle.bdf"              # GRID (+ CORD2R), CTETRA (4 or 10 nodes), MAT1 cards
@@ -51,6 +53,12 @@ Layout (paths relative to the interface file)::
     nset = "ATTACH-E1-PITCH"
     weights = "area"
 
+Free (flight, ``boundary = "free"``): nothing is clamped; the ``[vehicle_interface]`` patch (same
+keys as ``[clamp]``) is the rigid fitting to the rest of the vehicle, where a case's payload
+attaches (``fem_models.system``: 6 master DoF at its centroid), and K must have exactly the 6
+rigid-body zero modes (:mod:`fem_models.io.inertia`).  It becomes the mesh's ``clamp`` node set,
+the name the embedded free structures use for the same fitting.
+
 The patch names in the produced mesh are ``clamp``, ``gimbal:<engine>``, ``attach:<actuator>``
 (those of :mod:`fem_models.mesh`).  Only ``representation = "rigid"`` is supported: for the matrix
 route the engines are NOT in the FE model (they are added as rigid bodies by
@@ -69,6 +77,7 @@ from masv.validation import ValidationError
 from .units import UnitSystem, unit_system
 
 FORMATS = ("nastran", "abaqus")
+BOUNDARIES = ("clamped", "free")
 MODEL_KEYS = {"nastran": ({"bulk", "matrices"}, {"bulk", "matrices", "mass", "stiffness", "modes", "dofmap",
                                                   "dofmap_set", "modes_dofmap", "modes_dofmap_set"}),
               "abaqus": ({"input", "mass", "stiffness"}, {"input", "mass", "stiffness"})}
@@ -103,6 +112,7 @@ class Interface:
     source: str = ""
     names: dict = field(default_factory=dict)   # nastran: {"mass": "MGG", "stiffness": "KGG"}
     angle_points: dict = field(default_factory=dict)   # engine -> (pitch, yaw) scalar-point ids (modal route)
+    boundary: str = "clamped"        # "clamped" (test stand) or "free" (flight)
 
     def patch(self, name: str) -> PatchSpec:
         for p in self.patches:
@@ -175,8 +185,20 @@ def _patch(where: str, name: str, t: dict, extra: set) -> PatchSpec:
 
 def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") -> Interface:
     """Validate an interface table; relative paths are taken from ``base``."""
-    _keys("interface", data, {"format", "units", "model", "material", "engines", "clamp", "gimbal", "attach"},
-          {"format", "model", "clamp", "gimbal", "attach"})
+    _keys("interface", data, {"format", "units", "boundary", "model", "material", "engines", "clamp",
+                              "vehicle_interface", "gimbal", "attach"}, {"format", "model", "gimbal", "attach"})
+    boundary = data.get("boundary", "clamped")
+    if boundary not in BOUNDARIES:
+        raise ValidationError("boundary", f"expected one of {list(BOUNDARIES)}, got {boundary!r}")
+    fitting = "clamp" if boundary == "clamped" else "vehicle_interface"
+    other = "vehicle_interface" if boundary == "clamped" else "clamp"
+    if other in data:
+        raise ValidationError(other, f"a {boundary} model takes [{fitting}], not [{other}]"
+                                     + (": nothing is clamped in flight" if boundary == "free" else
+                                        " (that is the flight interface of boundary = \"free\")"))
+    if fitting not in data:
+        raise ValidationError("interface", f"missing keys ['{fitting}']" + (
+            " (the free model's rigid fitting to the rest of the vehicle)" if boundary == "free" else ""))
     fmt = data["format"]
     if fmt not in FORMATS:
         raise ValidationError("format", f"expected one of {list(FORMATS)}, got {fmt!r}")
@@ -222,7 +244,7 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
         if not isinstance(eng["hardware"], str):
             raise ValidationError("engines.hardware", f"expected a path, got {eng['hardware']!r}")
         hardware = Path(eng["hardware"]) if Path(eng["hardware"]).is_absolute() else Path(base) / eng["hardware"]
-    patches = [_patch("clamp", "clamp", data["clamp"], set())]
+    patches = [_patch(fitting, "clamp", data[fitting], set())]
     angle_points = {}
     for key, who, extra in (("gimbal", "engine", {"pitch_axis", "yaw_axis"}), ("attach", "actuator", set())):
         tables = data[key]
@@ -252,7 +274,7 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
         if p.name in seen:
             raise ValidationError("interface", f"patch {p.name!r} defined twice")
         seen.add(p.name)
-    return Interface(fmt, units, model, tuple(patches), material, hardware, rep, source, names, angle_points)
+    return Interface(fmt, units, model, tuple(patches), material, hardware, rep, source, names, angle_points, boundary)
 
 
 def load_interface(path) -> Interface:

@@ -49,14 +49,17 @@ def _toml_value(v) -> str:
     return repr(float(v))
 
 
-def _patch_tables(mesh: StructureMesh, key: str) -> list:
-    """Interface lines of every patch: ids (= node + 1) and the exact weights."""
+def _patch_tables(mesh: StructureMesh, key: str, boundary: str = "clamped") -> list:
+    """Interface lines of every patch: ids (= node + 1) and the exact weights; free, the node set
+    ``clamp`` is the ``[vehicle_interface]`` fitting (:mod:`fem_models.io.interface`)."""
+    if boundary not in ("clamped", "free"):
+        raise ValidationError("boundary", f"expected 'clamped' or 'free', got {boundary!r}")
     lines = []
     for name, ns in mesh.node_sets.items():
         ids = [int(i) + 1 for i in ns.nodes]
         body = [f"{key} = {_toml_value(ids)}", f"weights = {_toml_value([float(w) for w in ns.weights])}"]
         if name == "clamp":
-            lines += ["", "[clamp]"] + body
+            lines += ["", "[clamp]" if boundary == "clamped" else "[vehicle_interface]"] + body
         elif name.startswith("gimbal:"):
             lines += ["", "[[gimbal]]", f"engine = {_toml_value(name.split(':', 1)[1])}"] + body
         elif name.startswith("attach:"):
@@ -95,7 +98,7 @@ def _prepare(mesh: StructureMesh, out_dir, units: str):
 
 
 def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str = "large",
-                  interface_extra: str = "") -> dict:
+                  interface_extra: str = "", boundary: str = "clamped") -> dict:
     """Write ``model.bdf``, ``model.op4`` and ``interface.toml`` to ``out_dir`` (module docstring).
 
     ``field`` is ``"large"`` (fixed 16-character fields) or ``"free"`` (comma separated).
@@ -126,11 +129,11 @@ def write_nastran(mesh: StructureMesh, out_dir, *, units: str = "SI", field: str
     K = gset_matrix(mesh.K / u.f_K)
     write_bigmat(paths["op4"], {"MGG": (M, 6), "KGG": (K, 6)})
     lines = [f"# masv import interface for {paths['bulk'].name} + {paths['op4'].name} (written by masv export)",
-             'format = "nastran"', f"units = {_toml_value(u.name)}", "", "[model]",
+             'format = "nastran"', f"units = {_toml_value(u.name)}", f"boundary = {_toml_value(boundary)}", "", "[model]",
              'bulk = "model.bdf"', 'matrices = "model.op4"', 'mass = "MGG"', 'stiffness = "KGG"']
     if interface_extra:
         lines += ["", interface_extra.rstrip()]
-    lines += _patch_tables(mesh, "grids")
+    lines += _patch_tables(mesh, "grids", boundary)
     atomic_write_text(paths["interface"], "\n".join(lines) + "\n")
     return paths
 
@@ -155,7 +158,8 @@ def write_mtx(A: sp.csr_matrix, path) -> Path:
     return Path(path)
 
 
-def write_abaqus(mesh: StructureMesh, out_dir, *, units: str = "SI", interface_extra: str = "") -> dict:
+def write_abaqus(mesh: StructureMesh, out_dir, *, units: str = "SI", interface_extra: str = "",
+                 boundary: str = "clamped") -> dict:
     """Write ``model.inp``, ``model_MASS1.mtx``, ``model_STIF1.mtx`` and ``interface.toml``."""
     u, out, typ, conn, xyz, (E, nu, rho) = _prepare(mesh, out_dir, units)
     f = io.StringIO()
@@ -182,11 +186,11 @@ def write_abaqus(mesh: StructureMesh, out_dir, *, units: str = "SI", interface_e
     write_mtx(mesh.M / u.f_m, paths["mass"])
     write_mtx(mesh.K / u.f_K, paths["stiffness"])
     lines = [f"# masv import interface for {paths['input'].name} (written by masv export)",
-             'format = "abaqus"', f"units = {_toml_value(u.name)}", "", "[model]",
+             'format = "abaqus"', f"units = {_toml_value(u.name)}", f"boundary = {_toml_value(boundary)}", "", "[model]",
              'input = "model.inp"', 'mass = "model_MASS1.mtx"', 'stiffness = "model_STIF1.mtx"']
     if interface_extra:
         lines += ["", interface_extra.rstrip()]
-    lines += _patch_tables(mesh, "nodes")
+    lines += _patch_tables(mesh, "nodes", boundary)
     atomic_write_text(paths["interface"], "\n".join(lines) + "\n")
     return paths
 
