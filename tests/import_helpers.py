@@ -18,8 +18,11 @@ def imported_case_file(name: str, structure_file, path, *, quick: bool) -> objec
     doc = embedded_case_doc(name)
     doc["quick"].pop("maxh", None)
     doc.get("analysis", {}).pop("maxh", None)
-    doc["hardware"]["structure"] = {"file": str(structure_file),
-                                    "patch_model": doc["hardware"]["structure"].get("patch_model", "rigid")}
+    native = doc["hardware"]["structure"]
+    doc["hardware"]["structure"] = {"file": str(structure_file), "patch_model": native.get("patch_model", "rigid")}
+    for key in ("boundary", "payload"):          # a free (flight) case stays free, with its payload
+        if key in native:
+            doc["hardware"]["structure"][key] = native[key]
     doc["name"] = f"{name}-imported"
     path.write_text(dumps(doc), encoding="utf-8")
     return load_case_file(path)

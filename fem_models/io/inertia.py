@@ -50,12 +50,23 @@ MECHANISM_HZ = 1e-2
 _MKL_DOMAIN_PARDISO = 4
 
 
+_SOLVER = []
+
+
 def _solver():
-    try:
-        from pypardiso import PyPardisoSolver
-    except ImportError as exc:                  # pragma: no cover - pinned in pyproject.toml
-        raise ImportError("the semi-definite check needs pypardiso (MKL PARDISO): pip install pypardiso") from exc
-    s = PyPardisoSolver(mtype=-2)
+    """The process's PARDISO handle, reset (``pt`` and ``iparm`` zeroed: a new factorisation).
+    One per process: pypardiso looks the MKL runtime up on each construction (``find_library``
+    and a recursive search of the environment, about 1 s)."""
+    if not _SOLVER:
+        try:
+            from pypardiso import PyPardisoSolver
+        except ImportError as exc:              # pragma: no cover - pinned in pyproject.toml
+            raise ImportError("the semi-definite check needs pypardiso (MKL PARDISO): pip install pypardiso") from exc
+        _SOLVER.append(PyPardisoSolver(mtype=-2))
+    s = _SOLVER[0]
+    s.pt[:] = 0
+    s.iparm[:] = 0
+    s.set_matrix_type(-2)
     s.libmkl.MKL_Domain_Set_Num_Threads(1, _MKL_DOMAIN_PARDISO)
     s.set_iparm(1, 1)        # own parameters; the unset ones are 0 (PARDISO's defaults for mtype -2)
     s.set_iparm(2, 2)        # METIS nested dissection
