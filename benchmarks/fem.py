@@ -79,8 +79,9 @@ def run(maxh, n_modes_list):
     print(f"exact residual alone (LU + solves): {time.perf_counter() - t0:.2f} s")
 
 
-#: Mesh sizes of the sweep (m): about 25k, 50k, 100k and 210k FE DoF on the core stage.
-SWEEP_MAXH = (0.2, 0.14, 0.11, 0.082)
+#: Mesh sizes of the sweep (m): 25,671, 57,852, 99,069 and 202,980 FE DoF on the core stage
+#: (0.082 m gave 192,573, below the 200,000 of the target: ``estimate_mesh`` said 203,208).
+SWEEP_MAXH = (0.2, 0.14, 0.11, 0.08)
 #: Modes kept: every mode up to this frequency (Hz).
 SWEEP_F_MAX_HZ = 100.0
 #: Issue 12 target at 200,000 DoF.

@@ -37,6 +37,12 @@ it was not kept.)  The modes' 2.8 s are one shift-invert LU and two Lanczos runs
 47 Hz, so 36 are asked for); the residual is 0.3 s (one more LU).  At 2e5 DoF the three LUs
 (import check, shift-invert, residual) dominate: 3-D fill, about n^2 in time.  The 2e5 run was not
 made because the heavy-job queue (13 jobs) did not reach it before the deadline.
+Fourth session (issue 11): the semi-definite check is MKL PARDISO's inertia
+(``fem_models/io/inertia.py``) instead of SuperLU without pivoting, whose LU of ``K_ff`` was
+123.6 s of the 217.7 s idle run at 202,980 DoF (peak 7.47 GB).  Run under load 13-15 (other
+benchmarks and test suites beside it): import 45.2 s, of which the check 20.8 s (9.5-11 s for the
+same factorisation at load 6-7 in isolation), modes to 100 Hz + residual 278.6 s (NGSolve's
+factorisations, 56.5 + 15.4 s idle before), peak RSS 2.34 GB.
 The timed part runs in a child process (its peak RSS is its own, not the mesher's).
 The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """

@@ -116,19 +116,25 @@ def actuator_from_dict(where: str, table) -> Actuator:
 def structure_from_dict(where: str, table, base: Path | None = None) -> StructureSpec:
     """The ``[structure]`` table; ``where`` is its path (``hardware.structure``).
 
-    Either ``generator`` + ``maxh`` (+ ``material``, ``params``), or ``file`` (+ ``patch_model``):
+    Either ``generator`` + ``maxh`` (+ ``material``, ``params``), or ``file`` (+ ``patch_model``,
+    ``boundary``, ``payload``):
     an imported model, relative to ``base`` (the directory of the file the table is written in;
     default the working directory), which must exist."""
     if isinstance(table, dict) and "file" in table:
-        check_keys(where, table, {"file", "patch_model"}, {"file"})
+        check_keys(where, table, {"file", "patch_model", "boundary", "payload"}, {"file"})
         f = toml_string(f"{where}.file", table["file"])
         p = Path(f) if Path(f).is_absolute() else Path(base or ".") / f
         if not p.is_file():
             raise ValidationError(f"{where}.file", f"no such file {str(p)!r} (an imported model: a masv-femesh '.npz' "
                                                    "written by `masv import`, or an interface description '.toml')")
         pm = toml_string(f"{where}.patch_model", table.get("patch_model", "rigid"))
+        extra = {}
+        if "boundary" in table:                # free (flight): the imported model's own boundary, checked on import
+            extra["boundary"] = toml_string(f"{where}.boundary", table["boundary"], allowed=BOUNDARIES)
+        if "payload" in table:
+            extra["payload"] = mass_properties_from_dict(f"{where}.payload", table["payload"])
         with within(where.rsplit(".", 1)[0]):
-            return StructureSpec(file=str(p.resolve()), patch_model=pm)
+            return StructureSpec(file=str(p.resolve()), patch_model=pm, **extra)
     check_keys(where, table, _fields(StructureSpec) - {"file"}, {"generator", "maxh"})
     s = dict(table)
     s["generator"] = toml_string(f"{where}.generator", s["generator"])
