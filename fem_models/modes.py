@@ -111,6 +111,13 @@ class SparseCholesky:
     this factor 7.9 s and 0.26 GB; the solutions agree to 1.3e-11 relative.  SuperLU's fill is the
     part of the FEM size sweep (``benchmarks/fem.py --sweep``) that grows fastest: with it
     ``estimate_mesh`` puts the 203,000-DoF core stage at 9.5 GB.
+
+    The measured alternative (issue 12, not adopted: every number would move at 1e-12 and the
+    baselines with them): MKL PARDISO's Cholesky (``pypardiso``, already a dependency for the
+    import's inertia check, METIS ordering, one thread) on the clamped core stage shifted by
+    ``(2 pi)^2 M``, 194,538 DoF, load average 9.6: factor 11.4 s against this one's 39.9 s, one
+    solve 0.34 s against 0.76 s, the same 64.8 M nonzeros in ``L`` against 0.56 GB here;
+    solutions within 4.1e-12.
     """
 
     def __init__(self, A):
