@@ -116,7 +116,7 @@ class SparseCholesky:
     baselines with them): MKL PARDISO's Cholesky (``pypardiso``, already a dependency for the
     import's inertia check, METIS ordering, one thread) on the clamped core stage shifted by
     ``(2 pi)^2 M``, 194,538 DoF, load average 9.6: factor 11.4 s against this one's 39.9 s, one
-    solve 0.34 s against 0.76 s, the same 64.8 M nonzeros in ``L`` against 0.56 GB here;
+    solve 0.34 s against 0.76 s, 64.8 M nonzeros in its ``L`` (0.52 GB) against this factor's 0.56 GB;
     solutions within 4.1e-12.
     """
 
