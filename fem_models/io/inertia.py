@@ -15,6 +15,11 @@ SuperLU without pivoting (the check before, ``splu(diag_pivot_thresh=0)`` with m
 ordering of ``A^T + A``) 123.6 s idle.  PARDISO's SPD Cholesky (``mtype = 2``) is 9.3 s, no faster
 than the indefinite factorisation, and reports no inertia: not used.  NGSolve's
 ``sparsecholesky`` is ``L D L^T`` without pivoting and factorises indefinite matrices silently.
+The modes step cannot reuse this factor: it factorises other matrices (the coupled system with
+the gimbal angles, the rigid patches condensed on their masters and the engine masses, shifted by
+``-sigma M``; then that stiffness with the gimbals held), which only share the structure's
+pattern, so at most the METIS ordering could be shared, and only with PARDISO in both
+(:class:`fem_models.modes.SparseCholesky` records what PARDISO would cost there).
 
 :func:`check_semidefinite` (SPEC 6.1): the stiffness of an imported model must be positive
 semi-definite with exactly the rigid-body null space of its boundary:
