@@ -7,9 +7,9 @@ modes to 100 Hz (``compute_modal_data(f_max_hz=100)``) with the exact residual, 
 memory per size, and the fitted growth exponent ``t ~ DoF^p`` (least squares in log-log) of each
 phase.  Target (issue 12): the 200,000-DoF model under 90 s and 8 GB.
 
-Measured 14 Dec 2026 (load average 17.5, so about 3x the idle times): 202,980 DoF in 274.2 s
-(mesh 50.1, eigen 163.6, residual 53.4), peak 1.83 GB; exponents mesh 0.74, eigen 1.58, residual
-1.49, total 1.28, memory 0.76 (the README's issue-12 table).
+Measured 14 Dec 2026 17:33 (load average 3.4): 202,980 DoF in 92.4 s (mesh 18.2, assembly 2.0,
+eigen 55.8, residual 16.3), peak 1.83 GB; exponents mesh 0.74, eigen 1.34, residual 1.13, total
+1.11, memory 0.76 (the README's issue-12 table).  Under load 17.5 the same run took 274.2 s.
 
 Run: python benchmarks/fem.py [--fine-maxh 0.2] [--modes 200]
      python benchmarks/fem.py --sweep [--sweep-maxh 0.2 0.14 0.11 0.082] [--out sweep.json]
