@@ -39,8 +39,10 @@ it was not kept.)  The modes' 2.8 s are one shift-invert LU and two Lanczos runs
 made because the heavy-job queue (13 jobs) did not reach it before the deadline.
 Fourth session (issue 11): the semi-definite check is MKL PARDISO's inertia
 (``fem_models/io/inertia.py``) instead of SuperLU without pivoting, whose LU of ``K_ff`` was
-123.6 s of the 217.7 s idle run at 202,980 DoF (peak 7.47 GB).  Run under ``flock`` with load
-average 15 falling to 7: import 28.5 s, of which the check 11.9 s (bulk 2.4, OP4 6.2), modes to
+123.6 s of the 217.7 s idle run at 202,980 DoF (peak 7.47 GB).  Under ``flock`` at load average
+2-3: import 16.3 s, of which the check 6.3 s (bulk 1.6, OP4 3.0), modes to 100 Hz + residual
+84.9 s (eigen 65.1, residual 17.5), total 101.2 s (target 120 s: met), peak RSS 2.33 GB (target
+8 GB: met).  Under ``flock`` with load average 15 falling to 7: import 28.5 s, of which the check 11.9 s (bulk 2.4, OP4 6.2), modes to
 100 Hz + residual 152.9 s (eigen 123.9, residual 23.7: NGSolve's factorisations, 56.5 + 15.4 s
 idle before), total 181.4 s, peak RSS 2.31 GB.  (An earlier run at load 13-15: import 45.2 s,
 check 20.8 s, total 323.9 s.)
