@@ -7,6 +7,10 @@ modes to 100 Hz (``compute_modal_data(f_max_hz=100)``) with the exact residual, 
 memory per size, and the fitted growth exponent ``t ~ DoF^p`` (least squares in log-log) of each
 phase.  Target (issue 12): the 200,000-DoF model under 90 s and 8 GB.
 
+Measured 14 Dec 2026 17:33 (load average 3.4): 202,980 DoF in 92.4 s (mesh 18.2, assembly 2.0,
+eigen 55.8, residual 16.3), peak 1.83 GB; exponents mesh 0.74, eigen 1.34, residual 1.13, total
+1.11, memory 0.76 (the README's issue-12 table).  Under load 17.5 the same run took 274.2 s.
+
 Run: python benchmarks/fem.py [--fine-maxh 0.2] [--modes 200]
      python benchmarks/fem.py --sweep [--sweep-maxh 0.2 0.14 0.11 0.082] [--out sweep.json]
 """
@@ -79,8 +83,9 @@ def run(maxh, n_modes_list):
     print(f"exact residual alone (LU + solves): {time.perf_counter() - t0:.2f} s")
 
 
-#: Mesh sizes of the sweep (m): about 25k, 50k, 100k and 210k FE DoF on the core stage.
-SWEEP_MAXH = (0.2, 0.14, 0.11, 0.082)
+#: Mesh sizes of the sweep (m): 25,671, 57,852, 99,069 and 202,980 FE DoF on the core stage
+#: (0.082 m gave 192,573, below the 200,000 of the target: ``estimate_mesh`` said 203,208).
+SWEEP_MAXH = (0.2, 0.14, 0.11, 0.08)
 #: Modes kept: every mode up to this frequency (Hz).
 SWEEP_F_MAX_HZ = 100.0
 #: Issue 12 target at 200,000 DoF.

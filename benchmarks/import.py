@@ -37,6 +37,15 @@ it was not kept.)  The modes' 2.8 s are one shift-invert LU and two Lanczos runs
 47 Hz, so 36 are asked for); the residual is 0.3 s (one more LU).  At 2e5 DoF the three LUs
 (import check, shift-invert, residual) dominate: 3-D fill, about n^2 in time.  The 2e5 run was not
 made because the heavy-job queue (13 jobs) did not reach it before the deadline.
+Fourth session (issue 11): the semi-definite check is MKL PARDISO's inertia
+(``fem_models/io/inertia.py``) instead of SuperLU without pivoting, whose LU of ``K_ff`` was
+123.6 s of the 217.7 s idle run at 202,980 DoF (peak 7.47 GB).  Under ``flock`` at load average
+2-3: import 16.3 s, of which the check 6.3 s (bulk 1.6, OP4 3.0), modes to 100 Hz + residual
+84.9 s (eigen 65.1, residual 17.5), total 101.2 s (target 120 s: met), peak RSS 2.33 GB (target
+8 GB: met).  Under ``flock`` with load average 15 falling to 7: import 28.5 s, of which the check 11.9 s (bulk 2.4, OP4 6.2), modes to
+100 Hz + residual 152.9 s (eigen 123.9, residual 23.7: NGSolve's factorisations, 56.5 + 15.4 s
+idle before), total 181.4 s, peak RSS 2.31 GB.  (An earlier run at load 13-15: import 45.2 s,
+check 20.8 s, total 323.9 s.)
 The timed part runs in a child process (its peak RSS is its own, not the mesher's).
 The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """
@@ -63,7 +72,7 @@ def rss_gb() -> float:
 def import_stages(d: str, hw) -> dict:
     """The stages of ``import_model`` for a Nastran interface, timed one by one (no profiler: its
     per-call overhead inflates pyyeti's Python card loop several times)."""
-    from fem_models.io.assemble import build_mesh, check_rigid_body, check_semidefinite
+    from fem_models.io.assemble import build_mesh, check_rigid_body, check_semidefinite, held_dofs
     from fem_models.io.interface import load_interface
     from fem_models.io.nastran import read_bulk, read_matrices, translational_dofs
 
@@ -85,8 +94,9 @@ def import_stages(d: str, hw) -> dict:
     check_rigid_body(mesh.K, mesh.nodes)
     t["  of which rigid-body check K r"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    check_semidefinite(mesh.K, mesh.node_sets["clamp"].nodes)
-    t["  of which semi-definite check (LU)"] = time.perf_counter() - t0
+    check_semidefinite(mesh.K, held_dofs(mesh.nodes, mesh.node_sets["clamp"].nodes, interface.boundary), mesh.M,
+                       boundary=interface.boundary)
+    t["  of which semi-definite check (PARDISO inertia)"] = time.perf_counter() - t0
     return t
 
 
