@@ -461,7 +461,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         node = mbs.GetObject(body)["nodeNumber"]
         a1, a2 = e.pitch_axis, e.yaw_axis
         R = np.column_stack([a1, a2, np.cross(a1, a2)])
-        host, host_origin = nonlinear.gimbal_host(mbs, hardware.nonlinear, body, e.gimbal + mp.cg, e.gimbal, R, g)
+        host, host_origin = nonlinear.gimbal_host(mbs, hardware.nonlinear, body, e.gimbal + mp.cg, e.gimbal, R, g,
+                                                   beta=stiffness_damping)
         joint = mbs.CreateGenericJoint(itemNumbers=[mGim, host], rotationMatrixAxes=R,
                                        constrainedAxes=[1, 1, 1, 0, 0, 1], useGlobalFrame=True, show=False)
         add_gimbal_spring_damper(mbs, mGim, body, -mp.cg, e.K_n, e.D_n)

@@ -24,7 +24,11 @@ Laws
 * gimbal bearing: a gimbal block body at the gimbal point on the Cardan joint carries the
   actuators' engine points; the engine hangs on it through a rigid joint in translation and roll
   plus an ``ObjectConnectorRigidBodySpringDamper`` with ``K_b``/``D_b`` on the pitch and yaw
-  rotations (joint frame).  The Cardan joint's rotation sensor (``beta_pitch``/``beta_yaw`` of
+  rotations (joint frame).  The bearing is part of the structure, so the structural damping of
+  SPEC 4.4 (``C = beta K_struct``) applies to it too: its damper is ``D_b + beta K_b``.  MASV
+  carries the bearing as a stroke flexibility in its residual (``verification.describing_model``),
+  which the Kelvin-Voigt residual ``R_res / (1 + s beta)`` damps with the same ``beta``; without
+  this loss the two formulations differ in the notch's damping whenever ``beta > 0``.  The Cardan joint's rotation sensor (``beta_pitch``/``beta_yaw`` of
   :func:`multibody.simulate.simulate`) then reads the block's rotation, not the engine's.
 """
 from __future__ import annotations
@@ -69,13 +73,14 @@ def friction_torque(w: float, coulomb_torque: float, velocity_scale: float, visc
     return -(coulomb_torque * math.tanh(w / velocity_scale) + viscous * w)
 
 
-def gimbal_host(mbs, nl: Nonlinear, engine_body, engine_origin, gimbal: np.ndarray, R: np.ndarray, g) -> tuple:
+def gimbal_host(mbs, nl: Nonlinear, engine_body, engine_origin, gimbal: np.ndarray, R: np.ndarray, g,
+                beta: float = 0.0) -> tuple:
     """The body the Cardan joint and the actuators connect to, and its reference point.
 
     Without a bearing this is the engine itself (``None`` returned as origin: the caller's own).
     With one, a gimbal block at ``gimbal`` is created, the engine is hung on it (rigid
-    translation and roll, ``K_b``/``D_b`` about pitch and yaw in the joint frame ``R``) and the
-    block is returned with origin ``gimbal``.
+    translation and roll, ``K_b`` and ``D_b + beta K_b`` about pitch and yaw in the joint frame
+    ``R``; ``beta`` the structural damping's, SPEC 4.4) and the block is returned with origin ``gimbal``.
     """
     if nl.bearing is None:
         return engine_body, None
@@ -93,7 +98,7 @@ def gimbal_host(mbs, nl: Nonlinear, engine_body, engine_origin, gimbal: np.ndarr
     K = np.zeros((6, 6))
     D = np.zeros((6, 6))
     K[3, 3] = K[4, 4] = b.stiffness
-    D[3, 3] = D[4, 4] = b.damping
+    D[3, 3] = D[4, 4] = b.damping + beta * b.stiffness
     mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(markerNumbers=[mBlock, mEng], stiffness=K.tolist(),
                                                            damping=D.tolist(), rotationMarker0=R.tolist(),
                                                            rotationMarker1=R.tolist(),

@@ -2,8 +2,8 @@
 
 "Measured" data: the Exudyn model with a gimbal bearing the fit is not told (K_b = 2e7 N m/rad,
 its gimbal block 20 kg / 1 kg m^2), linearised, plus seeded 2 % complex noise.  The MASV fit of
-(bearing_stiffness, K_L_scale) must bracket the truth within its own 95 % intervals, and the
-intervals must shrink with four times the data.
+(bearing_stiffness, K_L_scale) must bracket the truth within its own intervals, and the intervals
+must shrink with four times the data; with the structural damping on (the default) and off.
 """
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from fem_models.hardware.nonlinear import BearingElasticity, Nonlinear
 from masv import signals as sig
@@ -22,14 +23,15 @@ from verification.cases import load_case
 K_B = 2.0e7
 
 
-@pytest.fixture(scope="module")
-def setup():
+@pytest.fixture(scope="module", params=["damped", "undamped"])
+def setup(request):
     case = load_case("single-engine")
-    # undamped, as the fit was designed: MASV's bearing flexibility sits in its residual, which the
-    # Kelvin-Voigt residual of a damped case damps with beta while the Exudyn bearing has no such loss
-    # (a bias of the fit left open, issue 10)
-    st = dataclasses.replace(case.settings(True), maxh=0.3, cb_modes=8,
-                             damping=dataclasses.replace(case.settings(True).damping, zeta=0.0))
+    # damped (the default, C = beta K_struct): MASV's bearing flexibility sits in its Kelvin-Voigt
+    # residual R_res / (1 + s beta) and the Exudyn bearing has the same loss, D_b + beta K_b
+    # (multibody.nonlinear); before that the damped fit was biased.  Undamped as a control.
+    st = dataclasses.replace(case.settings(True), maxh=0.3, cb_modes=8)
+    if request.param == "undamped":
+        st = dataclasses.replace(st, damping=dataclasses.replace(st.damping, zeta=0.0))
     f = F.build(case, st, exudyn=False, kinematics=False)
     # without the shipped gimbal springs (issue 10): MASV's bearing model (a residual stroke
     # flexibility, verification.describing_model) has no path for K_n across the bearing, while in
@@ -58,18 +60,27 @@ def _measured(ss, actuator, n, seed):
 
 @pytest.mark.slow
 def test_fit_recovers_hidden_bearing_within_its_intervals_and_they_shrink(setup):
+    """The hidden K_b and K_L scale lie within 3 standard errors of the fit at every record length,
+    within the 95 % intervals at the longest (where a bias would show most: the intervals shrink
+    like 1/sqrt(n), a bias does not), and the intervals shrink with more data.  (A single 95 %
+    interval misses one time in 20 by design: damped, n = 120 misses by 2.1 and 2.3 standard
+    errors on the two correlated parameters; at n = 480 the errors are 0.3 and 0.4 of them.)"""
     f, ss = setup
     a = f.hardware.actuators[0].name
     widths = []
-    for n in (30, 120):
+    for n in (30, 120, 480):
         r = C.fit(f.modal, f.hardware, f.settings, a, _measured(ss, a, n, seed=n), ["bearing_stiffness", "K_L_scale"])
-        lo, hi = r.ci95["bearing_stiffness"]
-        assert lo < K_B < hi
-        lo_s, hi_s = r.ci95["K_L_scale"]
-        assert lo_s < 1.0 < hi_s
+        t95 = stats.t.ppf(0.975, r.n - 2)
+        for name, truth in (("bearing_stiffness", K_B), ("K_L_scale", 1.0)):
+            lo, hi = r.ci95[name]
+            se = np.log(hi / lo) / (2 * t95)                      # the intervals are symmetric in log space
+            assert abs(np.log(r.values[name] / truth)) < 3 * se, (n, name, r.values[name], (lo, hi))
+            if n == 480:
+                assert lo < truth < hi, (name, r.values[name], (lo, hi))
         assert r.rms_residual == pytest.approx(0.02, rel=0.3)      # the noise level, not model error
-        widths.append((np.log(hi / lo), np.log(hi_s / lo_s)))
-    assert widths[1][0] < 0.75 * widths[0][0] and widths[1][1] < 0.75 * widths[0][1]
+        widths.append([np.log(r.ci95[k][1] / r.ci95[k][0]) for k in ("bearing_stiffness", "K_L_scale")])
+    w = np.array(widths)
+    assert np.all(w[1:] < 0.75 * w[:-1])
 
 
 @pytest.mark.slow
