@@ -245,6 +245,29 @@ def test_notch_from_dwell_points_recovers_a_known_zero_pair():
 
 
 @pytest.mark.slow
+def test_a_crossed_deadband_leaves_the_load_admittance_notch_at_the_linear_one(coarse):
+    """First-harmonic identity: the structure and engine are linear, so the first harmonic of the
+    stroke is ``X_a1 = Y(w) F_1`` whatever the actuator's force law, and the zero of ``x_a / f`` is
+    the linear load's even with the rod-end gap crossed every cycle (what explains why MASV's
+    describing function cannot move the ``x_a`` notch through ``K_ac``)."""
+    from multibody.exudyn_model import build_exudyn_model
+    from verification.identify import dwell_test, linear_notch_hz, notch_from_points
+
+    hw, mesh = coarse
+    a = hw.actuators[0]
+    f_lin = linear_notch_hz(_linear(hw, mesh).ss, a.name, (2.0, 30.0))
+    b = 5e-5
+    hw_d = dataclasses.replace(hw, nonlinear=Nonlinear(deadband=Deadband(b)))
+    f = f_lin * np.linspace(0.85, 1.15, 7)
+    dw, sim = dwell_test(build_exudyn_model(mesh, hw_d, n_modes=8), a.name, a.engine, 5e-5, f, 1 / (100 * f[-1]),
+                         settle_cycles=6, measure_cycles=4)
+    bias = abs(sim.x_i[a.name][0] - sim.x_a[a.name][0])
+    assert np.all(dw.deflection > bias + b)                # the gap is crossed at every dwell
+    assert dw.distortion.max() > 0.3                       # and the stroke is far from sinusoidal
+    assert notch_from_points(dw.freq_hz, dw.H_load).freq_hz == pytest.approx(f_lin, rel=2e-3)
+
+
+@pytest.mark.slow
 def test_dwells_on_the_linear_exudyn_model_find_the_linearisation_notch(coarse):
     from multibody.exudyn_model import build_exudyn_model
     from verification.identify import dwell_test, linear_notch_hz, notch_from_points

@@ -152,7 +152,13 @@ class Dwell:
     ``x_a / i_c``, the first-harmonic amplitudes of the gimbal rotation ``theta`` (rad) and of the
     load-path deflection (m), and two quality measures: ``distortion`` (RMS of ``x_a`` beyond its
     first harmonic, relative to it) and ``drift`` (``|H_1 - H_2| / |H|`` between the two halves of
-    the measured cycles: what is left of the transient)."""
+    the measured cycles: what is left of the transient).
+
+    ``H_load`` is the first harmonic of ``x_a / f`` (the actuator force): the structure and engine
+    as the actuator sees them.  That part is linear whatever the actuator's own law (deadband,
+    cubic spring), so its zero is the linear load's: ``X_a1 = Y(w) F_1`` exactly.  An actuator-side
+    element moves the apparent notch of ``x_a / i_c`` only through ``F_1 / I_1`` (and through the
+    other actuators' forces); friction and the bearing act on the load and move ``H_load``'s too."""
 
     freq_hz: np.ndarray
     H: np.ndarray
@@ -160,6 +166,7 @@ class Dwell:
     deflection: np.ndarray
     distortion: np.ndarray
     drift: np.ndarray
+    H_load: np.ndarray | None = None
 
 
 def first_harmonic(t, y, f_hz: float) -> tuple[complex, float]:
@@ -205,8 +212,10 @@ def dwell_test(model, actuator: str, engine: str, amplitude: float, freqs_hz, h:
     t = np.asarray(sim.time)
     xa = np.asarray(sim.x_a[actuator])
     dfl = np.asarray(sim.x_i[actuator]) - xa
+    force = np.asarray(sim.f[actuator])
     beta = np.asarray(sim.beta_pitch[engine])
     H, th, dd, dist, drift = (np.empty(f.size, complex), *(np.empty(f.size) for _ in range(4)))
+    H_load = np.empty(f.size, complex)
     for k, fk in enumerate(f):
         t1 = t_start[k + 1]
         t0 = t1 - measure_cycles / fk
@@ -215,6 +224,7 @@ def dwell_test(model, actuator: str, engine: str, amplitude: float, freqs_hz, h:
         U, _ = first_harmonic(t[w], u, fk)
         Y, ry = first_harmonic(t[w], xa[w], fk)
         H[k] = Y / U
+        H_load[k] = Y / first_harmonic(t[w], force[w], fk)[0]
         th[k] = abs(first_harmonic(t[w], beta[w], fk)[0])
         dd[k] = abs(first_harmonic(t[w], dfl[w], fk)[0])
         dist[k] = ry / (abs(Y) / math.sqrt(2))
@@ -222,7 +232,7 @@ def dwell_test(model, actuator: str, engine: str, amplitude: float, freqs_hz, h:
         Hh = [first_harmonic(t[w][s], xa[w][s], fk)[0] / first_harmonic(t[w][s], u[s], fk)[0]
               for s in (half, ~half)]
         drift[k] = abs(Hh[0] - Hh[1]) / abs(H[k])
-    return Dwell(f, H, th, dd, dist, drift), sim
+    return Dwell(f, H, th, dd, dist, drift, H_load), sim
 
 
 def notch_from_points(freq_hz, H) -> Notch:
