@@ -74,10 +74,8 @@ def cmd_greenrun(args) -> int:
     from masv.validation import ValidationError
 
     from . import greenrun as G
-    from .checks import CaseResult
     from .cli import _cases, _formulations, _progress
     from .report import preflight, write_report
-    from .suite import nonlinear as V
 
     amps = parse_amplitudes(args.amplitudes)
     dwell = parse_dwell(args.dwell)
@@ -105,36 +103,12 @@ def cmd_greenrun(args) -> int:
         f"{dwell['points']} dwells each (elements from {source})")
     forms = {c.name: _formulations(c, args.quick, say) for c in cases}
     results = G.run(forms, nl, amps, actuator=act, dwell=dwell, progress=say)
-
-    reports = []
-    for c in cases:
-        r = CaseResult(c.name, f"green run: {act}, terms {', '.join(terms)}")
-        table_rows = []
-        for term, rows in results[c.name].items():
-            tmp = CaseResult(c.name)
-            V.record(tmp, rows, label=term)
-            r.checks.extend(tmp.checks)
-            r.findings.extend(tmp.findings)
-            table_rows += [[term, *row] for row in tmp.tables["V12 notch against amplitude"]["rows"]]
-        r.tables["V12 notch against amplitude, per term"] = {
-            "columns": ["term", *V.TABLE_COLUMNS], "rows": table_rows}
-        r.settings.update({"actuator": act, "amplitudes_A": list(amps), "nonlinear": source,
-                           "dwell": dwell})
-        reports.append(r)
-    summary = CaseResult("green run", "apparent notch against amplitude, ambient against hot fire, term by term")
-    summary.tables["term by term: shift of the apparent notch from the reference's linear notch"] = \
-        G.explanation(results, amps, cases[0].name)
-    if len(cases) == 2:
-        summary.tables["ambient against hot fire (everything on)"] = G.shift_table(results, amps, cases[0].name,
-                                                                                   cases[1].name)
-    summary.add_figure("greenrun_notch_vs_amplitude", G.figure(results, amps), "V12")
-    summary.settings.update({"cases": [c.name for c in cases], "nonlinear": source})
-    reports.append(summary)
+    reports = report_results(results, [c.name for c in cases], act, amps, dwell, source)
     command = "masv " + " ".join(sys.argv[1:]) if getattr(args, "argv", None) is None else "masv " + " ".join(args.argv)
     path = write_report(reports, args.out, command=command,
                         settings={"quick": args.quick, "cases": [c.name for c in cases]}, force=args.force,
                         progress=say)
-    for name, t in summary.tables.items():
+    for name, t in reports[-1].tables.items():
         print(name)
         print("  " + " | ".join(t["columns"]))
         for row in t["rows"]:
@@ -142,3 +116,36 @@ def cmd_greenrun(args) -> int:
     print(f"report: {path / 'report.html'}")
     return 0 if all(r.passed for r in reports) else 1
 
+
+def report_results(results: dict, case_names: list, act: str, amps, dwell: dict, source: str) -> list:
+    """The report sections of a green run's ``results`` (:func:`verification.greenrun.run`): per case
+    the V12 checks of every term, then the summary (term-by-term table, ambient against hot fire,
+    the figure)."""
+    from . import greenrun as G
+    from .checks import CaseResult
+    from .suite import nonlinear as V
+
+    reports = []
+    for name in case_names:
+        r = CaseResult(name, f"green run: {act}, terms {', '.join(results[name])}")
+        table_rows = []
+        for term, rows in results[name].items():
+            tmp = CaseResult(name)
+            V.record(tmp, rows, label=term)
+            r.checks.extend(tmp.checks)
+            r.findings.extend(tmp.findings)
+            table_rows += [[term, *row] for row in tmp.tables["V12 notch against amplitude"]["rows"]]
+        r.tables["V12 notch against amplitude, per term"] = {
+            "columns": ["term", *V.TABLE_COLUMNS], "rows": table_rows}
+        r.settings.update({"actuator": act, "amplitudes_A": list(amps), "nonlinear": source, "dwell": dwell})
+        reports.append(r)
+    summary = CaseResult("green run", "apparent notch against amplitude, ambient against hot fire, term by term")
+    summary.tables["term by term: shift of the apparent notch from the reference's linear notch"] = \
+        G.explanation(results, amps, case_names[0])
+    if len(case_names) == 2:
+        summary.tables["ambient against hot fire (everything on)"] = G.shift_table(results, amps, case_names[0],
+                                                                                   case_names[1])
+    summary.add_figure("greenrun_notch_vs_amplitude", G.figure(results, amps), "V12")
+    summary.settings.update({"cases": list(case_names), "nonlinear": source})
+    reports.append(summary)
+    return reports
