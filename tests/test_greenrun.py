@@ -123,6 +123,24 @@ def test_nonlinear_table_parsed_and_off_by_default(coarse):
     assert coarse[0].nonlinear.off
 
 
+def test_friction_behind_the_bearing_is_flagged_by_its_closed_form_ratio():
+    """c_eq w / K_b = 4 T_c / (pi theta K_b) for Coulomb friction (fast rates against w_s): flagged
+    above tolerances.V12_BEARING_FRICTION_RATIO, and never without the bearing."""
+    from verification import tolerances as tol
+    from verification.suite.nonlinear import outside_range
+
+    T_c, K_b, w = 1e3, 5e7, 2 * math.pi * 8.0
+    fr = {"coulomb_torque": T_c, "velocity_scale": 1e-9}
+    hw = hardware_from_dict(_hw_dict({"friction": fr, "bearing": {"stiffness": K_b, "block_mass": 20.0,
+                                                                  "block_inertia": 1.0}}))
+    a = hw.actuators[0]
+    theta_edge = 4 * T_c / (math.pi * K_b * tol.V12_BEARING_FRICTION_RATIO)
+    assert any("gimbal block" in s for s in outside_range(hw, a, 0.9 * theta_edge, 0.0, w))
+    assert not any("gimbal block" in s for s in outside_range(hw, a, 1.1 * theta_edge, 0.0, w))
+    hw_f = hardware_from_dict(_hw_dict({"friction": fr}))
+    assert not any("gimbal block" in s for s in outside_range(hw_f, hw_f.actuators[0], 0.9 * theta_edge, 0.0, w))
+
+
 @pytest.mark.parametrize("table, field", [
     ({"friction": {"coulomb_torque": "1e3", "velocity_scale": 1e-3}}, "hardware.nonlinear.friction.coulomb_torque"),
     ({"friction": {"coulomb_torque": 1e3}}, "hardware.nonlinear.friction"),
