@@ -25,7 +25,12 @@ actuator)::
 Sign of the friction torque: it opposes the relative angular velocity ``w`` of the engine in the
 gimbal (pitch and yaw separately).  The regularised law becomes Coulomb's sign law as ``w_s -> 0``;
 ``velocity_scale`` must be small against the vectoring rates (``2 pi f theta``) for the element to
-behave as Coulomb friction (stick is then a steep viscous branch of slope ``T_c / w_s``).
+behave as Coulomb friction (stick is then a steep viscous branch of slope ``T_c / w_s``).  The
+tanh law's first harmonic at peak rate ``v`` is 0.98 of Coulomb's for ``w_s / v = 0.2``, 0.88 for
+0.5 and 0.64 for 1 (``masv.describing.numerical``).  Cost: with the bearing on, the friction acts on
+the light gimbal block, and with a deadband as well each gap closure kicks the block across the
+steep branch, so the Newton Jacobian is re-formed about every step (README, Green Run); a larger
+``w_s`` is the measured remedy.
 
 Topology with the bearing on: the Cardan joint connects the structure to the *gimbal block* (a
 rigid body of ``block_mass`` / ``block_inertia`` at the gimbal point, carrying the actuators'
