@@ -123,6 +123,24 @@ def test_nonlinear_table_parsed_and_off_by_default(coarse):
     assert coarse[0].nonlinear.off
 
 
+def test_friction_behind_the_bearing_is_flagged_by_its_closed_form_ratio():
+    """c_eq w / K_b = 4 T_c / (pi theta K_b) for Coulomb friction (fast rates against w_s): flagged
+    above tolerances.V12_BEARING_FRICTION_RATIO, and never without the bearing."""
+    from verification import tolerances as tol
+    from verification.suite.nonlinear import outside_range
+
+    T_c, K_b, w = 1e3, 5e7, 2 * math.pi * 8.0
+    fr = {"coulomb_torque": T_c, "velocity_scale": 1e-9}
+    hw = hardware_from_dict(_hw_dict({"friction": fr, "bearing": {"stiffness": K_b, "block_mass": 20.0,
+                                                                  "block_inertia": 1.0}}))
+    a = hw.actuators[0]
+    theta_edge = 4 * T_c / (math.pi * K_b * tol.V12_BEARING_FRICTION_RATIO)
+    assert any("gimbal block" in s for s in outside_range(hw, a, 0.9 * theta_edge, 0.0, w))
+    assert not any("gimbal block" in s for s in outside_range(hw, a, 1.1 * theta_edge, 0.0, w))
+    hw_f = hardware_from_dict(_hw_dict({"friction": fr}))
+    assert not any("gimbal block" in s for s in outside_range(hw_f, hw_f.actuators[0], 0.9 * theta_edge, 0.0, w))
+
+
 @pytest.mark.parametrize("table, field", [
     ({"friction": {"coulomb_torque": "1e3", "velocity_scale": 1e-3}}, "hardware.nonlinear.friction.coulomb_torque"),
     ({"friction": {"coulomb_torque": 1e3}}, "hardware.nonlinear.friction"),
@@ -242,6 +260,29 @@ def test_notch_from_dwell_points_recovers_a_known_zero_pair():
     assert n.zeta == pytest.approx(zz, abs=0.005)
     with pytest.raises(ValidationError):                   # the notch outside the dwells: said, not guessed
         notch_from_points(f * 1.5, H(f * 1.5))
+
+
+@pytest.mark.slow
+def test_a_crossed_deadband_leaves_the_load_admittance_notch_at_the_linear_one(coarse):
+    """First-harmonic identity: the structure and engine are linear, so the first harmonic of the
+    stroke is ``X_a1 = Y(w) F_1`` whatever the actuator's force law, and the zero of ``x_a / f`` is
+    the linear load's even with the rod-end gap crossed every cycle (what explains why MASV's
+    describing function cannot move the ``x_a`` notch through ``K_ac``)."""
+    from multibody.exudyn_model import build_exudyn_model
+    from verification.identify import dwell_test, linear_notch_hz, notch_from_points
+
+    hw, mesh = coarse
+    a = hw.actuators[0]
+    f_lin = linear_notch_hz(_linear(hw, mesh).ss, a.name, (2.0, 30.0))
+    b = 5e-5
+    hw_d = dataclasses.replace(hw, nonlinear=Nonlinear(deadband=Deadband(b)))
+    f = f_lin * np.linspace(0.85, 1.15, 7)
+    dw, sim = dwell_test(build_exudyn_model(mesh, hw_d, n_modes=8), a.name, a.engine, 5e-5, f, 1 / (100 * f[-1]),
+                         settle_cycles=6, measure_cycles=4)
+    bias = abs(sim.x_i[a.name][0] - sim.x_a[a.name][0])
+    assert np.all(dw.deflection > bias + b)                # the gap is crossed at every dwell
+    assert dw.distortion.max() > 0.3                       # and the stroke is far from sinusoidal
+    assert notch_from_points(dw.freq_hz, dw.H_load).freq_hz == pytest.approx(f_lin, rel=2e-3)
 
 
 @pytest.mark.slow
