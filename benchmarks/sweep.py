@@ -26,7 +26,9 @@ import os
 for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
-import argparse  # noqa: E402
+import argparse
+
+import numpy as np  # noqa: E402
 import time  # noqa: E402
 
 
@@ -46,7 +48,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="the case's quick settings (coarser FEM, fewer modes)")
     ap.add_argument("--samples", type=int, default=2000)
     ap.add_argument("--serial-samples", type=int, default=None,
-                    help="samples of the plain loop (default: the same; fewer to save time: the rate is per sample)")
+                    help="samples of the plain loop (default: the same samples as Dask, the only fair comparison: "
+                         "the cost per sample depends on the sample, the first 400 of the 2,000 core-stage samples "
+                         "cost 7.5 %% less than the rest; fewer, taken evenly over the table, to save time)")
     ap.add_argument("--target-samples", type=int, default=2000,
                     help="sample count the overhead target is stated at (extrapolated if --samples is smaller)")
     a = ap.parse_args(argv)
@@ -60,7 +64,13 @@ def main(argv=None) -> int:
           f"{variant.modal.n_actuators} actuators; structural variant built once in {time.perf_counter() - t0:.1f} s")
     print(f"machine: {os.cpu_count()} cores; {_load()} at start (1, 5, 15 min; shared machine)")
     ns = a.serial_samples or a.samples
-    ser = run_serial(variant, params, values[:ns])
+    # a subset evenly over the table, not its head (measured idle, core stage --quick: the first 400
+    # of 2,000 samples 0.2477 s CPU each, the other 1,600 0.2677 s)
+    sub = values if ns >= len(values) else values[np.linspace(0, len(values) - 1, ns).round().astype(int)]
+    if ns < len(values):
+        print(f"plain loop on {ns} of the {len(values)} samples (evenly spaced in the table): the overhead below "
+              "compares different samples; use the default (the same samples) for the target")
+    ser = run_serial(variant, params, sub)
     r_ser, c_ser = ns / ser.wall_s, ser.cpu_s / ns
     print(f"plain loop       : {ns:5d} samples in {ser.wall_s:8.2f} s  {r_ser:8.3f} samples/s  "
           f"cpu {c_ser:.4f} s/sample, {ser.task_cpu_s / ns:.4f} in the thread  ({_load()})")
