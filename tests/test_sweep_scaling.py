@@ -54,7 +54,8 @@ def test_scaled_masv_model_is_the_rebuilt_one(built):
     m_sweep = sample_model(base, params, [S, THRUST])
     from verification.formulations import stiffness_beta
 
-    m_ref = build_masv(rebuilt.modal, rebuilt.actuators, cutoff_hz=rebuilt.cutoff_hz, residual=rebuilt.residual,
+    # the cutoff follows the structure (variant.apply: f_c -> sqrt(s) f_c, the same modes dynamic)
+    m_ref = build_masv(rebuilt.modal, rebuilt.actuators, cutoff_hz=rebuilt.cutoff_hz * np.sqrt(S), residual=rebuilt.residual,
                        condensation=rebuilt.condensation,
                        structural_beta=stiffness_beta(rebuilt.modal) if rebuilt.damped_static else None)
     assert m_sweep.n_dynamic == m_ref.n_dynamic

@@ -32,10 +32,41 @@ def test_worker_error_reaches_the_caller():
     p.close()                                          # closing twice is harmless
 
 
+def _fresh(fn, *args):
+    """``fn(*args)`` in a fresh spawned process: what the main process of a run computes.  The
+    test process itself carries the state of every earlier test (caches, loaded libraries); in a
+    full ``--run-slow`` run its results differed from a fresh process's by up to 1.6e-9 relative
+    (V9 histories), which says nothing about a run."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as ex:
+        return ex.submit(fn, *args).result()
+
+
+def _fe_checks_fresh():
+    return fem.fe_checks(load_case_file(case_path("single-engine")).hardware)
+
+
+def _step_both():
+    """A run's two sides, in one (fresh) main process: the worker's simulation of a fresh model and
+    the main process's simulation of the model it built and linearised itself."""
+    from verification.formulations import build
+
+    case = load_case_file(case_path("single-engine"))
+    st = dataclasses.replace(case.settings(True), step_duration=0.02)
+    f = build(case, st)
+    pending = time_response.start_step_simulation(f)
+    assert pending is not None
+    there = pending.result()
+    here = time_response.step_simulation(f.exudyn, f.hardware, st)
+    return here, there
+
+
 @pytest.mark.slow
 def test_fe_checks_in_a_worker_are_bit_identical():
     hw = load_case_file(case_path("single-engine")).hardware
-    here = fem.fe_checks(hw)
+    here = _fresh(_fe_checks_fresh)
     there = workers.Pending(fem.fe_checks, hw).result()
     assert _rows(there) == _rows(here) and len(here.checks) >= 4
     assert [f.text if hasattr(f, "text") else f for f in there.findings] == \
@@ -46,15 +77,7 @@ def test_fe_checks_in_a_worker_are_bit_identical():
 def test_step_simulation_in_a_worker_is_bit_identical():
     """The worker builds a fresh Exudyn model from the pickled inputs; the main process simulates
     the model it built (and linearised) itself: the same time histories, bit for bit."""
-    from verification.formulations import build
-
-    case = load_case_file(case_path("single-engine"))
-    st = dataclasses.replace(case.settings(True), step_duration=0.02)
-    f = build(case, st)
-    pending = time_response.start_step_simulation(f)
-    assert pending is not None
-    there = pending.result()
-    here = time_response.step_simulation(f.exudyn, f.hardware, st)
+    here, there = _fresh(_step_both)
     for k in ("x_a", "f", "x_i", "beta_pitch", "beta_yaw"):
         for name, v in getattr(here, k).items():
             np.testing.assert_array_equal(getattr(there, k)[name], v)

@@ -5,6 +5,9 @@ The FEM and its modal data are computed once (:func:`structural_variant`, throug
 modifies the modal data and the actuator parameters and assembles MASV, because none of the
 swept parameters needs a new FEM:
 
+* under a load-stiffness scale ``s`` the cutoff follows the structure, ``f_c -> sqrt(s) f_c``:
+  the same modes stay dynamic (with a fixed f_c, s = 1.8 put the core stage's actuator-attachment
+  modes above f_c and the rebuilt worst samples failed V6 at 1.03-1.11e-3 against 1e-3);
 * actuator parameters, the cutoff ``f_c`` and the elastic-mode damping ratio enter MASV only;
 * thrust enters only the follower-thrust term of ``K_tilde`` (SPEC 4.2, Eq. 30) through the
   engines' ``F_T``: the FE modes are computed with the engines free and unloaded;
@@ -27,6 +30,8 @@ swept parameters needs a new FEM:
   ``K_L -> s K_L``.
 """
 from __future__ import annotations
+
+import math
 
 import dataclasses
 from dataclasses import dataclass
@@ -101,6 +106,8 @@ def apply(variant: Variant, params, values) -> tuple:
                     thrust[e.name] = v * e.thrust if p.relative else v
         elif p.kind == "load_stiffness_scale":
             modal = scale_structure_stiffness(modal, v)
+            if cutoff is not None:      # the cutoff follows the structure: the same modes dynamic (issue 10's
+                cutoff = cutoff * math.sqrt(v)   # attachment modes stay above f_c in the rebuilt E -> s E FEM too)
         elif p.kind == "zeta":
             modal = dataclasses.replace(modal, zeta=np.where(modal.omega > 0, v, 0.0))
         elif p.kind == "cutoff_hz":
