@@ -132,37 +132,32 @@ def _export(mesh, d, boundary):
     return d / "interface.toml"
 
 
-def test_free_mechanism_is_refused(coarse, tmp_path):
-    hw, mesh = coarse
-    iface = _export(mesh, tmp_path, "free")
+def _assert_refused(mesh, tmp_path, boundary, bad_stiffness, match):
+    """Export ``mesh`` with ``boundary``, replace its K (in-lbf-s) by ``bad_stiffness(K, v)`` (``v``: the
+    interface patch's dilatation) and expect the import to refuse it with ``match``."""
+    iface = _export(mesh, tmp_path, boundary)
     u = unit_system("in-lbf-s")
     K = mesh.K / u.f_K
-    Kbad = _mechanism(K, _patch_dilatation(mesh, mesh.node_sets["clamp"].nodes))
+    Kbad = bad_stiffness(K, _patch_dilatation(mesh, mesh.node_sets["clamp"].nodes))
     _write_op4(tmp_path / "model.op4", gset_matrix(mesh.M / u.f_m), gset_matrix(Kbad))
-    with pytest.raises(ValidationError, match=r"exactly the 6 rigid-body zero-frequency modes; this K has 7.*mechanism"):
+    with pytest.raises(ValidationError, match=match):
         import_model(iface)
+
+
+def test_free_mechanism_is_refused(coarse, tmp_path):
+    _assert_refused(coarse[1], tmp_path, "free", _mechanism,
+                    r"exactly the 6 rigid-body zero-frequency modes; this K has 7.*mechanism")
 
 
 def test_clamped_mechanism_is_refused(coarse, tmp_path):
-    _, mesh = coarse
-    iface = _export(mesh, tmp_path, "clamped")
-    u = unit_system("in-lbf-s")
-    Kbad = _mechanism(mesh.K / u.f_K, _patch_dilatation(mesh, mesh.node_sets["clamp"].nodes))
-    _write_op4(tmp_path / "model.op4", gset_matrix(mesh.M / u.f_m), gset_matrix(Kbad))
-    with pytest.raises(ValidationError, match=r"clamped stiffness is singular \(1 zero-frequency mode\(s\).*mechanism"):
-        import_model(iface)
+    _assert_refused(coarse[1], tmp_path, "clamped", _mechanism,
+                    r"clamped stiffness is singular \(1 zero-frequency mode\(s\).*mechanism")
 
 
 def test_free_indefinite_is_refused(coarse, tmp_path):
-    _, mesh = coarse
-    iface = _export(mesh, tmp_path, "free")
-    u = unit_system("in-lbf-s")
-    K = mesh.K / u.f_K
-    v = _patch_dilatation(mesh, mesh.node_sets["clamp"].nodes)
-    Kbad = _rank_one(K, v, -2.0 * float(v @ (K @ v)) / float(v @ v) ** 2)     # v^T K_bad v = -v^T K v
-    _write_op4(tmp_path / "model.op4", gset_matrix(mesh.M / u.f_m), gset_matrix(Kbad))
-    with pytest.raises(ValidationError, match=r"has 1 negative eigenvalue\(s\) \(indefinite K\)"):
-        import_model(iface)
+    def indefinite(K, v):                        # v^T K_bad v = -v^T K v
+        return _rank_one(K, v, -2.0 * float(v @ (K @ v)) / float(v @ v) ** 2)
+    _assert_refused(coarse[1], tmp_path, "free", indefinite, r"has 1 negative eigenvalue\(s\) \(indefinite K\)")
 
 
 def test_free_interface_names_no_clamp(coarse, tmp_path):
