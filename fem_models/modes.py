@@ -112,8 +112,8 @@ class SparseCholesky:
     part of the FEM size sweep (``benchmarks/fem.py --sweep``) that grows fastest: with it
     ``estimate_mesh`` puts the 203,000-DoF core stage at 9.5 GB.
 
-    The measured alternative (issue 12, not adopted: every number would move at 1e-12 and the
-    baselines with them): MKL PARDISO's Cholesky (``pypardiso``, already a dependency for the
+    From :data:`PARDISO_MIN_DOFS` unknowns on, :func:`spd_lu` uses MKL PARDISO's Cholesky instead
+    (:mod:`fem_models.pardiso`; below it every number keeps its digits). First measured (``pypardiso``, already a dependency for the
     import's inertia check, METIS ordering, one thread) on the clamped core stage shifted by
     ``(2 pi)^2 M``, 194,538 DoF, load average 9.6: factor 11.4 s against this one's 39.9 s, one
     solve 0.34 s against 0.76 s, 64.8 M nonzeros in its ``L`` (0.52 GB) against this factor's 0.56 GB;
@@ -161,13 +161,33 @@ class SparseCholesky:
         return np.column_stack([self._solve1(b[:, j]) for j in range(b.shape[1])]) if b.shape[1] else b.copy()
 
 
+#: From this many unknowns on, :func:`spd_lu` factorises with MKL PARDISO
+#: (:class:`fem_models.pardiso.PardisoCholesky`), below it with NGSolve's sparse Cholesky.
+#: Measured idle on this machine (clamped core stage shifted by ``(2 pi)^2 M``, one thread each):
+#: at 23,690 unknowns PARDISO 1.34 s against 1.05 s (the MKL look-up is most of it), at 193,202
+#: factor 5.5 s against 15.6 s and one solve 0.11 s against 0.25 s, solutions within 4.9e-12.
+#: Every embedded case (the largest, the core stage, has about 15,000 FE DoF) stays on NGSolve's
+#: factor and keeps its digits.
+PARDISO_MIN_DOFS = 50_000
+
+
+def _factor_name(n: int) -> str:
+    return "MKL PARDISO Cholesky" if n >= PARDISO_MIN_DOFS else "NGSolve sparse Cholesky"
+
+
 def spd_lu(A):
     """Factor of a symmetric positive definite matrix (``K - sigma M`` with ``sigma < 0``, the
-    stiffness with the gimbals held) with a ``solve(b)`` method: :class:`SparseCholesky`.
+    stiffness with the gimbals held) with a ``solve(b)`` method: :class:`SparseCholesky` below
+    :data:`PARDISO_MIN_DOFS` unknowns, :class:`fem_models.pardiso.PardisoCholesky` from there on.
 
     Before issue 12's scale work this was SuperLU in symmetric mode with minimum-degree ordering
     of ``A^T + A`` (half the fill of COLAMD on the 15k-DoF core stage); the sparse Cholesky has
-    again 3x less memory and is 3.5x faster at 59k DoF, solutions within 1.3e-11."""
+    again 3x less memory and is 3.5x faster at 59k DoF, solutions within 1.3e-11; PARDISO is a
+    further 2.8x on the factor and 2.2x on a solve at 193k DoF."""
+    if A.shape[0] >= PARDISO_MIN_DOFS:
+        from .pardiso import PardisoCholesky
+
+        return PardisoCholesky(A)
     return SparseCholesky(A)
 
 
@@ -279,7 +299,7 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         w2, V = solve_modes(system, k, progress=progress)
     t_eig = time.perf_counter() - t0
     return modal_data_from_modes(system, w2, V, zeta=zeta, residual=residual, progress=progress,
-                                 provenance={"solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + SuperLU residual",
+                                 provenance={"solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + exact residual, " + _factor_name(system.n_dofs),
                                              "t_eigen_s": f"{t_eig:.3f}"})
 
 
