@@ -82,3 +82,56 @@ def test_step_simulation_in_a_worker_is_bit_identical():
         for name, v in getattr(here, k).items():
             np.testing.assert_array_equal(getattr(there, k)[name], v)
     np.testing.assert_array_equal(there.time, here.time)
+
+
+def test_out_of_order_step_is_spliced_back_where_a_serial_run_has_it():
+    """``runner._Mark``: a step run late (V9, taken from the worker after the plots) ends up in the
+    lists and dicts exactly where it would be had it run in place."""
+    from verification.checks import CaseResult
+    from verification.runner import _Mark
+
+    def add(res, tag):
+        res.checks.append(f"check {tag}")
+        res.add_finding(f"finding {tag}")
+        res.add_figure(f"fig {tag}", object(), tag)
+        res.settings[f"setting {tag}"] = tag
+
+    serial, late = CaseResult("x"), CaseResult("x")
+    for tag in ("A", "V9", "B", "C"):
+        add(serial, tag)
+    add(late, "A")
+    mark = _Mark(late)
+    add(late, "B")
+    add(late, "C")
+    after = _Mark(late)
+    add(late, "V9")
+    mark.splice(late, after)
+    assert late.checks == serial.checks
+    assert [f.text for f in late.findings] == [f.text for f in serial.findings]
+    assert list(late.figures) == list(serial.figures) and list(late.figure_checks) == list(serial.figure_checks)
+    assert list(late.settings) == list(serial.settings)
+
+
+def _run_single_engine_quick(serial: bool):
+    import os
+
+    if serial:
+        os.environ["MASV_SERIAL"] = "1"
+    from verification.runner import run_case
+
+    res = run_case(load_case_file(case_path("single-engine")), quick=True)
+    return (_rows(res), [f.text for f in res.findings], list(res.figures), list(res.figure_checks),
+            {k: repr(v) for k, v in res.settings.items()})
+
+
+@pytest.mark.slow
+def test_parallel_run_equals_serial_run():
+    """The runner with its worker process (V3/V4 then V9 in one worker, V9 taken last) against
+    ``MASV_SERIAL=1``: the same checks with the same numbers, findings, figures and settings, in
+    the same order (each run in a fresh process)."""
+    par, ser = _fresh(_run_single_engine_quick, False), _fresh(_run_single_engine_quick, True)
+    par_settings, ser_settings = par[-1], ser[-1]
+    assert par[:-1] == ser[:-1]
+    assert list(par_settings) == list(ser_settings)
+    assert {k: v for k, v in par_settings.items() if k != "exudyn_realtime_factor"} == \
+           {k: v for k, v in ser_settings.items() if k != "exudyn_realtime_factor"}

@@ -144,17 +144,45 @@ def fem_frequencies(model) -> dict:
             "actuators": list(model.actuator_names)}
 
 
+class _Mark:
+    """Where a step's output would have gone: the lengths of ``res``'s lists and the keys of its
+    dicts at one point of a run.  :meth:`splice` moves what was added after ``later`` (a step run
+    out of order) to this point, before what was added in between."""
+
+    _LISTS = ("checks", "findings")
+    _DICTS = ("figures", "figure_checks", "settings", "tables")
+
+    def __init__(self, res: CaseResult):
+        self.n = {k: len(getattr(res, k)) for k in self._LISTS}
+        self.keys = {k: list(getattr(res, k)) for k in self._DICTS}
+
+    def splice(self, res: CaseResult, later: "_Mark") -> None:
+        for k in self._LISTS:
+            v, a, b = getattr(res, k), self.n[k], later.n[k]
+            v[a:] = v[b:] + v[a:b]
+        for k in self._DICTS:
+            d = getattr(res, k)
+            before, between = self.keys[k], [x for x in later.keys[k] if x not in set(self.keys[k])]
+            new = [x for x in d if x not in set(later.keys[k])]
+            items = {x: d[x] for x in before + new + between}
+            d.clear()
+            d.update(items)
+
+
 def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=()):
     from . import workers
     from .formulations import build, build_exudyn, linearise, STAGES
 
     # steps that need only their inputs run on the machine's other core (verification.workers):
     # V3's beam and V4 from the start, V9's simulation once the mesh and the damping are known
-    fe_pending = None if case.hardware.structure.imported else workers.start(fem.fe_checks, case.hardware)
+    # (one worker process, the steps in this order)
+    worker = workers.run_worker()
+    fe_pending = None if case.hardware.structure.imported else workers.start(fem.fe_checks, case.hardware,
+                                                                            worker=worker)
     pending = None
     try:
         f = build(case, st, exudyn=False, progress=say, step=step)
-        pending = time_response.start_step_simulation(f)
+        pending = time_response.start_step_simulation(f, worker)
         with step(STAGES[3]):
             ex = build_exudyn(f.mesh, f.hardware, st, say, f.damping)
         with step(STAGES[4]):
@@ -164,6 +192,8 @@ def _run_fem(case: Case, st, quick: bool, res: CaseResult, step, say, baselines=
         for p in (fe_pending, pending):
             if p is not None:
                 p.close()
+        if worker is not None:
+            worker.close()
 
 
 def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baselines, pending, fe_pending):
@@ -204,8 +234,13 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
     with step("V8 preload and condensation"):
         condensation.preload_effect(f, res)
         condensation.condensation_cost(f, res, f_fem[: f.modal.n_gimbal_modes])
-    with step("V9 step response"):
-        time_response.v9(f, res, progress=say, pending=pending)
+    # V9's simulation in the worker process is the run's longest step: its result is taken last, so
+    # V10-V13 and the plots run meanwhile, and its checks, findings and figures are then put where
+    # a serial run has them (the report is the same either way)
+    if pending is None:
+        with step("V9 step response"):
+            time_response.v9(f, res, progress=say, pending=pending)
+    v9_at = _Mark(res)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_gimbal_modes], res)
     if f.hardware.structure.imported:                      # issue 11: modes given beside the matrices
@@ -221,6 +256,11 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
         cutoff.ks_figure(f, res)
         for name, (fig, check_id) in paper_figures(f).items():      # the paper's Figs. 5-7
             res.add_figure(name, fig, check_id)
+    if pending is not None:
+        after = _Mark(res)
+        with step("V9 step response"):
+            time_response.v9(f, res, progress=say, pending=pending)
+        v9_at.splice(res, after)
     stability.stability_findings(f.masv, res, f.linear.ss)
     res.tables["frequencies"] = {
         "columns": ["quantity"] + [f"mode {k + 1}" for k in range(f.modal.n_gimbal_modes)],

@@ -48,13 +48,14 @@ def _worker_step_simulation(mesh, hw, st, damping):
     return step_simulation(build_exudyn(mesh, hw, st, damping=damping), hw, st)
 
 
-def start_step_simulation(f):
+def start_step_simulation(f, worker=None):
     """Start V9's simulation of the formulations ``f`` in a worker process
-    (:mod:`verification.workers`; the Exudyn model is built there from ``f``'s mesh, hardware,
-    settings and damping); None when steps run in the main process."""
+    (:mod:`verification.workers`: the run's ``worker``, or one of its own; the Exudyn model is built
+    there from ``f``'s mesh, hardware, settings and damping); None when steps run in the main
+    process."""
     from .. import workers
 
-    return workers.start(_worker_step_simulation, f.mesh, f.hardware, f.settings, f.damping)
+    return workers.start(_worker_step_simulation, f.mesh, f.hardware, f.settings, f.damping, worker=worker)
 
 
 def v9(f, res: CaseResult, progress=None, pending=None) -> None:
