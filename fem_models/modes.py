@@ -12,7 +12,7 @@
   axisymmetric), then, free, the 6 vehicle rigid-body motions (:func:`fem_models.system.rigid_body_motion`
   about the centre of mass) made M-orthogonal to the gimbal modes and M-orthonormal.
 * ``gamma = Phi^T B`` (K, m), ``psi_beta, psi_0, phi_0 = rows Phi`` (3, K) per engine.
-* Exact residual (one sparse LU of the stiffness with the gimbal angles held, ``K_c``; free: the
+* Exact residual (one sparse Cholesky factor of the stiffness with the gimbal angles held, ``K_c``; free: the
   interface's 6 master DoFs held too, a statically determinate support, so ``K_c`` is the clamped
   stiffness and ``P`` removes every rigid mode: the inertia-relief form of SPEC 6.4):
   ``P = I - M Phi_r Phi_r^T`` (inertia relief), ``G = pad(K_c^-1)`` (zeros on the gimbal rows),
@@ -333,7 +333,7 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
     t_res = 0.0
     if residual:
         if progress:
-            progress("residual flexibility: one sparse LU of K with the gimbal angles held")
+            progress("residual flexibility: one sparse Cholesky factor of K with the gimbal angles held")
         t1 = time.perf_counter()
         rows = sp.vstack([e.psi_tilde for e in system.engines]).T.toarray()
         C_BB, C_RB, _ = residual_flexibility(system, Phi_r, rows)
