@@ -13,7 +13,13 @@ Control*, 1991, sec. 5.2).  Closed forms used here:
 * Coulomb friction ``T_c sign(x')`` at rotation amplitude ``A``, frequency ``w``: the first
   harmonic is in phase with the velocity, equivalent viscous damping ``c_eq = 4 T_c / (pi A w)``;
   plus any viscous part ``c_v``;
-* a spring ``K_b`` in series with ``K``: ``1/K_eq = 1/K + 1/K_b``.
+* a spring ``K_b`` in series with ``K``: ``1/K_eq = 1/K + 1/K_b``;
+* a Maxwell element, a damper ``c`` in series with a spring-damper ``Z_b = K_b (1 + i w beta) + i w D_b``
+  (friction's equivalent damper on the gimbal block, behind the bearing): the impedance
+  ``Z = Z_b Z_f / (Z_b + Z_f)``, ``Z_f = i w c``, i.e. an equivalent stiffness ``Re Z`` and damping
+  ``Im Z / w``; with ``beta = D_b = 0``::
+
+      K_eq = K_b (w c)^2 / (K_b^2 + (w c)^2),    c_eq = c K_b^2 / (K_b^2 + (w c)^2)
 
 Limits (where describing functions are known to be poor, SPEC V12): near the deadband width
 (``A`` within a few ``b``, the response has strong higher harmonics and the loop may jump), in
@@ -55,6 +61,15 @@ def coulomb_damping(torque: float, A: float, omega: float) -> float:
 def series(K: float, K_b: float) -> float:
     """Stiffness of ``K`` in series with ``K_b``: ``1 / (1/K + 1/K_b)``."""
     return 1.0 / (1.0 / positive("K", K) + 1.0 / positive("K_b", K_b))
+
+
+def maxwell(c: float, K_b: float, omega: float, beta: float = 0.0, D_b: float = 0.0) -> complex:
+    """Impedance ``Z_b Z_f / (Z_b + Z_f)`` of a damper ``c`` in series with the bearing
+    ``Z_b = K_b (1 + i w beta) + i w D_b`` at ``w`` rad/s (module docstring): ``Re`` N m/rad, ``Im / w`` N m s/rad."""
+    c, omega = non_negative("c", c), positive("omega", omega)
+    Z_b = positive("K_b", K_b) * (1 + 1j * omega * non_negative("beta", beta)) + 1j * omega * non_negative("D_b", D_b)
+    Z_f = 1j * omega * c
+    return complex(Z_b * Z_f / (Z_b + Z_f)) if c > 0 else 0j
 
 
 def numerical(law: Callable[[float, float], float], A: float, omega: float = 1.0, n: int = 4096) -> complex:

@@ -351,3 +351,177 @@ def test_linear_checks_use_the_options_off_model_exactly(coarse):
     on = linearise(build_exudyn(mesh, dataclasses.replace(hw, nonlinear=nl), st), False)
     for a, b in zip((off.ss.A, off.ss.B, off.ss.C, off.ss.D), (on.ss.A, on.ss.B, on.ss.C, on.ss.D)):
         np.testing.assert_array_equal(b, a)
+
+
+# -- the gimbal block node in MASV's describing model (friction before the bearing) -----------------
+
+def test_maxwell_element_closed_form_and_limits():
+    """A damper c in series with the bearing K_b: K_eq = K_b (w c)^2 / (K_b^2 + (w c)^2),
+    c_eq = c K_b^2 / (K_b^2 + (w c)^2); c -> 0 gives nothing, K_b -> inf the damper alone, c -> inf
+    the spring alone."""
+    c, K_b, w = 1.0e5, 5.0e7, 2 * math.pi * 8.0
+    Z = describing.maxwell(c, K_b, w)
+    den = K_b ** 2 + (w * c) ** 2
+    assert Z.real == pytest.approx(K_b * (w * c) ** 2 / den, rel=1e-12)
+    assert Z.imag / w == pytest.approx(c * K_b ** 2 / den, rel=1e-12)
+    assert describing.maxwell(0.0, K_b, w) == 0
+    assert describing.maxwell(c, 1e18, w).imag / w == pytest.approx(c, rel=1e-9)
+    assert describing.maxwell(1e16, K_b, w).real == pytest.approx(K_b, rel=1e-6)
+    beta = 1.6e-4                                      # the bearing's own loss (SPEC 4.4) in series
+    Zb = K_b * (1 + 1j * w * beta)
+    assert describing.maxwell(c, K_b, w, beta) == pytest.approx(Zb * 1j * w * c / (Zb + 1j * w * c), rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def block_inputs(coarse):
+    """Single engine (coarse), damped with C = beta K at the 100 Hz cutoff: the block's mode
+    (1125 Hz) is a Kelvin-Voigt static mode."""
+    from verification.cases import Analysis
+    from verification.formulations import damped, static_damping_of
+
+    hw, mesh = coarse
+    modal0, _ = _masv_inputs(hw, mesh)
+    st = Analysis(fem_modes=60, cutoff_hz=100.0)
+    _, modal = damped(modal0, hw, st)
+    beta = static_damping_of(modal, st)
+    assert beta is not None
+    return hw, modal, st, beta
+
+
+def _with_elements(hw, bearing=None, friction=None, K_ac=None):
+    acts = hw.actuators if K_ac is None else tuple(
+        dataclasses.replace(a, params=dataclasses.replace(a.params, K_ac=K_ac)) for a in hw.actuators)
+    return dataclasses.replace(hw, actuators=acts, nonlinear=Nonlinear(bearing=bearing, friction=friction))
+
+
+@pytest.mark.parametrize("J_b, cutoff, rel", [(1.0, 100.0, 1e-9), (1e-4, 5000.0, 1e-6)])
+def test_block_node_engine_sees_the_maxwell_element(coarse, block_inputs, J_b, cutoff, rel):
+    """With the actuators unloaded (K_ac -> 0) the chain structure - friction c - block - bearing -
+    engine is a Maxwell element across the gimbal: the engine's response beta_pitch / tau_pitch with
+    the block node equals that of the plain model with K_n += Re Z, D_n += Im Z / w
+    (masv.describing.maxwell), at any w.  The block as a static Kelvin-Voigt mode (cutoff 100 Hz,
+    exact) and as a dynamic mode of inertia J_b (every mode dynamic: J_b w^2 / K_b of difference)."""
+    from masv import signals
+    from masv.frequency import frequency_response
+    from verification.cases import Analysis
+    from verification.describing_model import with_block
+    from verification.formulations import build_masv_model, damped, static_damping_of
+
+    hw, mesh = coarse
+    modal0, _ = _masv_inputs(hw, mesh)
+    st = Analysis(fem_modes=60, cutoff_hz=cutoff)
+    _, modal = damped(modal0, hw, st)
+    beta = static_damping_of(modal, st)
+    c, K_b = 1.0e5, 5.0e7
+    hwb = _with_elements(hw, BearingElasticity(K_b, block_mass=20.0, block_inertia=J_b), K_ac=1e-3)
+    e = modal.engines[0]
+    ax = np.asarray(e.axes)
+    with_node = build_masv_model(with_block(modal, hwb, c, beta), hwb, st, condensation="loaded")
+    for f_hz in (3.0, 8.0, 20.0):
+        w = 2 * math.pi * f_hz
+        Z = describing.maxwell(c, K_b, w, beta)
+        plain = dataclasses.replace(modal, engines=(dataclasses.replace(
+            e, K_n=e.K_n + Z.real * ax @ ax.T, D_n=e.D_n + Z.imag / w * ax @ ax.T),))
+        m_plain = build_masv_model(plain, _with_elements(hw, K_ac=1e-3), st, condensation="loaded")
+        resp = [frequency_response(m, [f_hz], [signals.torque(e.name, k) for k in "xyz"],
+                                   [signals.beta(e.name, "pitch")])[0, 0] @ ax[:, 0] for m in (with_node, m_plain)]
+        assert abs(resp[0] / resp[1] - 1) < rel
+
+
+def test_block_node_limits_are_the_bearing_only_and_the_no_bearing_models(block_inputs):
+    """c -> 0: the block node is the bearing as a residual stroke flexibility A^T A / K_b (1/K =
+    1/K_L + 1/K_b in the notch, quasi-static block); K_b -> inf: the block is the engine, friction a
+    gimbal damper on it (the model without a bearing)."""
+    from masv import signals
+    from masv.frequency import frequency_response
+    from verification.describing_model import with_bearing, with_block
+    from verification.formulations import build_masv_model
+
+    hw, modal, st, beta = block_inputs
+    a = hw.actuators[0]
+    c, K_b = 1.0e5, 5.0e7
+    f = np.array([4.0, 7.6, 9.9, 15.0])
+
+    def H(m):
+        return frequency_response(m, f, [signals.command(a.name)], [signals.actuator_signal("x_a", a.name)])[:, 0, 0]
+
+    hb = _with_elements(hw, BearingElasticity(K_b, block_mass=20.0, block_inertia=1.0))
+    node0 = build_masv_model(with_block(modal, hb, 0.0, beta), hb, st, condensation="loaded")
+    series = build_masv_model(with_bearing(modal, hb, K_b), hb, st, condensation="loaded")
+    np.testing.assert_allclose(H(node0), H(series), rtol=1e-9)
+    stiff = _with_elements(hw, BearingElasticity(1e16, block_mass=20.0, block_inertia=1.0))
+    node_inf = build_masv_model(with_block(modal, stiff, c, beta), stiff, st, condensation="loaded")
+    e = modal.engines[0]
+    ax = np.asarray(e.axes)
+    on_engine = dataclasses.replace(modal, engines=(dataclasses.replace(e, D_n=e.D_n + c * ax @ ax.T),))
+    np.testing.assert_allclose(H(node_inf), H(build_masv_model(on_engine, hw, st, condensation="loaded")), rtol=1e-6)
+
+
+def test_block_node_balances_the_block_torque(block_inputs):
+    """At any w the block's torque balance holds on MASV's outputs: A F = Z_b delta + i w c theta_b
+    (massless block; delta = theta_b - theta_e from the <engine>-block and engine rotations), and
+    the rotations' residual share (S_res) off: MASV's residual carries no gimbal damping (issue 10),
+    so with it the balance holds to the residual's share of theta_b (2e-6 here)."""
+    from masv import signals
+    from masv.frequency import frequency_response
+    from verification.describing_model import with_block
+    from verification.formulations import build_masv_model
+
+    hw, modal, st, beta = block_inputs
+    st = dataclasses.replace(st, residual=False)
+    c, K_b = 1.0e5, 5.0e7
+    hb = _with_elements(hw, BearingElasticity(K_b, block_mass=20.0, block_inertia=1.0))
+    m = build_masv_model(with_block(modal, hb, c, beta), hb, st, condensation="loaded")
+    e = hw.engines[0]
+    outs = ([signals.actuator_signal("f", a.name) for a in hw.actuators]
+            + [signals.beta(n, k) for n in (e.name, f"{e.name}-block") for k in ("pitch", "yaw")])
+    A = np.column_stack([gimbal_torque_arm(e, a) for a in hw.actuators])
+    for f_hz in (5.0, 9.0):
+        w = 2 * math.pi * f_hz
+        y = frequency_response(m, [f_hz], [signals.command(hw.actuators[0].name)], outs)[0, :, 0]
+        F, th_e, th_b = y[:2], y[2:4], y[4:6]
+        delta = th_b - th_e
+        lhs = A @ F
+        rhs = K_b * (1 + 1j * w * beta) * delta + 1j * w * c * th_b
+        assert np.abs(lhs - rhs).max() < 1e-8 * np.abs(lhs).max()
+
+
+def test_block_node_lifts_the_friction_behind_the_bearing_limit():
+    from verification.suite.nonlinear import outside_range
+
+    hw = hardware_from_dict(_hw_dict({"friction": {"coulomb_torque": 1e3, "velocity_scale": 1e-9},
+                                      "bearing": {"stiffness": 5e7, "block_mass": 20.0, "block_inertia": 1.0}}))
+    a, w = hw.actuators[0], 2 * math.pi * 8.0
+    assert any("gimbal block" in s for s in outside_range(hw, a, 1e-5, 0.0, w))
+    assert not any("gimbal block" in s for s in outside_range(hw, a, 1e-5, 0.0, w, block_node=True))
+
+
+def test_a_gimbal_damper_on_the_block_enters_masv_where_exudyn_has_it(coarse):
+    """Friction's equivalent damper behind the bearing: a linear damper c on Exudyn's gimbal block
+    (a viscous friction law) with K_b = 5e7 N m/rad, linearised, against MASV with the block node
+    (every mode dynamic); the old placement (damper on the engine, bearing in R_res) is further off.
+    Measured: bearing alone 7.6499 / 7.6501 Hz (Exudyn / MASV); with c = 1e5 N m s/rad on the block
+    +0.0342 Hz in Exudyn, +0.0330 Hz with the block node, +0.154 Hz with the damper on the engine."""
+    from masv.analysis import piston_antiresonance_hz
+    from verification.describing_model import equivalent_model, with_bearing
+    from verification.formulations import build_masv_model
+    from verification.identify import linear_notch_hz
+
+    hw, mesh = coarse
+    a = hw.actuators[0]
+    c, K_b = 1.0e5, 5.0e7
+    bear = BearingElasticity(K_b, block_mass=20.0, block_inertia=1.0)
+    both = _with_elements(hw, bear, GimbalFriction(0.0, 1e-3, c))
+    f_ex_b = linear_notch_hz(_linear(_with_elements(hw, bear), mesh, 16).ss, a.name, (2.0, 30.0))
+    f_ex = linear_notch_hz(_linear(both, mesh, 16).ss, a.name, (2.0, 30.0))
+    modal, settings = _masv_inputs(hw, mesh)
+    band = (2.0, 30.0)
+    f_m_b = piston_antiresonance_hz(equivalent_model(modal, _with_elements(hw, bear), settings, 1.0, 1.0, 1.0), a.name, band)
+    f_m = piston_antiresonance_hz(equivalent_model(modal, both, settings, 1.0, 1.0, 1.0), a.name, band)
+    e = modal.engines[0]
+    ax = np.asarray(e.axes)
+    old = dataclasses.replace(with_bearing(modal, both, K_b), engines=(dataclasses.replace(e, D_n=e.D_n + c * ax @ ax.T),))
+    f_old = piston_antiresonance_hz(build_masv_model(old, both, settings), a.name, band)
+    assert f_m_b == pytest.approx(f_ex_b, rel=2e-3)
+    assert abs(f_m / f_m_b - f_ex / f_ex_b) < 0.1 * abs(f_ex / f_ex_b - 1) + 2e-4
+    assert abs(f_old / f_m_b - f_ex / f_ex_b) > 2 * abs(f_m / f_m_b - f_ex / f_ex_b)

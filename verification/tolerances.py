@@ -98,11 +98,13 @@ V12_DEADBAND_RATIO = 3.0
 V12_STICK_RATIO = 0.3
 #: or when |k_3| d^2 exceeds this fraction of K_ac,
 V12_CUBIC_RATIO = 0.3
-#: or, with friction and the bearing both on, when the friction's equivalent damping c_eq w exceeds
-#: this fraction of K_b: MASV puts c_eq across the engine (after the bearing), Exudyn's friction
-#: acts on the gimbal block (before it); with a massless block the engine then sees the Maxwell
-#: element c K_b / (K_b + s c) and the actuator torque times K_b / (K_b + s c), which differ from
-#: MASV's by O(c w / K_b).
+#: or, with friction and the bearing both on and MASV without its gimbal block node (an undamped
+#: case whose block mode is static: verification.describing_model.block_node_holds), when the
+#: friction's equivalent damping c_eq w exceeds this fraction of K_b: MASV then puts c_eq across the
+#: engine (after the bearing), Exudyn's friction acts on the gimbal block (before it); with a
+#: massless block the engine sees the Maxwell element c K_b / (K_b + s c) and the actuator torque
+#: times K_b / (K_b + s c), which differ from MASV's by O(c w / K_b).  With the block node (the
+#: default) MASV has Exudyn's topology and this limit does not apply.
 V12_BEARING_FRICTION_RATIO = 0.05
 #: V13 (modal route, issue 11): modes given beside the matrices (Nastran SOL 103) against the
 #: project's modes of the same matrices.  Two converged eigensolvers of one matrix pair agree to

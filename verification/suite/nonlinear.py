@@ -24,8 +24,9 @@ where the response is far from sinusoidal: deflection amplitudes within ``V12_DE
 deadband half widths, friction in stick-slip (Coulomb torque above ``V12_STICK_RATIO`` of the
 actuator's torque at the notch), a load spring with ``|k_3| d^2`` above ``V12_CUBIC_RATIO``
 of ``K_ac``, and friction with the bearing on where ``c_eq w / K_b`` exceeds
-``V12_BEARING_FRICTION_RATIO`` (Exudyn's friction acts on the gimbal block, before the bearing;
-MASV has no block and puts the equivalent damper on the engine).  Such points are still compared
+``V12_BEARING_FRICTION_RATIO`` when MASV has no gimbal block node (Exudyn's friction acts on the
+gimbal block, before the bearing; without the node MASV puts the equivalent damper on the engine;
+the node, :func:`verification.describing_model.with_block`, holds in every structurally damped case).  Such points are still compared
 and reported with a finding ("outside the describing-function range"), with their error.
 
 Resolution: 9 dwells 5 % apart, fitted by a zero pair (4 parameters) through all 9 points; on the
@@ -49,6 +50,7 @@ from masv.validation import ValidationError
 from .. import tolerances as tol
 from ..checks import CaseResult, relative_check
 from ..describing_model import (
+    block_node_holds,
     equivalent_damping,
     predicted_dwell_response,
     predicted_notch_hz,
@@ -78,9 +80,11 @@ def static_deflection(sim, actuator: str) -> float:
     return float(np.asarray(sim.x_i[actuator])[0] - np.asarray(sim.x_a[actuator])[0])
 
 
-def outside_range(hw, actuator, theta: float, d: float, omega: float | None = None) -> list[str]:
+def outside_range(hw, actuator, theta: float, d: float, omega: float | None = None,
+                  block_node: bool = False) -> list[str]:
     """Reasons the describing functions are poor at these amplitudes (module docstring; ``omega``
-    the notch's rad/s, for the friction-behind-the-bearing limit)."""
+    the notch's rad/s, for the friction-behind-the-bearing limit, which ``block_node`` (MASV has the
+    gimbal block, :func:`verification.describing_model.block_node_holds`) lifts)."""
     nl, out = hw.nonlinear, []
     if nl.deadband is not None and d < tol.V12_DEADBAND_RATIO * nl.deadband.half_width:
         out.append(f"deflection {d:.3g} m within {tol.V12_DEADBAND_RATIO:g} deadband half widths "
@@ -93,7 +97,7 @@ def outside_range(hw, actuator, theta: float, d: float, omega: float | None = No
                        f"actuator torque at the notch ({T_act:.3g} N m): stick-slip")
     if nl.load_spring is not None and abs(nl.load_spring.cubic) * d * d > tol.V12_CUBIC_RATIO * actuator.params.K_ac:
         out.append(f"cubic load spring beyond {tol.V12_CUBIC_RATIO:.0%} of K_ac")
-    if nl.friction is not None and nl.bearing is not None and omega:
+    if nl.friction is not None and nl.bearing is not None and omega and not block_node:
         r = equivalent_damping(hw, theta, omega) * omega / nl.bearing.stiffness
         if r > tol.V12_BEARING_FRICTION_RATIO:
             out.append(f"friction on the gimbal block behind the bearing (Exudyn) against a gimbal damper on the "
@@ -141,7 +145,7 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
             row.update(exudyn_notch_hz=n.freq_hz, exudyn_zeta=n.zeta, masv_df_notch_hz=p.freq_hz, masv_df_zeta=p.zeta,
                        theta_rad=float(dw.theta[k]), deflection_m=float(dw.deflection[k]),
                        outside=outside_range(hardware, act, float(dw.theta[k]), float(dw.deflection[k]),
-                                           2 * math.pi * n.freq_hz))
+                                             2 * math.pi * n.freq_hz, block_node_holds(f.modal, hardware, st)))
         except ValidationError as exc:                # the notch left the dwell band: say so, no number
             row.update(exudyn_notch_hz=math.nan, exudyn_zeta=math.nan, masv_df_notch_hz=math.nan,
                        masv_df_zeta=math.nan, theta_rad=math.nan, deflection_m=math.nan,
