@@ -80,3 +80,57 @@ def test_explanation_table_adds_up():
     s = G.shift_table(res, amps, "amb", "hot")
     assert s["rows"][0][3] == pytest.approx(7.9 - (7.4 + 0.1))
     assert math.isfinite(s["rows"][1][6])
+
+
+def _two_cases():
+    amps = (1e-4, 1e-3)
+    return amps, {
+        "amb": {"linear": _rows(lambda a: 9.0, lambda a: 9.1, [1e-4]),
+                "friction": _rows(lambda a: 9.0 + 1e-5 / a, lambda a: 9.1 + 2e-5 / a, amps),
+                "bearing": _rows(lambda a: 7.5, lambda a: 7.6, [1e-4]),
+                "all": _rows(lambda a: 7.4 + 1e-5 / a, lambda a: 7.5, amps)},
+        "hot": {"linear": _rows(lambda a: 9.3, lambda a: 9.35, [1e-4]),
+                "friction": _rows(lambda a: 9.3, lambda a: 9.35, amps),
+                "bearing": _rows(lambda a: 7.7, lambda a: 7.8, [1e-4]),
+                "all": _rows(lambda a: 7.9, lambda a: 7.9, amps)}}
+
+
+def test_shift_parts_sum_to_the_ambient_against_hot_fire_shift():
+    """thrust + the change of each element's term + the change of the interaction = the all-on
+    shift between the cases (an identity of the definitions), per amplitude and source."""
+    amps, res = _two_cases()
+    sp = G.shift_parts(res, amps, "amb", "hot")
+    st = G.shift_table(res, amps, "amb", "hot")
+    c = sp["columns"]
+    assert c[2] == "thrust Hz" and c[-1] == "shift Hz"
+    for row in sp["rows"]:
+        r = dict(zip(c, row))
+        assert sum(row[2:-1]) == pytest.approx(r["shift Hz"], abs=1e-12)
+        k = amps.index(r["amplitude A"])
+        assert r["shift Hz"] == pytest.approx(st["rows"][k][3 if r["source"] == "Exudyn" else 6], abs=1e-12)
+        assert r["thrust Hz"] == pytest.approx(0.3 if r["source"] == "Exudyn" else 0.25)
+        assert r["bearing Hz"] == pytest.approx((7.7 - 9.3) - (7.5 - 9.0) if r["source"] == "Exudyn"
+                                                else (7.8 - 9.35) - (7.6 - 9.1))
+
+
+def test_explanation_in_words_names_the_largest_term_and_whether_the_terms_add():
+    amps, res = _two_cases()
+    text = G.explain(res, amps, "amb", "hot", accuracy_hz=0.01)
+    assert len(text) == 2 * 2 * 2 + 2 * 2          # case x amplitude x source, then amplitude x source
+    first = text[0]                                  # amb, 1e-4, Exudyn: bearing -1.5, friction +0.1, all -1.5
+    assert "largest term is the bearing (-1.500 Hz)" in first and "do not add" in first
+    amb_e_high = text[1]                             # 1e-3 A: friction +0.01 (unresolved), interaction -0.01
+    assert "(unresolved)" in amb_e_high
+    sp = G.shift_parts(res, amps, "amb", "hot")
+    for t, row in zip(text[-4:], sp["rows"]):
+        parts = dict(zip(sp["columns"][2:-1], row[2:-1]))
+        top = max(parts, key=lambda k: abs(parts[k]))
+        assert f"made by the {top[:-3]} ({parts[top]:+.3f} Hz)" in t and f"{row[-1]:+.3f} Hz" in t
+
+
+def test_identification_accuracy_is_the_largest_linear_misfit():
+    amps, res = _two_cases()
+    assert G.identification_accuracy_hz(res) == 0.0
+    res["amb"]["linear"][0]["exudyn_linearised_notch_hz"] = 9.0125
+    res["hot"]["bearing"][0]["exudyn_linearised_notch_hz"] = 7.69
+    assert G.identification_accuracy_hz(res) == pytest.approx(0.0125)

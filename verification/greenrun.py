@@ -16,7 +16,10 @@ The *thrust* term is the hot-fire linear notch minus the ambient linear notch.  
 table gives, per amplitude and case, the shift of the apparent notch from the ambient linear one
 attributed to each term (``term alone - linear`` of that case, plus thrust for hot fire), their
 sum, the shift with everything on and the interaction (``all - linear - sum of the element
-terms``), for Exudyn and for MASV; and the ambient-against-hot-fire shift of the apparent notch.
+terms``), for Exudyn and for MASV; and the ambient-against-hot-fire shift of the apparent notch,
+split into its parts (:func:`shift_parts`: the thrust, and how much each element's term and the
+interaction differ between the two cases; they sum to the shift exactly), with the explanation in
+words (:func:`explain`, from the same numbers).
 
 Nothing is cached: every number comes from the simulations of this run.
 """
@@ -85,7 +88,34 @@ def run(formulations: dict, nl: Nonlinear, amplitudes, actuator: str | None = No
             say(f"{name}: {term} at {', '.join(f'{a:g}' for a in amps)} A")
             hw = dataclasses.replace(f.hardware, nonlinear=ts[term])
             done[name][term] = V.run(f, hw, amps, actuator=actuator, dwell=dwell, progress=progress)
+            if term in LINEAR_TERMS:
+                for r in done[name][term]:
+                    r["exudyn_linearised_notch_hz"] = linearised_notch_hz(f, hw, r["actuator"])
     return {name: {t: done[name][t] for t in ts} for name in formulations}
+
+
+def linearised_notch_hz(f, hardware, actuator: str, band_hz=(1.0, 40.0)) -> float:
+    """The notch of the linearised Exudyn model of ``hardware`` (its linear elements: the bearing),
+    Hz: what the stepped sine identifies on an amplitude-independent term, exactly."""
+    from multibody.exudyn_model import build_exudyn_model
+
+    from .formulations import exudyn_damping, linearise
+    from .identify import linear_notch_hz
+
+    st = f.settings
+    ex = build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
+                            **exudyn_damping(f.damping))
+    return linear_notch_hz(linearise(ex, equilibrium=False).ss, actuator, band_hz)
+
+
+def identification_accuracy_hz(results: dict) -> float:
+    """The stepped sine's accuracy, Hz: the largest difference between the identified and the
+    linearised Exudyn notch over the amplitude-independent rows (``linear``, ``bearing``) that carry
+    one (0 when none does).  The identification's bias is of this size and largely common to notches
+    identified the same way, so a term (a difference of two notches) is resolved above it."""
+    d = [abs(r["exudyn_notch_hz"] - r["exudyn_linearised_notch_hz"]) for res in results.values()
+         for t in LINEAR_TERMS for r in res.get(t, []) if math.isfinite(r.get("exudyn_linearised_notch_hz", math.nan))]
+    return max(d, default=0.0)
 
 
 def _at(rows, amp, key):
@@ -126,6 +156,70 @@ def shift_table(results: dict, amplitudes, reference: str, other: str) -> dict:
         m0, m1 = _at(results[reference][top], a, "masv_df_notch_hz"), _at(results[other][top], a, "masv_df_notch_hz")
         rows.append([a, e0, e1, e1 - e0, m0, m1, m1 - m0])
     return {"columns": cols, "rows": rows}
+
+
+def shift_parts(results: dict, amplitudes, reference: str, other: str) -> dict:
+    """The ambient-against-hot-fire shift (everything on) split into its parts, per amplitude and
+    source: the thrust term, and ``other``'s minus ``reference``'s value of each element's term and of
+    the interaction (:func:`explanation`); the parts sum to the shift exactly."""
+    ex = explanation(results, amplitudes, reference)
+    c = ex["columns"]
+    elems = c[c.index("thrust Hz") + 1:c.index("sum of terms Hz")]
+    by = {(r[0], r[1], r[2]): dict(zip(c, r)) for r in ex["rows"]}
+    cols = ["amplitude A", "source", "thrust Hz", *elems, "interaction Hz", "shift Hz"]
+    rows = []
+    for src in ("Exudyn", "MASV DF"):
+        for a in amplitudes:
+            r0, r1 = by[(reference, a, src)], by[(other, a, src)]
+            parts = [r1["thrust Hz"] - r0["thrust Hz"], *(r1[e] - r0[e] for e in elems),
+                     r1["interaction Hz"] - r0["interaction Hz"]]
+            rows.append([a, src, *parts, r1["all on: shift Hz"] - r0["all on: shift Hz"]])
+    return {"columns": cols, "rows": rows}
+
+
+def explain(results: dict, amplitudes, reference: str, other: str | None = None, accuracy_hz: float = 0.0) -> list:
+    """The term-by-term explanation in words, from :func:`explanation` and :func:`shift_parts`
+    (one sentence per source and amplitude, and per amplitude for the shift).  ``accuracy_hz``: the
+    identification's stated accuracy of a difference of two notches; terms below it are called
+    unresolved, and the terms are said to add when the interaction is below it (or below a quarter
+    of the largest element term)."""
+    ex = explanation(results, amplitudes, reference)
+    c = ex["columns"]
+    elems = [e[:-3] for e in c[c.index("thrust Hz") + 1:c.index("sum of terms Hz")]]
+    out = []
+
+    def hz(x):
+        return f"{x:+.3f} Hz"
+
+    for row in ex["rows"]:
+        r = dict(zip(c, row))
+        terms = {e: r[f"{e} Hz"] for e in elems}
+        big = max(terms, key=lambda e: abs(terms[e]))
+        small = [f"{e} {hz(v)}" + (" (unresolved)" if abs(v) < accuracy_hz else "") for e, v in terms.items() if e != big]
+        inter = r["interaction Hz"]
+        adds = abs(inter) < max(accuracy_hz, 0.25 * max(abs(v) for e, v in terms.items() if e != big) if len(terms) > 1 else 0.0)
+        txt = (f"{r['case']} at {r['amplitude A']:g} A ({r['source']}): everything on moves the apparent notch "
+               f"{hz(r['all on: shift Hz'])} from {reference}'s linear one; the largest term is the {big} "
+               f"({hz(terms[big])}), then " + ", ".join(small) + (f", thrust {hz(r['thrust Hz'])}" if r["thrust Hz"] else "")
+               + f"; the interaction is {hz(inter)}: the terms "
+               + ("add" if adds else "do not add") + ".")
+        if not adds and len(terms) > 1:
+            rest = sum(v for e, v in terms.items() if e != big)
+            txt += (f" With the {big} on, the other elements move the notch by {hz(rest + inter)} "
+                    f"instead of their {hz(rest)} alone.")
+        out.append(txt)
+    if other is not None:
+        sp = shift_parts(results, amplitudes, reference, other)
+        cs = sp["columns"]
+        for row in sp["rows"]:
+            r = dict(zip(cs, row))
+            parts = {k[:-3]: v for k, v in r.items() if k.endswith(" Hz") and k != "shift Hz"}
+            top = max(parts, key=lambda k: abs(parts[k]))
+            rest = ", ".join(f"{k} {hz(v)}" for k, v in parts.items() if k != top)
+            out.append(f"{reference} against {other} at {r['amplitude A']:g} A ({r['source']}), everything on: "
+                       f"{hz(r['shift Hz'])}.  It is made by the {top} ({hz(parts[top])}); the change between the "
+                       f"cases of the other terms: {rest}.")
+    return out
 
 
 def figure(results: dict, amplitudes) -> Figure:

@@ -103,7 +103,8 @@ def cmd_greenrun(args) -> int:
         f"{dwell['points']} dwells each (elements from {source})")
     forms = {c.name: _formulations(c, args.quick, say) for c in cases}
     results = G.run(forms, nl, amps, actuator=act, dwell=dwell, progress=say)
-    reports = report_results(results, [c.name for c in cases], act, amps, dwell, source)
+    reports = report_results(results, [c.name for c in cases], act, amps, dwell, source,
+                             accuracy_hz=G.identification_accuracy_hz(results))
     command = "masv " + " ".join(sys.argv[1:]) if getattr(args, "argv", None) is None else "masv " + " ".join(args.argv)
     path = write_report(reports, args.out, command=command,
                         settings={"quick": args.quick, "cases": [c.name for c in cases]}, force=args.force,
@@ -117,10 +118,12 @@ def cmd_greenrun(args) -> int:
     return 0 if all(r.passed for r in reports) else 1
 
 
-def report_results(results: dict, case_names: list, act: str, amps, dwell: dict, source: str) -> list:
+def report_results(results: dict, case_names: list, act: str, amps, dwell: dict, source: str,
+                   accuracy_hz: float = 0.0) -> list:
     """The report sections of a green run's ``results`` (:func:`verification.greenrun.run`): per case
-    the V12 checks of every term, then the summary (term-by-term table, ambient against hot fire,
-    the figure)."""
+    the V12 checks of every term, then the summary (term-by-term table, ambient against hot fire and
+    its parts, the explanation in words as findings, the figure).  ``accuracy_hz``: the stated
+    accuracy of a difference of two identified notches (:func:`verification.greenrun.explain`)."""
     from . import greenrun as G
     from .checks import CaseResult
     from .suite import nonlinear as V
@@ -145,6 +148,15 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
     if len(case_names) == 2:
         summary.tables["ambient against hot fire (everything on)"] = G.shift_table(results, amps, case_names[0],
                                                                                    case_names[1])
+        summary.tables["ambient against hot fire: the shift's parts"] = G.shift_parts(results, amps, case_names[0],
+                                                                                       case_names[1])
+    summary.settings["identification_accuracy_hz"] = accuracy_hz
+    if accuracy_hz > 0:
+        summary.add_finding(f"identification accuracy: the stepped sine's notch differs from the linearised Exudyn "
+                            f"model's by up to {accuracy_hz:.4f} Hz on the amplitude-independent terms; a term below "
+                            f"this is unresolved", "info", "V12")
+    for text in G.explain(results, amps, case_names[0], case_names[1] if len(case_names) == 2 else None, accuracy_hz):
+        summary.add_finding(text, "info", "V12")
     summary.add_figure("greenrun_notch_vs_amplitude", G.figure(results, amps), "V12")
     summary.settings.update({"cases": list(case_names), "nonlinear": source})
     reports.append(summary)
