@@ -25,10 +25,11 @@ Laws
   actuators' engine points; the engine hangs on it through a rigid joint in translation and roll
   plus an ``ObjectConnectorRigidBodySpringDamper`` with ``K_b``/``D_b`` on the pitch and yaw
   rotations (joint frame).  The bearing is part of the structure, so the structural damping of
-  SPEC 4.4 (``C = beta K_struct``) applies to it too: its damper is ``D_b + beta K_b``.  MASV
-  carries the bearing as a stroke flexibility in its residual (``verification.describing_model``),
-  which the Kelvin-Voigt residual ``R_res / (1 + s beta)`` damps with the same ``beta``; without
-  this loss the two formulations differ in the notch's damping whenever ``beta > 0``.  The Cardan joint's rotation sensor (``beta_pitch``/``beta_yaw`` of
+  SPEC 4.4 (``C = beta K_struct``) applies to it too: its damper is ``D_b + beta K_b``.  MASV's
+  describing model has the same topology (``verification.describing_model.with_block``: the bearing
+  deflection as an extra mode, friction on the block's rotation, ``K_n``/``D_n`` on the engine's),
+  whose bearing loss is the Kelvin-Voigt ``beta`` of its static modes; without this loss the two
+  formulations differ in the notch's damping whenever ``beta > 0``.  The Cardan joint's rotation sensor (``beta_pitch``/``beta_yaw`` of
   :func:`multibody.simulate.simulate`) then reads the block's rotation, not the engine's.
 """
 from __future__ import annotations

@@ -394,13 +394,15 @@ def _with_elements(hw, bearing=None, friction=None, K_ac=None):
     return dataclasses.replace(hw, actuators=acts, nonlinear=Nonlinear(bearing=bearing, friction=friction))
 
 
-@pytest.mark.parametrize("J_b, cutoff, rel", [(1.0, 100.0, 1e-9), (1e-4, 5000.0, 1e-6)])
-def test_block_node_engine_sees_the_maxwell_element(coarse, block_inputs, J_b, cutoff, rel):
+@pytest.mark.parametrize("J_b, cutoff, D_b, rel", [(1.0, 100.0, 0.0, 1e-9), (1.0, 100.0, 3e4, 1e-9),
+                                                   (1e-4, 5000.0, 0.0, 1e-6)])
+def test_block_node_engine_sees_the_maxwell_element(coarse, block_inputs, J_b, cutoff, D_b, rel):
     """With the actuators unloaded (K_ac -> 0) the chain structure - friction c - block - bearing -
     engine is a Maxwell element across the gimbal: the engine's response beta_pitch / tau_pitch with
     the block node equals that of the plain model with K_n += Re Z, D_n += Im Z / w
     (masv.describing.maxwell), at any w.  The block as a static Kelvin-Voigt mode (cutoff 100 Hz,
-    exact) and as a dynamic mode of inertia J_b (every mode dynamic: J_b w^2 / K_b of difference)."""
+    exact; with and without the bearing's own damper D_b) and as a dynamic mode of inertia J_b
+    (every mode dynamic: J_b w^2 / K_b of difference)."""
     from masv import signals
     from masv.frequency import frequency_response
     from verification.cases import Analysis
@@ -413,13 +415,13 @@ def test_block_node_engine_sees_the_maxwell_element(coarse, block_inputs, J_b, c
     _, modal = damped(modal0, hw, st)
     beta = static_damping_of(modal, st)
     c, K_b = 1.0e5, 5.0e7
-    hwb = _with_elements(hw, BearingElasticity(K_b, block_mass=20.0, block_inertia=J_b), K_ac=1e-3)
+    hwb = _with_elements(hw, BearingElasticity(K_b, damping=D_b, block_mass=20.0, block_inertia=J_b), K_ac=1e-3)
     e = modal.engines[0]
     ax = np.asarray(e.axes)
     with_node = build_masv_model(with_block(modal, hwb, c, beta), hwb, st, condensation="loaded")
     for f_hz in (3.0, 8.0, 20.0):
         w = 2 * math.pi * f_hz
-        Z = describing.maxwell(c, K_b, w, beta)
+        Z = describing.maxwell(c, K_b, w, beta, D_b)
         plain = dataclasses.replace(modal, engines=(dataclasses.replace(
             e, K_n=e.K_n + Z.real * ax @ ax.T, D_n=e.D_n + Z.imag / w * ax @ ax.T),))
         m_plain = build_masv_model(plain, _with_elements(hw, K_ac=1e-3), st, condensation="loaded")

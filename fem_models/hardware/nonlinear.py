@@ -36,7 +36,10 @@ Topology with the bearing on: the Cardan joint connects the structure to the *gi
 rigid body of ``block_mass`` / ``block_inertia`` at the gimbal point, carrying the actuators'
 engine-side attach points); the engine hangs on the block through a rotational spring-damper
 ``K_b``/``D_b`` about the gimbal axes (translations and roll rigid).  For the engine's load
-resonance the bearing is then in series with the actuator: ``1/K = 1/(K_L r^2) + 1/K_b``.
+resonance the bearing is then in series with the actuator: ``1/K = 1/(K_L r^2) + 1/K_b``, and
+friction, on the block, acts before the bearing: the engine sees it through the Maxwell element
+``c K_b / (K_b + s c)`` (``masv.describing.maxwell``; MASV's block node,
+``verification.describing_model.with_block``).
 """
 from __future__ import annotations
 
