@@ -10,6 +10,11 @@ then writes the notch-against-amplitude figure.  The whole programme on the core
 against hot fire term by term, is ``masv greenrun`` (:mod:`verification.greenrun`).
 
 Usage: python benchmarks/greenrun.py [--case single-engine] [--options off friction ...] [--png out.png]
+       python benchmarks/greenrun.py --report benchmarks/data/greenrun-core-stage-quick.json --out DIR
+
+``--report`` writes the ``masv greenrun`` report (term-by-term table, the shift's parts, the
+explanation in words, the figure) of stored rows without simulating: the core-stage rows measured
+for the README (``benchmarks/data/greenrun-core-stage-quick.json``, its ``about`` says how).
 """
 from __future__ import annotations
 
@@ -44,7 +49,12 @@ def main() -> None:
     ap.add_argument("--case", default="single-engine")
     ap.add_argument("--options", nargs="+", default=list(OPTIONS), choices=list(OPTIONS))
     ap.add_argument("--png", default="greenrun_notch.png")
+    ap.add_argument("--report", help="stored green-run rows (JSON with 'results' and 'dwell'): write their report")
+    ap.add_argument("--out", default="greenrun-report", help="report directory for --report")
     a = ap.parse_args()
+    if a.report:
+        report(a.report, a.out)
+        return
     case = load_case(a.case)
     t0 = time.perf_counter()
     f = F.build(case, case.settings(True), exudyn=False, kinematics=False)
@@ -63,6 +73,31 @@ def main() -> None:
     V.notch_figure(series).savefig(a.png, dpi=110)
     print(json.dumps({k: [{kk: vv for kk, vv in r.items()} for r in v] for k, v in series.items()}, default=str))
     print(f"figure: {a.png}")
+
+
+def report(path: str, out: str) -> None:
+    """The ``masv greenrun`` report of stored rows (module docstring); prints its summary tables."""
+    from verification import greenrun as G
+    from verification.greenrun_command import report_results
+    from verification.report import write_report
+
+    data = json.loads(Path(path).read_text())
+    res = data["results"]
+    names = list(res)
+    amps = sorted({r["amplitude_A"] for c in res.values() for t, rows in c.items() if t not in G.LINEAR_TERMS
+                   for r in rows})
+    reps = report_results(res, names, "E1-pitch", amps, data["dwell"], str(G.DEFAULT_NONLINEAR),
+                          accuracy_hz=G.identification_accuracy_hz(res))
+    where = write_report(reps, out, command=f"python benchmarks/greenrun.py --report {path}",
+                         settings={"quick": True, "cases": names}, force=True)
+    for name, t in reps[-1].tables.items():
+        print(name)
+        print("  " + " | ".join(t["columns"]))
+        for row in t["rows"]:
+            print("  " + " | ".join(f"{v:+.4f}" if isinstance(v, float) else str(v) for v in row))
+    for f in reps[-1].findings:
+        print("-", f.text)
+    print(f"report: {where / 'report.html'}")
 
 
 if __name__ == "__main__":

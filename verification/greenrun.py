@@ -180,9 +180,9 @@ def shift_parts(results: dict, amplitudes, reference: str, other: str) -> dict:
 def explain(results: dict, amplitudes, reference: str, other: str | None = None, accuracy_hz: float = 0.0) -> list:
     """The term-by-term explanation in words, from :func:`explanation` and :func:`shift_parts`
     (one sentence per source and amplitude, and per amplitude for the shift).  ``accuracy_hz``: the
-    identification's stated accuracy of a difference of two notches; terms below it are called
-    unresolved, and the terms are said to add when the interaction is below it (or below a quarter
-    of the largest element term)."""
+    identification's stated accuracy of a difference of two notches (Exudyn's; MASV's notches are
+    computed, not identified); terms below it are called unresolved, and the terms are said to add
+    when the interaction is below it or below a quarter of the largest element term but the dominant one."""
     ex = explanation(results, amplitudes, reference)
     c = ex["columns"]
     elems = [e[:-3] for e in c[c.index("thrust Hz") + 1:c.index("sum of terms Hz")]]
@@ -193,11 +193,12 @@ def explain(results: dict, amplitudes, reference: str, other: str | None = None,
 
     for row in ex["rows"]:
         r = dict(zip(c, row))
+        acc = accuracy_hz if r["source"] == "Exudyn" else 0.0      # MASV's notches are not identified
         terms = {e: r[f"{e} Hz"] for e in elems}
         big = max(terms, key=lambda e: abs(terms[e]))
-        small = [f"{e} {hz(v)}" + (" (unresolved)" if abs(v) < accuracy_hz else "") for e, v in terms.items() if e != big]
+        small = [f"{e} {hz(v)}" + (" (unresolved)" if abs(v) < acc else "") for e, v in terms.items() if e != big]
         inter = r["interaction Hz"]
-        adds = abs(inter) < max(accuracy_hz, 0.25 * max(abs(v) for e, v in terms.items() if e != big) if len(terms) > 1 else 0.0)
+        adds = abs(inter) < max(acc, 0.25 * max(abs(v) for e, v in terms.items() if e != big) if len(terms) > 1 else 0.0)
         txt = (f"{r['case']} at {r['amplitude A']:g} A ({r['source']}): everything on moves the apparent notch "
                f"{hz(r['all on: shift Hz'])} from {reference}'s linear one; the largest term is the {big} "
                f"({hz(terms[big])}), then " + ", ".join(small) + (f", thrust {hz(r['thrust Hz'])}" if r["thrust Hz"] else "")
