@@ -12,7 +12,9 @@ Everything is checked before any model is built (exit 2 naming the option or fie
 number of simulations and simulated seconds are announced before they start; each simulation
 reports its progress.  The report (one self-contained HTML page and the JSON) has one section per
 case with the V12 checks of every term and amplitude, and a section "green run" with the
-term-by-term explanation, the shift table and the notch-against-amplitude figure.
+term-by-term table, the ambient-against-hot-fire shift and its parts, the explanation in words
+(findings), the stepped sine's accuracy (the identified against the linearised Exudyn notch of the
+amplitude-independent terms) and the notch-against-amplitude figure.
 """
 from __future__ import annotations
 
