@@ -527,3 +527,29 @@ def test_a_gimbal_damper_on_the_block_enters_masv_where_exudyn_has_it(coarse):
     assert f_m_b == pytest.approx(f_ex_b, rel=2e-3)
     assert abs(f_m / f_m_b - f_ex / f_ex_b) < 0.1 * abs(f_ex / f_ex_b - 1) + 2e-4
     assert abs(f_old / f_m_b - f_ex / f_ex_b) > 2 * abs(f_m / f_m_b - f_ex / f_ex_b)
+
+
+def test_without_kelvin_voigt_static_modes_the_old_placement_is_kept_and_flagged(block_inputs):
+    """An undamped-static model (quasi-static static modes) cannot put a damper on the block's
+    static mode: block_node_holds is False, and equivalent_model is the bearing in R_res with
+    friction's damper on the engine (the limit V12_BEARING_FRICTION_RATIO flags)."""
+    from masv import signals
+    from masv.frequency import frequency_response
+    from verification.describing_model import block_node_holds, equivalent_damping, equivalent_model, with_bearing
+    from verification.formulations import build_masv_model
+
+    hw, modal, st, _ = block_inputs
+    quasi = dataclasses.replace(st, damped_static_modes=False)
+    both = _with_elements(hw, BearingElasticity(5e7, block_mass=20.0, block_inertia=1.0),
+                          GimbalFriction(1e3, 4e-3, 0.0))
+    assert block_node_holds(modal, both, st) and not block_node_holds(modal, both, quasi)
+    theta, w = 1e-4, 2 * math.pi * 7.6
+    c = equivalent_damping(both, theta, w)
+    e = modal.engines[0]
+    ax = np.asarray(e.axes)
+    old = dataclasses.replace(with_bearing(modal, both, 5e7), engines=(dataclasses.replace(e, D_n=e.D_n + c * ax @ ax.T),))
+    a = hw.actuators[0].name
+    io = ([signals.command(a)], [signals.actuator_signal("x_a", a)])
+    H = frequency_response(equivalent_model(modal, both, quasi, theta, 1.0, w), [7.6], *io)[0, 0, 0]
+    H_old = frequency_response(build_masv_model(old, both, quasi), [7.6], *io)[0, 0, 0]
+    assert H == pytest.approx(H_old, rel=1e-12)
