@@ -90,11 +90,12 @@ from fem_models.mesh import load_mesh
 from fem_models.modes import arpack_start
 from masv.validation import ValidationError
 
-from . import nonlinear
+from . import linear_body, nonlinear
 from .gimbal import add_gimbal_spring_damper
 from .hydraulics import actuator_force, actuator_rhs, zero_command
 
 STATIC_MODES = ("RBE2", "RBE3")
+STRUCTURE_BODIES = linear_body.STRUCTURE_BODIES
 
 
 @dataclass
@@ -145,7 +146,9 @@ class ExudynTVCModel:
     mbs: object
     hardware: Hardware
     fem: FEMinterface
-    ffrf: object                  # ObjectIndex of ObjectFFRFreducedOrder
+    ffrf: object                  # ObjectIndex of the structure body: ObjectFFRFreducedOrder, or the linear ObjectGenericODE2
+    # (metadata["structure_body"]); the linear body has no rigid node (None) and its modal node holds
+    # the actuator patch rotations and the eigenmode coordinates (multibody.linear_body)
     ffrf_rigid_node: object
     ffrf_modal_node: object
     engines: dict
@@ -389,7 +392,7 @@ def marker_nodes(nodes: np.ndarray, w: np.ndarray, P: np.ndarray, basis: np.ndar
 
 def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str = "RBE2", commands=None,
                        progress: Callable[[str], None] | None = None, zeta: float | None = None,
-                       stiffness_damping: float = 0.0) -> ExudynTVCModel:
+                       stiffness_damping: float = 0.0, structure_body: str = "ffrf") -> ExudynTVCModel:
     """Build and assemble the Exudyn TVC model (module docstring).
 
     Parameters
@@ -409,6 +412,11 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         previous default), else 0.
     stiffness_damping : float
         ``beta`` (s) of the structural damping ``C = beta K_struct`` (SPEC 4.4): ``C_r = beta K_r``.
+    structure_body : {"ffrf", "linear"}
+        ``"ffrf"``: ``ObjectFFRFreducedOrder`` (any boundary, RBE2 or RBE3).  ``"linear"`` (clamped
+        RBE2 structures only): the same Craig-Bampton matrices as a constant-matrix
+        ``ObjectGenericODE2`` whose coordinates are the patch motions (:mod:`multibody.linear_body`),
+        the same model at a fraction of the cost per residual.
     """
     say = progress or (lambda s: None)
     if isinstance(mesh, (str, os.PathLike)):
@@ -419,6 +427,12 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         raise ValidationError("n_modes", f"expected a non-negative integer, got {n_modes!r}")
     if static_modes not in STATIC_MODES:
         raise ValidationError("static_modes", f"expected one of {STATIC_MODES}, got {static_modes!r}")
+    if structure_body not in STRUCTURE_BODIES:
+        raise ValidationError("structure_body", f"expected one of {STRUCTURE_BODIES}, got {structure_body!r}")
+    if structure_body == "linear" and (hardware.boundary != "clamped" or static_modes != "RBE2"):
+        raise ValidationError("structure_body", "the linear structure body needs a clamped structure with RBE2 "
+                              f"patches (its frame grounded, its patches rigid); got boundary {hardware.boundary!r}, "
+                              f"static_modes {static_modes!r}: use 'ffrf'")
     commands = dict(commands or {})
     unknown = sorted(set(commands) - set(hardware.actuator_names))
     if unknown:
@@ -442,13 +456,17 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     mbs = SC.AddSystem()
     g = np.asarray(hardware.gravity, float)
     say("reduced matrices")
-    with _fast_skew():
-        cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType=exu.NodeType.RotationRxyz)
-    objs = cms.AddObjectFFRFreducedOrder(mbs, positionRef=[0, 0, 0], initialVelocity=[0, 0, 0],
-                                         initialAngularVelocity=[0, 0, 0], gravity=list(g))
-    oF, nR, nG = objs["oFFRFreducedOrder"], objs["nRigidBody"], objs["nGenericODE2"]
-    Mr = np.asarray(cms.massMatrixReduced)
-    Kr = np.asarray(cms.stiffnessMatrixReduced)
+    linear = structure_body == "linear"
+    if linear:
+        Mr, Kr = linear_body.reduced_matrices(fem, np.asarray(fem.modeBasis["matrix"]))
+    else:
+        with _fast_skew():
+            cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType=exu.NodeType.RotationRxyz)
+        objs = cms.AddObjectFFRFreducedOrder(mbs, positionRef=[0, 0, 0], initialVelocity=[0, 0, 0],
+                                             initialAngularVelocity=[0, 0, 0], gravity=list(g))
+        oF, nR, nG = objs["oFFRFreducedOrder"], objs["nRigidBody"], objs["nGenericODE2"]
+        Mr = np.asarray(cms.massMatrixReduced)
+        Kr = np.asarray(cms.stiffnessMatrixReduced)
     if zeta is None:
         zeta = 0.005 if not stiffness_damping else 0.0
     if not (np.isfinite(stiffness_damping) and stiffness_damping >= 0 and np.isfinite(zeta) and 0 <= zeta < 1):
@@ -464,29 +482,39 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         om = np.sqrt(np.maximum(w2, 0.0))
         Dr = Mr @ V @ np.diag(2 * zeta * om) @ V.T @ Mr
         Dr = 0.5 * (Dr + Dr.T)
-    if Dr is not None:
-        mc = exu.MatrixContainer()
-        mc.SetWithDenseMatrix(Dr, useDenseMatrix=False)
-        mbs.SetObjectParameter(oF, "dampingMatrixReduced", mc)
-    mRef = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=nR))
+    marker_patches = {n: marker_nodes(*patches[n], P, fem.modeBasis["matrix"], static_modes) for n in patch_names}
+    lin = None
     payload_body = None
-    if hardware.boundary == "free":
-        payload_body = _float_free(mbs, hardware, mRef, clamp_w @ P[clamp], g)
+    if linear:
+        lin = linear_body.add_linear_body(mbs, fem, P, [(e.name, e.gimbal) for e in hardware.engines],
+                                          list(hardware.actuator_names), marker_patches, Mr, Kr, Dr, g)
+        oF, nR, nG = lin.obj, None, lin.generic_node
     else:
-        oGround = mbs.AddObject(eii.ObjectGround())
-        mG = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=oGround, localPosition=[0, 0, 0]))
-        mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mG, mRef], constrainedAxes=[1] * 6,
-                                             visualization=eii.VObjectJointGeneric(show=False)))
+        if Dr is not None:
+            mc = exu.MatrixContainer()
+            mc.SetWithDenseMatrix(Dr, useDenseMatrix=False)
+            mbs.SetObjectParameter(oF, "dampingMatrixReduced", mc)
+        mRef = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=nR))
+        if hardware.boundary == "free":
+            payload_body = _float_free(mbs, hardware, mRef, clamp_w @ P[clamp], g)
+        else:
+            oGround = mbs.AddObject(eii.ObjectGround())
+            mG = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=oGround, localPosition=[0, 0, 0]))
+            mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[mG, mRef], constrainedAxes=[1] * 6,
+                                                 visualization=eii.VObjectJointGeneric(show=False)))
 
     engines, actuators, mismatch = {}, {}, {}
     for e in hardware.engines:
         nodes, w = patches[f"gimbal:{e.name}"]
         centroid = w @ P[nodes]
-        m_nodes, m_w = marker_nodes(nodes, w, P, fem.modeBasis["matrix"], static_modes)
-        mGim = mbs.AddMarker(eii.MarkerSuperElementRigid(bodyNumber=oF, meshNodeNumbers=list(map(int, m_nodes)),
-                                                         weightingFactors=list(m_w), offset=list(e.gimbal - centroid),
-                                                         useAlternativeApproach=True, rotationsExponentialMap=2,
-                                                         visualization=eii.VMarkerSuperElementRigid(show=False)))
+        m_nodes, m_w = marker_patches[f"gimbal:{e.name}"]
+        if linear:       # node at G: displacement = the patch centroid's, angles = the patch rotation
+            mGim = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=lin.engine_nodes[e.name]))
+        else:
+            mGim = mbs.AddMarker(eii.MarkerSuperElementRigid(bodyNumber=oF, meshNodeNumbers=list(map(int, m_nodes)),
+                                                             weightingFactors=list(m_w), offset=list(e.gimbal - centroid),
+                                                             useAlternativeApproach=True, rotationsExponentialMap=2,
+                                                             visualization=eii.VMarkerSuperElementRigid(show=False)))
         mp = engine_mass_properties(e)
         body = mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=mp.mass, inertiaTensor=mp.inertia_cg),
                                    referencePosition=list(e.gimbal + mp.cg), gravity=list(g),
@@ -515,10 +543,13 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         nodes, w = patches[f"attach:{a.name}"]
         centroid = w @ P[nodes]
         mismatch[a.name] = float(np.linalg.norm(centroid - a.structure_point))
-        m_nodes, m_w = marker_nodes(nodes, w, P, fem.modeBasis["matrix"], static_modes)
-        mS = mbs.AddMarker(eii.MarkerSuperElementPosition(bodyNumber=oF, meshNodeNumbers=list(map(int, m_nodes)),
-                                                          weightingFactors=list(m_w),
-                                                          visualization=eii.VMarkerSuperElementPosition(show=False)))
+        m_nodes, m_w = marker_patches[f"attach:{a.name}"]
+        if linear:
+            mS = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=lin.actuator_nodes[a.name]))
+        else:
+            mS = mbs.AddMarker(eii.MarkerSuperElementPosition(bodyNumber=oF, meshNodeNumbers=list(map(int, m_nodes)),
+                                                              weightingFactors=list(m_w),
+                                                              visualization=eii.VMarkerSuperElementPosition(show=False)))
         origin = eng.gimbal + eng.cg if eng.host_origin is None else eng.host_origin
         mE = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=eng.host, localPosition=list(a.engine_point - origin)))
         L0 = float(np.linalg.norm(a.engine_point - centroid))
@@ -563,6 +594,7 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     nb = fem.modeBasis["matrix"].shape[1]
     metadata = {
         "static_modes": static_modes,
+        "structure_body": structure_body,
         "clamp": ("none: free-free, the clamp node set is the rigid (RBE2) vehicle interface, first interface, "
                   "floating" + (", carrying the payload body" if payload_body is not None else "")
                   if hardware.boundary == "free" else
@@ -584,6 +616,8 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         "exudyn_version": exu.__version__,
         "exudyn_fast": bool(getattr(__import__("sys"), "exudynFast", False)),
     }
+    if lin is not None:
+        metadata["linear_body_coordinates"] = lin.coordinate_check
     return ExudynTVCModel(SC, mbs, hardware, fem, oF, nR, nG, engines, actuators, commands, metadata, Mr, Kr)
 
 
