@@ -95,7 +95,13 @@ from .gimbal import add_gimbal_spring_damper
 from .hydraulics import actuator_force, actuator_rhs, zero_command
 
 STATIC_MODES = ("RBE2", "RBE3")
-STRUCTURE_BODIES = linear_body.STRUCTURE_BODIES
+STRUCTURE_BODIES = linear_body.STRUCTURE_BODIES + ("auto",)
+
+
+def linear_body_applies(hardware: Hardware, static_modes: str) -> bool:
+    """Whether the linear structure body can stand for the FFRF one: a clamped (grounded) frame and
+    rigid (RBE2) patches (:mod:`multibody.linear_body`)."""
+    return hardware.boundary == "clamped" and static_modes == "RBE2"
 
 
 @dataclass
@@ -412,11 +418,12 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         previous default), else 0.
     stiffness_damping : float
         ``beta`` (s) of the structural damping ``C = beta K_struct`` (SPEC 4.4): ``C_r = beta K_r``.
-    structure_body : {"ffrf", "linear"}
+    structure_body : {"ffrf", "linear", "auto"}
         ``"ffrf"``: ``ObjectFFRFreducedOrder`` (any boundary, RBE2 or RBE3).  ``"linear"`` (clamped
-        RBE2 structures only): the same Craig-Bampton matrices as a constant-matrix
-        ``ObjectGenericODE2`` whose coordinates are the patch motions (:mod:`multibody.linear_body`),
-        the same model at a fraction of the cost per residual.
+        RBE2 structures only, else a ValidationError): the same Craig-Bampton matrices as a
+        constant-matrix ``ObjectGenericODE2`` whose coordinates are the patch motions
+        (:mod:`multibody.linear_body`), the same model at a fraction of the cost per residual.
+        ``"auto"``: ``"linear"`` where it applies (:func:`linear_body_applies`), else ``"ffrf"``.
     """
     say = progress or (lambda s: None)
     if isinstance(mesh, (str, os.PathLike)):
@@ -429,7 +436,9 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
         raise ValidationError("static_modes", f"expected one of {STATIC_MODES}, got {static_modes!r}")
     if structure_body not in STRUCTURE_BODIES:
         raise ValidationError("structure_body", f"expected one of {STRUCTURE_BODIES}, got {structure_body!r}")
-    if structure_body == "linear" and (hardware.boundary != "clamped" or static_modes != "RBE2"):
+    if structure_body == "auto":
+        structure_body = "linear" if linear_body_applies(hardware, static_modes) else "ffrf"
+    if structure_body == "linear" and not linear_body_applies(hardware, static_modes):
         raise ValidationError("structure_body", "the linear structure body needs a clamped structure with RBE2 "
                               f"patches (its frame grounded, its patches rigid); got boundary {hardware.boundary!r}, "
                               f"static_modes {static_modes!r}: use 'ffrf'")
@@ -619,6 +628,21 @@ def build_exudyn_model(mesh, hardware: Hardware, n_modes: int, static_modes: str
     if lin is not None:
         metadata["linear_body_coordinates"] = lin.coordinate_check
     return ExudynTVCModel(SC, mbs, hardware, fem, oF, nR, nG, engines, actuators, commands, metadata, Mr, Kr)
+
+
+def linear_twin(model: ExudynTVCModel) -> ExudynTVCModel:
+    """The same model with the linear structure body, or ``model`` itself when it has it already or
+    when the linear body does not apply (free structure, RBE3 patches).
+
+    Rebuilt from the model's own FE data, hardware, mode count, damping and commands (the
+    Craig-Bampton basis comes from :func:`cached_static_modes`: no second solve in a process that
+    built the FFRF model)."""
+    md = model.metadata
+    if md.get("structure_body") == "linear" or not linear_body_applies(model.hardware, md["static_modes"]):
+        return model
+    return build_exudyn_model(model.fem, model.hardware, n_modes=md["n_eigenmodes"], static_modes=md["static_modes"],
+                              commands=dict(model.commands), zeta=md["zeta"], stiffness_damping=md["stiffness_damping_beta_s"],
+                              structure_body="linear")
 
 
 def _float_free(mbs, hardware: Hardware, mRef, interface_point: np.ndarray, g: np.ndarray):

@@ -188,6 +188,7 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
                             {"solver": "generalized-alpha", "spectral_radius": spectral_radius,
                              "relative_tolerance": relative_tolerance, "steps": n,
                              "static_modes": model.metadata.get("static_modes"),
+                             "structure_body": model.metadata.get("structure_body", "ffrf"),
                              "jacobian": "system-wide numerical differentiation, modified Newton",
                              "solver_settings": {k: str(v) for k, v in (solver_settings or {}).items()},
                              **stats})

@@ -176,9 +176,11 @@ def damped(modal, hardware, settings: Analysis):
     return res, md
 
 
-def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None):
+def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None, structure_body: str = "ffrf"):
     """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7)
     and the structural damping ``damping`` (a ``ResolvedDamping``; None: undamped).
+    ``structure_body``: ``multibody.exudyn_model.build_exudyn_model``'s (``"auto"``: the linear
+    constant-matrix body on clamped RBE2 structures, the FFRF body otherwise).
 
     The linear checks (V6-V9) compare this model with MASV: the nonlinear options of issue 14 are
     switched off here (V12 builds its own model with them, :mod:`verification.suite.nonlinear`)."""
@@ -188,7 +190,7 @@ def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None
     if not hardware.nonlinear.off:
         hardware = dataclasses.replace(hardware, nonlinear=Nonlinear())
     return build_exudyn_model(mesh, hardware, n_modes=settings.cb_modes, static_modes=settings.static_modes,
-                              progress=progress, **exudyn_damping(damping))
+                              progress=progress, structure_body=structure_body, **exudyn_damping(damping))
 
 
 def exudyn_damping(damping) -> dict:

@@ -35,17 +35,19 @@ def _step_actuator(hw, st) -> str:
 
 def step_simulation(exudyn_model, hw, st, progress=None):
     """V9's Exudyn run: a step of ``st.step_amplitude`` on the step actuator for ``st.step_duration``
-    at ``st.step_h`` (``multibody.simulate.simulate``, from the static equilibrium)."""
+    at ``st.step_h`` (``multibody.simulate.simulate``, from the static equilibrium), on the linear
+    structure body where it applies (``multibody.exudyn_model.linear_twin``: clamped RBE2)."""
+    from multibody.exudyn_model import linear_twin
     from multibody.simulate import simulate
 
-    return simulate(exudyn_model, {_step_actuator(hw, st): (lambda t, a=st.step_amplitude: a)}, st.step_duration,
+    return simulate(linear_twin(exudyn_model), {_step_actuator(hw, st): (lambda t, a=st.step_amplitude: a)}, st.step_duration,
                     st.step_h, progress=progress)
 
 
 def _worker_step_simulation(mesh, hw, st, damping):
     from ..formulations import build_exudyn
 
-    return step_simulation(build_exudyn(mesh, hw, st, damping=damping), hw, st)
+    return step_simulation(build_exudyn(mesh, hw, st, damping=damping, structure_body="auto"), hw, st)
 
 
 def start_step_simulation(f):
@@ -94,6 +96,7 @@ def v9(f, res: CaseResult, progress=None, pending=None) -> None:
                                                     f"step {amp:g} A on {name}: actuator force", "f, N"), "V9")
     res.checks += checks
     res.settings["exudyn_realtime_factor"] = float(sim.realtime_factor)
+    res.settings["exudyn_simulation_body"] = sim.metadata.get("structure_body", "ffrf")
     failing = [k for k, c in enumerate(checks) if not c.passed]
     if failing:
         # the static partition's share: the same comparison with every computed mode dynamic
