@@ -153,12 +153,13 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
     if progress is not None:
         say(f"simulate: {n} steps of h = {h:.3g} s to t = {ti.endTime:.4g} s")
         mbs.SetPreStepUserFunction(pre_step)
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     try:
         with _Quiet():
             mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     finally:
         wall = _time.perf_counter() - t0
+        cpu = _time.process_time() - c0
         model.commands.update(saved)
         if progress is not None:
             mbs.SetPreStepUserFunction(previous_pre_step)
@@ -191,4 +192,4 @@ def simulate(model: ExudynTVCModel, commands: dict, t_end: float, h: float,
                              "structure_body": model.metadata.get("structure_body", "ffrf"),
                              "jacobian": "system-wide numerical differentiation, modified Newton",
                              "solver_settings": {k: str(v) for k, v in (solver_settings or {}).items()},
-                             **stats})
+                             "cpu_s": cpu, **stats})
