@@ -176,11 +176,13 @@ def damped(modal, hardware, settings: Analysis):
     return res, md
 
 
-def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None, structure_body: str = "ffrf"):
+def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None, structure_body: str = "auto"):
     """The Exudyn model of ``hardware`` on ``mesh`` with the case's Craig-Bampton settings (SPEC 7)
     and the structural damping ``damping`` (a ``ResolvedDamping``; None: undamped).
-    ``structure_body``: ``multibody.exudyn_model.build_exudyn_model``'s (``"auto"``: the linear
-    constant-matrix body on clamped RBE2 structures, the FFRF body otherwise).
+    ``structure_body``: ``multibody.exudyn_model.build_exudyn_model``'s; ``"auto"`` (the default):
+    the linear constant-matrix body (``multibody.linear_body``) on clamped RBE2 structures, the FFRF
+    body otherwise.  The linear body moves no V6-V9 number by more than 4e-5 of its tolerance
+    (README, issue 12) and makes the linearisation ~10x and V9's simulation ~9x cheaper.
 
     The linear checks (V6-V9) compare this model with MASV: the nonlinear options of issue 14 are
     switched off here (V12 builds its own model with them, :mod:`verification.suite.nonlinear`)."""

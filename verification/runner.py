@@ -181,6 +181,7 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
         if f.masv.kelvin_voigt else "quasi-static (paper Eqs. 52-61)")
     res.settings["exudyn_cb_modes"] = f.n_cb_modes
     res.settings["exudyn_reduced_coordinates"] = f.n_reduced_coordinates
+    res.settings["exudyn_structure_body"] = f.exudyn.metadata.get("structure_body") if f.exudyn is not None else None
 
     fe_done = None
     with step("V3 FEM vs analytic"):
