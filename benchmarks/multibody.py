@@ -104,7 +104,7 @@ def profile_case(name: str, t_end: float, n_modes: int, body: str = "linear", h:
     rows = {}
     for (file, line, fn), (_cc, nc, tt, ct, _callers) in st.items():
         key = f"{Path(file).name}:{fn}" if file != "~" else fn
-        if fn in ("spring_force", "rhs", "SolveSystem") or "GetObjectOutput" in fn or "GetNodeOutput" in fn:
+        if fn in ("spring_force", "rhs") or any(k in fn for k in ("SolveSystem", "GetObjectOutput", "GetNodeOutput")):
             rows[key] = {"calls": nc, "own_s": tt, "cumulative_s": ct}
     return {"case": name, "body": body, "h": h, "t_end": t_end, "profiled_s": total, "wall_s": r.wall_time,
             "functions": rows}
