@@ -29,6 +29,15 @@ Model (SPEC Section 7)
   (``M_r V diag(2 zeta omega) V^T M_r``): not the damping of MASV's system modes, no exact
   counterpart.  The actuators add none.
 
+- Structure body (``structure_body``): ``"ffrf"`` is the ``ObjectFFRFreducedOrder`` above;
+  ``"linear"`` (clamped RBE2 only; issue 12) puts the same ``M_r``, ``K_r``, ``D_r`` and gravity
+  load in a constant-matrix ``ObjectGenericODE2`` whose coordinates are the patch motions (a rigid
+  node at each gimbal point, a point node at each actuator patch centroid, one generic node for the
+  actuator patch rotations and the eigenmodes), :mod:`multibody.linear_body`: the same model up to
+  the second-order difference of the patch rotation parameterisation stated there, 7-8x cheaper per
+  step on the core stage.  ``"auto"`` picks it where it applies.  The markers below are then
+  ``MarkerNodeRigid`` / ``MarkerNodePosition`` on those nodes.
+
 - Gimbal spring and damper ``K_n``, ``D_n`` (SPEC 4.1): :func:`multibody.gimbal.add_gimbal_spring_damper`,
   a rotational spring-damper on the engine's rotation relative to the gimbal frame.
 

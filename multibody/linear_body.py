@@ -39,8 +39,15 @@ The coordinates ``p`` become nodes of the ``ObjectGenericODE2``:
   ``x_avg + o + sum w_i u_i`` with ``o = G - x_avg``: the offset is not rotated there either) and
   rotation ``Rxyz(theta)``.  The FFRF marker's rotation is ``exp([theta]x)``; the two agree to
   first order, ``log(Rxyz(a)) = a + 1/2 (a_2 a_3, -a_1 a_3, a_1 a_2) + O(|a|^3)`` (BCH of the three
-  elementary rotations), a difference of ``|a|^2 / 2`` at most, measured on the static
-  equilibrium by the tests (1e-12 rad against patch rotations of 1e-6 rad on the core stage);
+  elementary rotations), a difference of ``|a|^2 / 2`` at most.  Neither is more right: the FE
+  structure is linear, and its patch rotation has no finite-rotation meaning beyond first order.
+  Measured on the static equilibrium (20 fixed-interface modes): core-stage-ambient, patch
+  rotations 2.7e-5 rad, the two marker rotation matrices 8e-11 apart (``|a|^2/2`` = 3.7e-10), the
+  gimbal angles 5.4e-11 rad (9e-6 relative) and the strokes 6e-13 m apart; core-stage-hotfire
+  (1.9 MN per engine), patch rotations 6.3e-4 rad, matrices 7e-8 apart (``|a|^2/2`` = 2e-7),
+  gimbal angles 2.7e-8 rad (3.6e-4 relative), strokes 3e-10 m.  Positions agree to round-off.
+  The linearisation at the reference configuration (``q = 0``, what V6-V8 compare) does not see
+  the term: its eigenvalues agree to 4e-10 (ambient) and 3e-9 (hot fire) relative;
 - per actuator, a ``NodePoint`` at the attach patch centroid, its 3 displacements the
   centroid translation (``MarkerNodePosition`` = the FFRF ``MarkerSuperElementPosition``);
 - one ``NodeGenericODE2``: the 3 rotations of every actuator patch (no marker needs them), then
