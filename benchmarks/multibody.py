@@ -229,6 +229,8 @@ def main(argv=None):
     ap.add_argument("--out", default=None)
     ap.add_argument("--solver-sweep", action="store_true", help="compare Exudyn's solver settings (core stage)")
     ap.add_argument("--sweep-modes", nargs="*", type=int, default=[10, 40])
+    ap.add_argument("--steps", nargs="+", type=float, default=None,
+                    help="step sizes, s (default 1e-3, suggest_step, 1e-4; 0 means suggest_step)")
     ap.add_argument("--bodies", nargs="+", default=["ffrf", "linear"], choices=["ffrf", "linear"],
                     help="structure bodies to time (multibody.linear_body)")
     ap.add_argument("--profile", action="store_true",
@@ -251,7 +253,8 @@ def main(argv=None):
         if args.out:
             atomic_write_text(args.out, json.dumps(p, indent=2))
         return
-    results = [run_case(c, args.t_end, args.n_modes, body=b) for c in args.cases for b in args.bodies]
+    steps = (1e-3, None, 1e-4) if args.steps is None else tuple(h or None for h in args.steps)
+    results = [run_case(c, args.t_end, args.n_modes, steps=steps, body=b) for c in args.cases for b in args.bodies]
     print(f"t_end = {args.t_end} s, error = RMS(x_a - x_a[h_ref]) / peak (same body), h_ref = {results[0]['h_ref']} s; "
           f"1-min load average {os.getloadavg()[0]:.1f}")
     print(table(results))
