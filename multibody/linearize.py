@@ -10,7 +10,9 @@ Exudyn's equations (sign checked on a hanging rigid pendulum: at rest ``F + C_q^
 
     M(q) q'' = F(q, q', y, t) + C_q(q)^T lambda,      C(q) = 0,      y' = G(q, q', y, i_c, t)
 
-with ``q`` the ODE2 coordinates (floating-frame node, modal coordinates, engine nodes), ``y`` the
+with ``q`` the ODE2 coordinates (floating-frame node, modal coordinates, engine nodes; with the
+linear structure body of :mod:`multibody.linear_body` its patch nodes and generic node instead of
+the first two: the same eigenvalues, the coordinates being a linear change of each other), ``y`` the
 ODE1 actuator states and ``lambda`` the joint reactions.  About the static equilibrium
 ``(q0, y0, lambda0)`` and with ``q = q0 + N z``, ``N`` an orthonormal basis of ``null(C_q(q0))``::
 
