@@ -190,3 +190,21 @@ def test_free_structure_keeps_ffrf():
         build_exudyn_model(mesh, free, n_modes=4, structure_body="linear")
     m = build_exudyn_model(mesh, free, n_modes=4, structure_body="auto")
     assert m.metadata["structure_body"] == "ffrf" and linear_twin(m) is m
+
+
+def test_verification_uses_the_linear_body_on_clamped_rbe2(hw, mesh):
+    """``formulations.build_exudyn`` (the linear checks and V9) builds the linear body on a clamped
+    RBE2 case and keeps FFRF when asked; V9's ``step_simulation`` runs on the linear twin."""
+    from verification.cases import load_case
+    from verification.formulations import build_exudyn
+    from verification.suite import time_response
+
+    st = load_case("single-engine").settings(quick=True)
+    st = dataclasses.replace(st, cb_modes=4, step_duration=0.01)
+    assert st.static_modes == "RBE2" and hw.boundary == "clamped"
+    auto = build_exudyn(mesh, hw, st)
+    assert auto.metadata["structure_body"] == "linear"
+    ffrf = build_exudyn(mesh, hw, st, structure_body="ffrf")
+    assert ffrf.metadata["structure_body"] == "ffrf"
+    sim = time_response.step_simulation(ffrf, hw, st)
+    assert sim.metadata["structure_body"] == "linear"
