@@ -208,3 +208,21 @@ def test_verification_uses_the_linear_body_on_clamped_rbe2(hw, mesh):
     assert ffrf.metadata["structure_body"] == "ffrf"
     sim = time_response.step_simulation(ffrf, hw, st)
     assert sim.metadata["structure_body"] == "linear"
+
+
+def test_nonlinear_green_run_elements_attach_to_the_linear_body_too(hw):
+    """Gimbal friction, an actuator deadband and the bearing block (multibody.nonlinear, V12) on the
+    linear body: a step that crosses the deadband agrees with the FFRF model within 1e-5 of peak."""
+    from fem_models.hardware.nonlinear import BearingElasticity, Deadband, GimbalFriction, Nonlinear
+
+    nl = Nonlinear(friction=GimbalFriction(1e3, 1e-3, 0.0), deadband=Deadband(2e-5),
+                   bearing=BearingElasticity(5e8, block_mass=20.0, block_inertia=1.0))
+    h = dataclasses.replace(hw, nonlinear=nl)
+    mesh = build_structure(h, maxh=0.3)
+    a0 = h.actuator_names[0]
+    x = {}
+    for b in ("ffrf", "linear"):
+        r = simulate(build_exudyn_model(mesh, h, n_modes=8, structure_body=b), {a0: lambda t: 2e-4}, 0.1, 2.5e-4)
+        x[b] = r.x_a[a0] - r.x_a[a0][0]
+    assert np.abs(x["ffrf"]).max() > 50 * 2e-5                  # well past the gap
+    assert np.abs(x["linear"] - x["ffrf"]).max() < 1e-5 * np.abs(x["ffrf"]).max()
