@@ -56,9 +56,8 @@ def _step_both():
     case = load_case_file(case_path("single-engine"))
     st = dataclasses.replace(case.settings(True), step_duration=0.02)
     f = build(case, st)
-    pending = time_response.start_step_simulation(f)
-    assert pending is not None
-    there = pending.result()
+    # (directly: on this clamped RBE2 structure the run itself simulates in the main process)
+    there = workers.Pending(time_response._worker_step_simulation, f.mesh, f.hardware, f.settings, f.damping).result()
     here = time_response.step_simulation(f.exudyn, f.hardware, st)
     return here, there
 
@@ -126,7 +125,7 @@ def _run_single_engine_quick(serial: bool):
 
 @pytest.mark.slow
 def test_parallel_run_equals_serial_run():
-    """The runner with its worker process (V3/V4 then V9 in one worker, V9 taken last) against
+    """The runner with its worker process (V3/V4 in the worker, taken after the plots) against
     ``MASV_SERIAL=1``: the same checks with the same numbers, findings, figures and settings, in
     the same order (each run in a fresh process)."""
     par, ser = _fresh(_run_single_engine_quick, False), _fresh(_run_single_engine_quick, True)

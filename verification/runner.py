@@ -213,17 +213,25 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
     res.settings["exudyn_reduced_coordinates"] = f.n_reduced_coordinates
     res.settings["exudyn_structure_body"] = f.exudyn.metadata.get("structure_body") if f.exudyn is not None else None
 
-    fe_done = None
-    with step("V3 FEM vs analytic"):
-        fe_done = fe_pending.result() if fe_pending is not None else None
-        fem.v3(f.mesh, res, beam=fe_done)
-        if f.system.boundary == "free":
-            fem.v3_rigid_body(f, res)
-    with step("V4 residual vs all modes"):
-        if fe_done is not None:
-            fem.v4_from(fe_done, res)
-        else:
-            fem.v4(f.hardware, res, f.system)
+    def fe_steps():
+        fe_done = None
+        with step("V3 FEM vs analytic"):
+            fe_done = fe_pending.result() if fe_pending is not None else None
+            fem.v3(f.mesh, res, beam=fe_done)
+            if f.system.boundary == "free":
+                fem.v3_rigid_body(f, res)
+        with step("V4 residual vs all modes"):
+            if fe_done is not None:
+                fem.v4_from(fe_done, res)
+            else:
+                fem.v4(f.hardware, res, f.system)
+
+    # the steps in the worker process (V3's beam and V4, then V9's simulation) are taken after the
+    # plots, so V5-V13 run meanwhile; their checks, findings and figures are then put where a serial
+    # run has them (the report is the same either way)
+    if fe_pending is None:
+        fe_steps()
+    fe_at = _Mark(res)
     with step("V5 geometry"):
         geometry.v5(f, res)
     with step("V6 spring eigenfrequencies"):
@@ -235,9 +243,6 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
     with step("V8 preload and condensation"):
         condensation.preload_effect(f, res)
         condensation.condensation_cost(f, res, f_fem[: f.modal.n_gimbal_modes])
-    # V9's simulation in the worker process is the run's longest step: its result is taken last, so
-    # V10-V13 and the plots run meanwhile, and its checks, findings and figures are then put where
-    # a serial run has them (the report is the same either way)
     if pending is None:
         with step("V9 step response"):
             time_response.v9(f, res, progress=say, pending=pending)
@@ -257,11 +262,15 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
         cutoff.ks_figure(f, res)
         for name, (fig, check_id) in paper_figures(f).items():      # the paper's Figs. 5-7
             res.add_figure(name, fig, check_id)
-    if pending is not None:
+    if pending is not None:              # (V9 first: its mark is after V3/V4's, which stays valid)
         after = _Mark(res)
         with step("V9 step response"):
             time_response.v9(f, res, progress=say, pending=pending)
         v9_at.splice(res, after)
+    if fe_pending is not None:
+        after = _Mark(res)
+        fe_steps()
+        fe_at.splice(res, after)
     stability.stability_findings(f.masv, res, f.linear.ss)
     res.tables["frequencies"] = {
         "columns": ["quantity"] + [f"mode {k + 1}" for k in range(f.modal.n_gimbal_modes)],

@@ -54,9 +54,16 @@ def start_step_simulation(f, worker=None):
     """Start V9's simulation of the formulations ``f`` in a worker process
     (:mod:`verification.workers`: the run's ``worker``, or one of its own; the Exudyn model is built
     there from ``f``'s mesh, hardware, settings and damping); None when steps run in the main
-    process."""
+    process, and None on the linear structure body (clamped RBE2): there the simulation costs less
+    than the worker's own build of the Exudyn model (core-stage-ambient ``--quick``, idle: 0.42 s of
+    simulation in the main process, on the model it has built anyway, against about 1.5 s to build
+    it again in the worker), so :func:`v9` simulates the main process's model."""
+    from multibody.exudyn_model import linear_body_applies
+
     from .. import workers
 
+    if linear_body_applies(f.hardware, f.settings.static_modes):
+        return None
     return workers.start(_worker_step_simulation, f.mesh, f.hardware, f.settings, f.damping, worker=worker)
 
 
