@@ -104,7 +104,7 @@ def linearised_notch_hz(f, hardware, actuator: str, band_hz=(1.0, 40.0)) -> floa
 
     st = f.settings
     ex = build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
-                            **exudyn_damping(f.damping))
+                            structure_body="auto", **exudyn_damping(f.damping))    # as V12's (suite.nonlinear.run)
     return linear_notch_hz(linearise(ex, equilibrium=False).ss, actuator, band_hz)
 
 

@@ -119,8 +119,11 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
     st = f.settings
     from ..formulations import exudyn_damping
 
+    # the linear structure body where it applies (clamped RBE2, multibody.linear_body): the Green Run
+    # elements attach to it as to the FFRF body (5e-7 of peak apart, tests/test_linear_body.py), and
+    # the stepped sine runs several times faster
     ex = exudyn_model or build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
-                                            progress=progress, **exudyn_damping(f.damping))
+                                            progress=progress, structure_body="auto", **exudyn_damping(f.damping))
     fc = linear_notch_hz(f, hardware, act.name, band_hz)
     freqs = dwell_frequencies(fc, dwell)
     h = 1.0 / (dwell["steps_per_period"] * freqs[-1])
@@ -136,6 +139,7 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
         row = {"amplitude_A": amp, "actuator": act.name, "linear_notch_hz": fc,
                "preload_deflection_m": bias[act.name], "max_distortion": float(np.max(dw.distortion)),
                "max_drift": float(np.max(dw.drift)), "sim_s": float(sim.time[-1]),
+               "exudyn_structure_body": ex.metadata.get("structure_body"),
                "dwells": {"freq_hz": freqs.tolist(), "exudyn_abs": np.abs(dw.H).tolist(),
                           "masv_df_abs": np.abs(pred_H).tolist(), "theta_rad": dw.theta.tolist(),
                           "deflection_m": dw.deflection.tolist()}}
