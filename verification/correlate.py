@@ -12,10 +12,26 @@ Model: MASV of the case with the fitted parameters applied (:func:`apply`):
   with the mass unchanged the mass-normalised modes are unchanged, the elastic frequencies scale
   by ``sqrt(s)`` and the residual flexibilities by ``1/s`` (exact for a uniform scale; the rigid
   gimbal modes, below ``rigid_tol_hz``, keep theirs);
-* ``bearing_stiffness``: a gimbal-bearing spring ``K_b`` (N m/rad) in series with the structure's
-  load stiffness (:func:`verification.describing_model.with_bearing`);
-* ``gimbal_damping``: an equivalent viscous gimbal damping ``c`` (N m s/rad) on both axes (what
-  friction becomes at one amplitude: ``4 T_c / (pi theta w)``).
+* ``bearing_stiffness``: a gimbal-bearing spring ``K_b`` (N m/rad) between the gimbal block and
+  the engine, modelled as Exudyn's topology (:func:`multibody.nonlinear.gimbal_host`): the gimbal
+  block node :func:`verification.describing_model.with_block`, the actuators on the block, the
+  gimbal spring ``K_n``/``D_n`` between the structure and the engine, past the block.  Block
+  inertia ``J_b`` and the bearing's own damper ``D_b`` are the hardware's ``[nonlinear.bearing]``
+  when it has one (and its ``K_b`` is the nominal value when ``bearing_stiffness`` is not fitted);
+  without one, ``D_b = 0`` and ``J_b = K_b / (2 pi BLOCK_HZ)^2`` (:data:`BLOCK_HZ`), the block mode
+  far above any measured band, static at every cutoff below it, where the response does not depend
+  on ``J_b`` at all (the static condensation eliminates a massless block).  Where the node does not
+  hold in MASV (:func:`verification.describing_model.block_node_holds` False: an undamped case
+  whose block mode is static, so a damper on it would be lost), the quasi-static form
+  :func:`verification.describing_model.with_bearing` (``R_res += A^T A / K_b``, its ``c -> 0``
+  static limit, exact without dampers on the block) is used and :attr:`Fit.bearing_model` says so;
+* ``gimbal_damping``: an equivalent viscous damper ``c`` (N m s/rad) on both gimbal axes, what
+  friction becomes at one amplitude (``4 T_c / (pi theta w)``).  It sits where Exudyn's friction
+  sits (:func:`multibody.nonlinear.add_gimbal_friction` acts between the structure and the host
+  that :func:`~multibody.nonlinear.gimbal_host` returns): on the gimbal block with a bearing (the
+  engine then sees the Maxwell element ``Z_b Z_f / (Z_b + Z_f)``), on the engine without one (the
+  block is the engine, ``K_b -> inf``) or in the quasi-static form (the old placement).  The
+  hardware's own ``D_n`` stays on the engine either way.
 
 Fit: ``scipy.optimize.least_squares`` on the relative complex error ``(H_model - H_meas) / |H_meas|``
 (real and imaginary parts; smooth through the notch, where a log-phase residual jumps by 2 pi), in
@@ -131,25 +147,67 @@ def parse_fit(text: str) -> tuple:
     return names
 
 
+#: Block frequency (Hz) of the default gimbal block when the hardware has no ``[nonlinear.bearing]``:
+#: ``J_b = K_b / (2 pi BLOCK_HZ)^2`` (module docstring), far above any measured band and any cutoff.
+BLOCK_HZ = 1.0e5
+
+#: :attr:`Fit.bearing_model` values.
+NODE, QUASI_STATIC = "gimbal block node", "quasi-static (R_res += A^T A / K_b; damper on the engine)"
+
+
+def bearing_of(hardware, K_b: float):
+    """The bearing with stiffness ``K_b``: the hardware's block inertia, mass and ``D_b`` when it has
+    a ``[nonlinear.bearing]``, else the default block (module docstring)."""
+    from fem_models.hardware.nonlinear import BearingElasticity
+
+    b = hardware.nonlinear.bearing
+    if b is not None:
+        return dataclasses.replace(b, stiffness=float(K_b))
+    return BearingElasticity(float(K_b), block_mass=1.0, block_inertia=float(K_b) / (2 * np.pi * BLOCK_HZ) ** 2)
+
+
+def bearing_model(modal, hardware, settings, values: dict) -> str | None:
+    """How :func:`apply` models the bearing for ``values``: :data:`NODE`, :data:`QUASI_STATIC` or None
+    (no bearing)."""
+    from .describing_model import block_node_holds
+
+    Kb = values.get("bearing_stiffness", None if hardware.nonlinear.bearing is None else hardware.nonlinear.bearing.stiffness)
+    if Kb is None:
+        return None
+    hw = dataclasses.replace(hardware, nonlinear=dataclasses.replace(hardware.nonlinear, bearing=bearing_of(hardware, Kb)))
+    return NODE if block_node_holds(modal, hw, settings) else QUASI_STATIC
+
+
 def apply(modal, hardware, settings, values: dict):
     """The MASV model with ``values`` (module docstring) applied."""
-    from .describing_model import with_bearing
+    from .describing_model import with_bearing, with_block
+    from .formulations import static_damping_of
 
     scale = values.get("K_L_scale", 1.0)
-    Kb = values.get("bearing_stiffness")
     if scale != 1.0:
         elastic = modal.omega >= 2 * np.pi * modal.rigid_tol_hz
         omega = np.where(elastic, modal.omega * np.sqrt(scale), modal.omega)
         modal = dataclasses.replace(modal, omega=omega,
                                     R_res=None if modal.R_res is None else modal.R_res / scale,
                                     S_res=None if modal.S_res is None else modal.S_res / scale)
-    if Kb is not None:
-        modal = with_bearing(modal, hardware, Kb)
     c = values.get("gimbal_damping")
+    form = bearing_model(modal, hardware, settings, values)
+    condensation = None
+    if form is not None:
+        Kb = values.get("bearing_stiffness", hardware.nonlinear.bearing.stiffness if hardware.nonlinear.bearing else None)
+        hw = dataclasses.replace(hardware, nonlinear=dataclasses.replace(hardware.nonlinear, bearing=bearing_of(hardware, Kb)))
+        if form == NODE:
+            beta = static_damping_of(modal, settings)
+            modal = with_block(modal, hw, 0.0 if c is None else float(c), beta)
+            if beta is not None:
+                condensation = "loaded"        # the block's dampers on its static mode (describing_model)
+            c = None                           # on the block, not the engine
+        else:
+            modal = with_bearing(modal, hw, Kb)
     if c is not None:
         modal = dataclasses.replace(modal, engines=tuple(
             dataclasses.replace(e, D_n=e.D_n + c * (np.asarray(e.axes) @ np.asarray(e.axes).T)) for e in modal.engines))
-    return build_masv_model(modal, hardware, settings)
+    return build_masv_model(modal, hardware, settings, condensation=condensation)
 
 
 def model_response(modal, hardware, settings, actuator: str, freq_hz, values: dict) -> np.ndarray:
@@ -165,6 +223,7 @@ class Fit:
     rms_residual: float  # of the relative complex error
     n: int
     H_model: np.ndarray
+    bearing_model: str | None = None    # NODE, QUASI_STATIC or None (:func:`bearing_model`)
 
 
 def fit(modal, hardware, settings, actuator: str, meas: Measured, names, x0: dict | None = None) -> Fit:
@@ -198,7 +257,8 @@ def fit(modal, hardware, settings, actuator: str, meas: Measured, names, x0: dic
     vals = dict(zip(names, np.exp(sol.x)))
     ci = {nm: (float(np.exp(x - h)), float(np.exp(x + h))) for nm, x, h in zip(names, sol.x, half)}
     H = model_response(modal, hardware, settings, actuator, meas.freq_hz, vals)
-    return Fit(names, {k_: float(v) for k_, v in vals.items()}, ci, float(np.sqrt(s2)), n, H)
+    return Fit(names, {k_: float(v) for k_, v in vals.items()}, ci, float(np.sqrt(s2)), n, H,
+               bearing_model(modal, hardware, settings, vals))
 
 
 def figure(meas: Measured, H_nominal: np.ndarray, result: Fit, title: str = ""):

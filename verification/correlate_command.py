@@ -7,7 +7,9 @@ Everything the user gives is checked before the model is built (exit 2 naming th
 file's field): ``--fit`` names (:data:`verification.correlate.PARAMETERS`), the measured file
 (:func:`verification.correlate.read_measured`), ``--actuator``, the band, ``--out``.  The report
 (``verification.report.write_report``: one self-contained HTML page, figures embedded, and the
-JSON) holds the fitted values with their 95 % intervals, the residual and the overlay of measured,
+JSON) holds the fitted values with their 95 % intervals, how the bearing was modelled
+(:attr:`verification.correlate.Fit.bearing_model`: the gimbal block node, or the quasi-static form
+where the node does not hold in MASV), the residual and the overlay of measured,
 nominal and fitted transfer functions with the residual.
 """
 from __future__ import annotations
@@ -67,6 +69,7 @@ def cmd_correlate(args) -> int:
         "rows": [[n, res.values[n], res.ci95[n][0], res.ci95[n][1]] for n in names]}
     with np.errstate(divide="ignore"):
         rms_nom = float(np.sqrt(np.mean(np.abs((nominal - meas.H) / meas.H) ** 2) / 2))
+    out.tables["bearing model"] = {"columns": ["model", "why"], "rows": [[res.bearing_model or "none", _why(res.bearing_model)]]}
     out.tables["residual"] = {"columns": ["model", "RMS relative complex error"],
                               "rows": [["nominal", rms_nom], ["fitted", res.rms_residual]]}
     out.add_figure("correlation", C.figure(meas, nominal, res, f"{case.name}: {act}"), "correlation")
@@ -76,6 +79,18 @@ def cmd_correlate(args) -> int:
                         force=args.force, progress=say)
     for n in names:
         print(f"{n}: {res.values[n]:.6g}  (95 %: {res.ci95[n][0]:.6g} .. {res.ci95[n][1]:.6g})")
+    print(f"bearing model: {res.bearing_model or 'none'} ({_why(res.bearing_model)})")
     print(f"RMS relative error: nominal {rms_nom:.4g}, fitted {res.rms_residual:.4g}")
     print(f"report: {path / 'report.html'}")
     return 0
+
+
+def _why(form) -> str:
+    from . import correlate as C
+
+    if form == C.NODE:
+        return "Exudyn's topology: actuators and a fitted gimbal damper on the block, K_n/D_n on the engine"
+    if form == C.QUASI_STATIC:
+        return ("undamped case with the block mode static: a damper on it would be lost in MASV, so the "
+                "bearing is a stroke flexibility and a fitted gimbal damper acts on the engine")
+    return "no bearing fitted or in the hardware"
