@@ -106,6 +106,58 @@ def test_fit_recovers_hidden_bearing_within_its_intervals_and_they_shrink(setup)
     assert np.all(np.abs(zs.mean(axis=0)) * np.sqrt(len(zs)) < stats.t.ppf(0.975, len(zs) - 1)), zs
 
 
+C_BLOCK = 3.0e5     # N m s/rad: a viscous friction law on Exudyn's gimbal block (friction's equivalent damper)
+
+
+@pytest.fixture(scope="module")
+def with_damper(setup):
+    """The same hardware with a linear damper c on Exudyn's gimbal block (``GimbalFriction(0, ., c)``:
+    Exudyn's friction acts between the structure and the block, multibody.nonlinear), linearised."""
+    from fem_models.hardware.nonlinear import GimbalFriction
+    from multibody.exudyn_model import build_exudyn_model
+
+    f, _, damping = setup
+    hw = dataclasses.replace(f.hardware, nonlinear=Nonlinear(bearing=BearingElasticity(K_B, 20.0, 1.0),
+                                                             friction=GimbalFriction(0.0, 1e-3, C_BLOCK)))
+    ss = F.linearise(build_exudyn_model(f.mesh, hw, n_modes=f.settings.cb_modes, static_modes=f.settings.static_modes,
+                                        **F.exudyn_damping(f.damping))).ss
+    # the fit is told the block (its inertia and mass: the hardware's [nonlinear.bearing]), not K_b
+    told = dataclasses.replace(f.hardware, nonlinear=Nonlinear(bearing=BearingElasticity(1e9, 20.0, 1.0)))
+    return f, told, ss, damping
+
+
+@pytest.mark.slow
+def test_fit_recovers_hidden_bearing_and_block_damper(with_damper, monkeypatch):
+    """Hidden K_b, K_L scale and a damper c on the gimbal block, gimbal springs on: the fit of the
+    three with the block node (damped: its Kelvin-Voigt static mode; undamped: the told block,
+    J_b = 1 kg m^2, is a dynamic mode at 712 Hz < f_c) lies within 3 standard errors at every n and
+    within the 95 % intervals at n = 480, at the noise level, with shrinking intervals.  The old
+    placement (bearing in R_res, the damper on the engine: 4.5x the block damper's notch shift)
+    cannot fit the same data: its residual is many times the noise."""
+    f, told, ss, damping = with_damper
+    a = f.hardware.actuators[0].name
+    names = ["bearing_stiffness", "K_L_scale", "gimbal_damping"]
+    truth = {"bearing_stiffness": K_B, "K_L_scale": 1.0, "gimbal_damping": C_BLOCK}
+    widths = []
+    for n in (30, 120, 480):
+        r = C.fit(f.modal, told, f.settings, a, _measured(ss, a, n, seed=n), names)
+        assert r.bearing_model == C.NODE
+        t = stats.t.ppf(0.975, r.n - len(names))
+        for name in names:
+            lo, hi = r.ci95[name]
+            se = np.log(hi / lo) / (2 * t)
+            assert abs(np.log(r.values[name] / truth[name])) < 3 * se, (damping, n, name, r.values[name], (lo, hi))
+            if n == 480:
+                assert lo < truth[name] < hi, (damping, name, r.values[name], (lo, hi))
+        assert r.rms_residual == pytest.approx(0.02, rel=0.3)
+        widths.append([np.log(r.ci95[k][1] / r.ci95[k][0]) for k in names])
+    w = np.array(widths)
+    assert np.all(w[1:] < 0.75 * w[:-1])
+    monkeypatch.setattr(C, "bearing_model", lambda *args, **kw: C.QUASI_STATIC)     # the old placement
+    old = C.fit(f.modal, told, f.settings, a, _measured(ss, a, 120, seed=120), names)
+    assert old.rms_residual > 5 * 0.02, old.values
+
+
 @pytest.fixture(scope="module", params=["damped", "undamped"])
 def masv_only(request):
     case, st = _settings(request.param)

@@ -33,6 +33,10 @@ Model: MASV of the case with the fitted parameters applied (:func:`apply`):
   block is the engine, ``K_b -> inf``) or in the quasi-static form (the old placement).  The
   hardware's own ``D_n`` stays on the engine either way.
 
+The hardware's other ``[nonlinear]`` elements (friction, deadband, load spring) are amplitude
+dependent and not applied: a measured transfer function is at one amplitude, and friction's
+equivalent at it is what ``gimbal_damping`` fits.
+
 Fit: ``scipy.optimize.least_squares`` on the relative complex error ``(H_model - H_meas) / |H_meas|``
 (real and imaginary parts; smooth through the notch, where a log-phase residual jumps by 2 pi), in
 log-parameters within :data:`RANGES` (positive by construction).

@@ -13,7 +13,8 @@ deflection amplitude ``d`` m, frequency ``w``), each nonlinear option of
   (:func:`with_block`, below).  :func:`with_bearing` is the quasi-static, friction-free form of the
   same bearing: a residual stroke flexibility ``R_res += A^T A / K_b`` (``A`` the (2 x m) gimbal-axis
   torque arms of one engine's actuators), in series with the structure's load stiffness: in the
-  notch ``1/K = 1/(K_L r^2) + 1/K_b``.  The correlation fit (:mod:`verification.correlate`) uses it.
+  notch ``1/K = 1/(K_L r^2) + 1/K_b``.  The correlation fit (:mod:`verification.correlate`) uses
+  :func:`with_block` where :func:`block_node_holds`, this form elsewhere.
 
 **The gimbal block node** (issue 14; the topology of :func:`multibody.nonlinear.gimbal_host`).  With
 the bearing on, the Cardan joint carries the gimbal block, the actuators' engine points are on the
