@@ -50,7 +50,9 @@ def setup(request):
     f = F.build(case, st, exudyn=False, kinematics=False)
     assert np.any(f.hardware.engines[0].K_n != 0) and np.any(f.modal.engines[0].K_n != 0)   # springs on
     hw = dataclasses.replace(f.hardware, nonlinear=Nonlinear(bearing=BearingElasticity(K_B, 20.0, 1.0)))
-    from multibody.exudyn_model import build_exudyn_model   # (formulations.build_exudyn switches the options off)
+    from multibody.exudyn_model import (
+        build_exudyn_model,  # (formulations.build_exudyn switches the options off)
+    )
     ss = F.linearise(build_exudyn_model(f.mesh, hw, n_modes=st.cb_modes, static_modes=st.static_modes,
                                         **F.exudyn_damping(f.damping))).ss
     return f, ss, request.param

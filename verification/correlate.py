@@ -170,15 +170,24 @@ def bearing_of(hardware, K_b: float):
     return BearingElasticity(float(K_b), block_mass=1.0, block_inertia=float(K_b) / (2 * np.pi * BLOCK_HZ) ** 2)
 
 
+def _with_fitted_bearing(hardware, values: dict):
+    """``hardware`` with the bearing :func:`apply` models for ``values`` (the fitted ``K_b``, else the
+    hardware's own), or None when there is none."""
+    b = hardware.nonlinear.bearing
+    Kb = values.get("bearing_stiffness", None if b is None else b.stiffness)
+    if Kb is None:
+        return None
+    return dataclasses.replace(hardware, nonlinear=dataclasses.replace(hardware.nonlinear, bearing=bearing_of(hardware, Kb)))
+
+
 def bearing_model(modal, hardware, settings, values: dict) -> str | None:
     """How :func:`apply` models the bearing for ``values``: :data:`NODE`, :data:`QUASI_STATIC` or None
     (no bearing)."""
     from .describing_model import block_node_holds
 
-    Kb = values.get("bearing_stiffness", None if hardware.nonlinear.bearing is None else hardware.nonlinear.bearing.stiffness)
-    if Kb is None:
+    hw = _with_fitted_bearing(hardware, values)
+    if hw is None:
         return None
-    hw = dataclasses.replace(hardware, nonlinear=dataclasses.replace(hardware.nonlinear, bearing=bearing_of(hardware, Kb)))
     return NODE if block_node_holds(modal, hw, settings) else QUASI_STATIC
 
 
@@ -198,8 +207,7 @@ def apply(modal, hardware, settings, values: dict):
     form = bearing_model(modal, hardware, settings, values)
     condensation = None
     if form is not None:
-        Kb = values.get("bearing_stiffness", hardware.nonlinear.bearing.stiffness if hardware.nonlinear.bearing else None)
-        hw = dataclasses.replace(hardware, nonlinear=dataclasses.replace(hardware.nonlinear, bearing=bearing_of(hardware, Kb)))
+        hw = _with_fitted_bearing(hardware, values)
         if form == NODE:
             beta = static_damping_of(modal, settings)
             modal = with_block(modal, hw, 0.0 if c is None else float(c), beta)
@@ -207,7 +215,7 @@ def apply(modal, hardware, settings, values: dict):
                 condensation = "loaded"        # the block's dampers on its static mode (describing_model)
             c = None                           # on the block, not the engine
         else:
-            modal = with_bearing(modal, hw, Kb)
+            modal = with_bearing(modal, hw, hw.nonlinear.bearing.stiffness)
     if c is not None:
         modal = dataclasses.replace(modal, engines=tuple(
             dataclasses.replace(e, D_n=e.D_n + c * (np.asarray(e.axes) @ np.asarray(e.axes).T)) for e in modal.engines))
