@@ -21,6 +21,7 @@ runtime is looked up once per process through ``pypardiso`` (pinned in ``pyproje
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 
 import numpy as np
@@ -120,7 +121,5 @@ class PardisoCholesky:
             self._call(-1, np.zeros((self.shape[0], 1)))
 
     def __del__(self):
-        try:
+        with contextlib.suppress(Exception):     # at interpreter shutdown ctypes may be gone already
             self.close()
-        except Exception:           # pragma: no cover - interpreter shutdown
-            pass

@@ -58,16 +58,7 @@ def _rows(f_exu, f_masv, amps):
 
 
 def test_explanation_table_adds_up():
-    amps = (1e-4, 1e-3)
-    res = {
-        "amb": {"linear": _rows(lambda a: 9.0, lambda a: 9.1, [1e-4]),
-                "friction": _rows(lambda a: 9.0 + 1e-5 / a, lambda a: 9.1 + 2e-5 / a, amps),
-                "bearing": _rows(lambda a: 7.5, lambda a: 7.6, [1e-4]),
-                "all": _rows(lambda a: 7.4 + 1e-5 / a, lambda a: 7.5, amps)},
-        "hot": {"linear": _rows(lambda a: 9.3, lambda a: 9.35, [1e-4]),
-                "friction": _rows(lambda a: 9.3, lambda a: 9.35, amps),
-                "bearing": _rows(lambda a: 7.8, lambda a: 7.8, [1e-4]),
-                "all": _rows(lambda a: 7.9, lambda a: 7.9, amps)}}
+    amps, res = _two_cases()
     t = G.explanation(res, amps, "amb")
     c = t["columns"]
     for row in t["rows"]:

@@ -162,8 +162,9 @@ class _Mark:
             v[a:] = v[b:] + v[a:b]
         for k in self._DICTS:
             d = getattr(res, k)
-            before, between = self.keys[k], [x for x in later.keys[k] if x not in set(self.keys[k])]
-            new = [x for x in d if x not in set(later.keys[k])]
+            seen, seen_later = set(self.keys[k]), set(later.keys[k])
+            before, between = self.keys[k], [x for x in later.keys[k] if x not in seen]
+            new = [x for x in d if x not in seen_later]
             items = {x: d[x] for x in before + new + between}
             d.clear()
             d.update(items)
