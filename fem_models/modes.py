@@ -225,6 +225,28 @@ def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, p
     return w, V
 
 
+def relieved_shapes(system: FESystem, Phi_r: np.ndarray, loads: np.ndarray, *, lu=None):
+    """Inertia-relieved static shapes ``G P loads`` (nq, s) of the load vectors ``loads`` (nq, s) and
+    the factor ``lu`` of ``K_c`` (module docstring: ``P = I - M Phi_r Phi_r^T``, ``G = pad(K_c^-1)``,
+    zeros on the held rows).  One factorisation serves every call that passes ``lu`` back."""
+    nq = system.n_dofs
+    held = np.zeros(nq, bool)
+    held[system.beta_index] = True
+    held[system.interface_index] = True          # free: a statically determinate support (SPEC 6.4)
+    keep = np.flatnonzero(~held)
+    if lu is None:
+        lu = spd_lu(system.K[keep][:, keep].tocsc())
+    PL = project_rigid(system, Phi_r, loads)
+    X = np.zeros_like(PL)
+    X[keep] = lu.solve(np.ascontiguousarray(PL[keep]))
+    return X, lu
+
+
+def project_rigid(system: FESystem, Phi_r: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``P X = X - M Phi_r (Phi_r^T X)``: loads in equilibrium with the rigid modes' inertia."""
+    return X - (system.M @ Phi_r) @ (Phi_r.T @ X)
+
+
 def residual_flexibility(system: FESystem, Phi_r: np.ndarray, rows: np.ndarray, *, lu=None):
     """``(P rows^T)^T G (P B)`` and ``(P B)^T G (P B)``: exact elastic flexibility, one factorisation.
 
@@ -237,32 +259,66 @@ def residual_flexibility(system: FESystem, Phi_r: np.ndarray, rows: np.ndarray, 
     -------
     C_BB (m, m), C_RB (s, m), lu
     """
-    nq = system.n_dofs
-    held = np.zeros(nq, bool)
-    held[system.beta_index] = True
-    held[system.interface_index] = True          # free: a statically determinate support (SPEC 6.4)
-    keep = np.flatnonzero(~held)
-    if lu is None:
-        Kc = system.K[keep][:, keep].tocsc()
-        lu = spd_lu(Kc)
-    M = system.M
-    MPhi = M @ Phi_r
-
-    def project(X):
-        return X - MPhi @ (Phi_r.T @ X)
-
-    PB = project(system.B)
-    PR = project(rows)
-    X = np.zeros_like(PB)
-    X[keep] = lu.solve(np.ascontiguousarray(PB[keep]))
-    C_BB = PB.T @ X
-    C_RB = PR.T @ X
+    X, lu = relieved_shapes(system, Phi_r, system.B, lu=lu)
+    C_BB = project_rigid(system, Phi_r, system.B).T @ X
+    C_RB = project_rigid(system, Phi_r, rows).T @ X
     return 0.5 * (C_BB + C_BB.T), C_RB, lu
 
 
+def gimbal_port_loads(system: FESystem) -> np.ndarray:
+    """The load vectors of every gimbal port (nq, 8 n_e): per engine the gimbal translation
+    ``phi_0^T`` (3, thrust at the gimbal), the structure-side rotation ``psi_0^T`` (3) and the two
+    gimbal angles (the relative rotation ``psi_tilde = [a1 a2] beta``).  Their span holds every load
+    that SPEC 4.2 puts on the engine and the structure at the gimbal: the gimbal spring and damper
+    (``psi_tilde^T``), gravity and ``tau_ext`` on the engine (``psi_beta^T = psi_0^T + psi_tilde^T``)
+    and the follower thrust (``phi_0^T``)."""
+    cols = []
+    nq = system.n_dofs
+    for e in system.engines:
+        E = np.zeros((nq, 2))
+        E[e.beta_index, [0, 1]] = 1.0
+        cols += [e.phi_0.T.toarray(), e.psi_0.T.toarray(), E]
+    return np.hstack(cols) if cols else np.zeros((nq, 0))
+
+
+#: A gimbal-port static shape is kept as a residual vector when the part of it that the computed
+#: modes do not span has at least this fraction of its M-norm (squared); below it the computed modes
+#: already carry it and a further vector would be rounding noise.
+RESVEC_RTOL = 1e-12
+
+
+def residual_vectors(system: FESystem, Phi: np.ndarray, shapes: np.ndarray):
+    """Residual vectors (Nastran RESVEC, SPEC 4.6) of the static ``shapes`` (nq, s) against the
+    computed modes ``Phi`` (nq, K, M-orthonormal): the shapes M-orthogonalised against ``Phi`` (two
+    Gram-Schmidt passes), reduced to an M-orthonormal basis of their span (directions below
+    :data:`RESVEC_RTOL` dropped), then diagonalised with K and M.  Returns ``(w2 (r,), Z (nq, r))``,
+    ``Z^T M Z = I``, ``Z^T K Z = diag(w2)``, ``Phi^T M Z = 0`` (so ``Phi^T K Z = 0`` too).
+
+    By the min-max principle every ``w2`` is at least the eigenvalue of the first mode not in
+    ``Phi`` when ``Phi`` holds the lowest modes, so the vectors sort after the computed modes."""
+    M, K = system.M, system.K
+    X = np.array(shapes, float)
+    norm0 = np.einsum("ij,ij->j", X, M @ X)
+    X = X[:, norm0 > 0]
+    norm0 = norm0[norm0 > 0]
+    for _ in range(2):
+        X = X - Phi @ (Phi.T @ (M @ X))
+    X = X / np.sqrt(norm0)
+    G = X.T @ (M @ X)
+    w, V = np.linalg.eigh(0.5 * (G + G.T))
+    big = w > RESVEC_RTOL * max(1.0, w.max(initial=0.0))
+    if not np.any(big):
+        return np.zeros(0), np.zeros((system.n_dofs, 0))
+    Y = X @ (V[:, big] / np.sqrt(w[big]))
+    Kr = Y.T @ (K @ Y)
+    w2, U = np.linalg.eigh(0.5 * (Kr + Kr.T))
+    Z = Y @ U
+    return w2, Z
+
+
 def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = None, f_max_hz: float | None = None,
-                       zeta: float = 0.005, residual: bool = True, patch_model: str | None = None,
-                       progress=None) -> ModalData:
+                       zeta: float = 0.005, residual: bool = True, gimbal_residual: bool = True,
+                       patch_model: str | None = None, progress=None) -> ModalData:
     """Modal data of engines + structure (SPEC 4.1, 6.4).
 
     Parameters
@@ -278,6 +334,8 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         Modal damping ratio of the elastic modes (the rigid modes get 0).
     residual : bool
         Compute the exact residual flexibility ``R_res``, ``S_res``.
+    gimbal_residual : bool
+        Append the gimbal ports' residual vectors (SPEC 4.6, :func:`modal_data_from_modes`).
     """
     system = _as_system(system_or_mesh, hardware, patch_model)
     n_r = system.n_rigid
@@ -298,17 +356,27 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         k = n_r + 20 if n_modes is None else int(n_modes)
         w2, V = solve_modes(system, k, progress=progress)
     t_eig = time.perf_counter() - t0
-    return modal_data_from_modes(system, w2, V, zeta=zeta, residual=residual, progress=progress,
+    return modal_data_from_modes(system, w2, V, zeta=zeta, residual=residual, gimbal_residual=gimbal_residual,
+                                 progress=progress,
                                  provenance={"solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + exact residual, " + _factor_name(system.n_dofs),
                                              "t_eigen_s": f"{t_eig:.3f}"})
 
 
 def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, zeta: float = 0.005,
-                          residual: bool = True, progress=None, provenance: dict | None = None) -> ModalData:
+                          residual: bool = True, gimbal_residual: bool = True, progress=None,
+                          provenance: dict | None = None) -> ModalData:
     """Modal data (SPEC 4.1, 6.4) from given eigenpairs ``K V = M V diag(w2)`` of the system, sorted,
     M-orthonormal: computed here (:func:`compute_modal_data`) or imported (the modal route,
     :mod:`fem_models.io.modal`).  The ``2 n_e`` zero modes are replaced by the exact gimbal null
-    space (:func:`rigid_basis`); the residual flexibility covers every mode not in ``V``."""
+    space (:func:`rigid_basis`); the residual flexibility covers every mode not in ``V``.
+
+    ``gimbal_residual`` (default on, SPEC 4.6): the gimbal ports' residual vectors
+    (:func:`gimbal_port_loads`, :func:`residual_vectors`) are appended after the computed modes
+    (``ModalData.n_residual_vectors``), so the gimbal spring and damper, gravity, thrust and
+    ``tau_ext`` act on the structure's exact static compliance at the gimbal, as the actuator forces
+    do through ``R_res``; ``R_res`` and ``S_res`` then cover what neither the modes nor the vectors
+    hold (``S_res`` vanishes to rounding: the gimbal rotation's static shapes are in the basis).
+    Off, the gimbal loads act on the computed modes only: the paper's form."""
     n_e = len(system.engines)
     n_r = system.n_rigid
     hw = system.hardware
@@ -322,6 +390,22 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
     Phi_r = rigid_basis(system)
     Phi = np.hstack([Phi_r, V[:, n_r:]])
     omega = np.concatenate([np.zeros(n_r), np.sqrt(w2[n_r:])])
+    lu = None
+    n_rv = 0
+    t1 = time.perf_counter()
+    if gimbal_residual and n_e:
+        if progress:
+            progress("gimbal residual vectors: static shapes of the gimbal-port loads, one sparse Cholesky factor")
+        shapes, lu = relieved_shapes(system, Phi_r, gimbal_port_loads(system))
+        w2z, Z = residual_vectors(system, Phi, shapes)
+        if w2z.size and w2z[0] < w2[-1] * (1 - 1e-9):
+            raise ValidationError("modes", f"a gimbal residual vector lies at {np.sqrt(max(w2z[0], 0)) / 2 / np.pi:.6g} Hz, "
+                                           f"below the highest mode given ({np.sqrt(w2[-1]) / 2 / np.pi:.6g} Hz): the modes "
+                                           "are not the lowest of the model (one is missing below that frequency); give the "
+                                           "lowest modes, or switch the residual vectors off (gimbal_residual = false)")
+        Phi = np.hstack([Phi, Z])
+        omega = np.concatenate([omega, np.sqrt(w2z)])
+        n_rv = int(w2z.size)
     gamma = Phi.T @ system.B
     engines = []
     for e in system.engines:
@@ -330,30 +414,30 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
             phi_0=np.asarray(e.phi_0 @ Phi), mass=e.mass_properties.mass, r_cg=e.mass_properties.cg,
             thrust=e.thrust, u0=e.u0, axes=e.axes, K_n=e.K_n, D_n=e.D_n))
     R_res = S_res = None
-    t_res = 0.0
     if residual:
         if progress:
             progress("residual flexibility: one sparse Cholesky factor of K with the gimbal angles held")
-        t1 = time.perf_counter()
         rows = sp.vstack([e.psi_tilde for e in system.engines]).T.toarray()
-        C_BB, C_RB, _ = residual_flexibility(system, Phi_r, rows)
+        C_BB, C_RB, _ = residual_flexibility(system, Phi_r, rows, lu=lu)
         ge = gamma[n_r:] / omega[n_r:, None] ** 2
         R_res = C_BB - gamma[n_r:].T @ ge
         R_res = 0.5 * (R_res + R_res.T)
         S = C_RB - np.vstack([en.psi_tilde[:, n_r:] for en in engines]) @ ge
         S_res = S.reshape(n_e, 3, -1)
-        t_res = time.perf_counter() - t1
+    t_res = time.perf_counter() - t1
     zetas = np.where(omega > 0, float(zeta), 0.0)
     prov = dict(system.provenance)
     prov.update(provenance or {})
     prov.update({"n_modes": f"{omega.size}", "t_residual_s": f"{t_res:.3f}", "residual": f"{residual}",
+                 "gimbal_residual_vectors": (f"{n_rv} (static shapes of the gimbal-port loads, SPEC 4.6)"
+                                             if gimbal_residual else "off (the gimbal loads act on the computed modes only)"),
                  "rigid_basis": "exact gimbal null space, M-orthonormal per engine" + (
                      "; then the 6 vehicle rigid-body modes (principal axes about the centre of mass, "
                      "M-orthogonal to the gimbal modes)" if system.boundary == "free" else "")})
     return ModalData(omega=omega, zeta=zetas, gamma=gamma, actuator_names=system.actuator_names,
                      actuator_engine=system.actuator_engine, engines=tuple(engines), R_res=R_res, S_res=S_res,
                      gravity=hw.gravity, rigid_tol_hz=RIGID_TOL_HZ, provenance=prov,
-                     n_body_modes=n_r - 2 * n_e)
+                     n_body_modes=n_r - 2 * n_e, n_residual_vectors=n_rv)
 
 
 # -- derived frequencies (SPEC 4.3), used for calibration and tests ---------------------------

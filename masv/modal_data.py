@@ -160,6 +160,13 @@ class ModalData:
         divides by their frequency: only static modes are divided by ``omega^2``); the actuator
         forces are internal, so with the actuators as springs or rigid they stay at zero
         frequency, and the pendulum / load-resonance sets (:attr:`n_gimbal_modes` modes) leave them out.
+    n_residual_vectors : int
+        How many of the last modes are residual vectors rather than eigenmodes of the full model:
+        the static shapes of the gimbal-port loads (SPEC 4.6), M-orthogonal to the computed modes and
+        diagonalised with K and M (Nastran's RESVEC), so that the gimbal spring, the gravity and
+        thrust torques and ``tau_ext`` reach the structure's compliance exactly at any mode count.
+        They are modes like any other for MASV (``gamma``, slopes, ``omega`` from the projected
+        eigenproblem, above the highest computed mode); 0 when the data hold eigenmodes only.
     """
 
     omega: np.ndarray
@@ -174,6 +181,7 @@ class ModalData:
     rigid_tol_hz: float = 1e-3
     provenance: dict = field(default_factory=dict)
     n_body_modes: int = 0
+    n_residual_vectors: int = 0
 
     def __post_init__(self):
         omega = as_array("omega", self.omega, (None,))
@@ -233,6 +241,12 @@ class ModalData:
             raise ValidationError("n_body_modes", f"expected an integer 0..{n_rigid - 1} (rigid-body modes among the "
                                                   f"{n_rigid} zero-frequency modes), got {nb!r}")
         object.__setattr__(self, "n_body_modes", int(nb))
+        nrv = self.n_residual_vectors
+        if (isinstance(nrv, (bool, np.bool_)) or not isinstance(nrv, (int, np.integer))
+                or not 0 <= nrv <= K - n_rigid):
+            raise ValidationError("n_residual_vectors", f"expected an integer 0..{K - n_rigid} (residual vectors among "
+                                                        f"the {K - n_rigid} elastic modes), got {nrv!r}")
+        object.__setattr__(self, "n_residual_vectors", int(nrv))
 
     # -- sizes -------------------------------------------------------------------------------
     @property
@@ -271,8 +285,14 @@ class ModalData:
                 return e
         raise ValidationError("engine", f"unknown engine {name!r}; engines: {list(self.engine_names)}")
 
+    @property
+    def n_eigenmodes(self) -> int:
+        """Modes that are eigenmodes of the full model (rigid included): all but the residual vectors."""
+        return self.n_modes - self.n_residual_vectors
+
     def truncated(self, n_modes: int) -> "ModalData":
-        """The first ``n_modes`` modes (the residual, if any, no longer exact for the dropped ones)."""
+        """The first ``n_modes`` modes (the residual, if any, no longer exact for the dropped ones;
+        residual vectors kept only as far as they are among the first ``n_modes``)."""
         if not self.n_rigid <= n_modes <= self.n_modes:
             raise ValidationError("n_modes", f"expected {self.n_rigid}..{self.n_modes}, got {n_modes}")
         sl = slice(0, n_modes)
@@ -283,7 +303,8 @@ class ModalData:
         )
         return ModalData(self.omega[sl], self.zeta[sl], self.gamma[sl], self.actuator_names,
                          self.actuator_engine, engines, None, None, self.gravity, self.rigid_tol_hz,
-                         dict(self.provenance, truncated_to=str(n_modes)), self.n_body_modes)
+                         dict(self.provenance, truncated_to=str(n_modes)), self.n_body_modes,
+                         max(0, n_modes - self.n_eigenmodes))
 
 
 # -- files ------------------------------------------------------------------------------------
@@ -316,6 +337,7 @@ def save_modal_data(modal: ModalData, path) -> Path:
         gravity=modal.gravity,
         rigid_tol_hz=np.array(modal.rigid_tol_hz),
         n_body_modes=np.array(modal.n_body_modes),
+        n_residual_vectors=np.array(modal.n_residual_vectors),
     )
     if modal.R_res is not None:
         arrays["R_res"] = modal.R_res
@@ -359,5 +381,6 @@ def _modal_from_arrays(d: dict) -> ModalData:
         engines=engines, R_res=d.get("R_res"), S_res=d.get("S_res"), gravity=d["gravity"],
         rigid_tol_hz=float(d["rigid_tol_hz"]), provenance=json.loads(str(d["provenance"])),
         n_body_modes=int(d["n_body_modes"]) if "n_body_modes" in d else 0,   # absent: a clamped structure
+        n_residual_vectors=int(d["n_residual_vectors"]) if "n_residual_vectors" in d else 0,   # absent: eigenmodes only
     )
 

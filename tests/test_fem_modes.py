@@ -199,8 +199,10 @@ def test_f_max_keeps_every_mode_below_it_and_only_those(small):
     the kept modes are exactly those of a larger plain solve up to f_max, same frequencies."""
     _, _, out = small
     system, _ = out["rigid"]
-    wide = compute_modal_data(system, n_modes=40, residual=False)
+    wide = compute_modal_data(system, n_modes=40, residual=False, gimbal_residual=False)
     f_max = 0.5 * (wide.frequencies_hz[20] + wide.frequencies_hz[21])     # between two modes
     md = compute_modal_data(system, f_max_hz=f_max, residual=False)
-    assert md.n_modes == 21 and md.frequencies_hz[-1] <= f_max
-    np.testing.assert_allclose(md.frequencies_hz, wide.frequencies_hz[:21], rtol=1e-9, atol=1e-9)
+    eig = md.frequencies_hz[:md.n_eigenmodes]
+    assert md.n_eigenmodes == 21 and eig[-1] <= f_max
+    np.testing.assert_allclose(eig, wide.frequencies_hz[:21], rtol=1e-9, atol=1e-9)
+    assert md.n_residual_vectors > 0 and md.frequencies_hz[md.n_eigenmodes] > f_max

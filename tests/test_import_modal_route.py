@@ -45,13 +45,20 @@ def test_imported_modes_give_the_projects_modal_data(known):
     ref = compute_modal_data(system, n_modes=16, zeta=0.0)
     assert info["constraint_residual"] < 1e-12 and info["orthonormality"] < 1e-10
     el = ref.omega > 0
+    eig = np.arange(ref.n_modes) < ref.n_eigenmodes
+    assert md.n_residual_vectors == ref.n_residual_vectors > 0
     assert np.array_equal(md.omega[~el], ref.omega[~el])                 # exact gimbal null space
-    assert np.abs(md.omega[el] - ref.omega[el]).max() / ref.omega[el].min() < 1e-9
+    assert np.abs(md.omega[el & eig] - ref.omega[el & eig]).max() / ref.omega[el].min() < 1e-9
+    # the gimbal residual vectors (SPEC 4.6) come from the same static shapes of the same model
+    assert np.abs(md.omega[~eig] / ref.omega[~eig] - 1).max() < 1e-9
     s = np.sign(np.sum(md.gamma * ref.gamma, axis=1))
     s[s == 0] = 1
     assert np.abs(s[:, None] * md.gamma - ref.gamma).max() / np.abs(ref.gamma).max() < 1e-9
     assert np.abs(md.R_res - ref.R_res).max() / np.abs(ref.R_res).max() < 1e-8
-    assert np.abs(md.S_res - ref.S_res).max() / np.abs(ref.S_res).max() < 1e-8
+    # with the gimbal rotation's static shapes in the basis, no gimbal compliance is left over
+    e = ref.engines[0]
+    S_modal = e.psi_tilde[:, el] @ (ref.gamma[el] / ref.omega[el, None] ** 2)
+    assert max(np.abs(md.S_res).max(), np.abs(ref.S_res).max()) < 1e-8 * np.abs(S_modal).max()
 
 
 def _v13(hw_case_path, tmp_path):

@@ -81,6 +81,9 @@ class Analysis:
     #                                     None: "loaded" when K_tilde is non-zero (thrust, gravity, K_n), else "paper"
     damped_static_modes: bool = True    # MASV's static modes and residual Kelvin-Voigt (damped) with C = beta K
     #                                     (masv.model, beyond the paper); false: the paper's quasi-static form
+    gimbal_residual: bool = True        # the gimbal ports' residual vectors in the FE modal data (SPEC 4.6):
+    #                                     the gimbal spring, gravity and thrust reach the structure's exact
+    #                                     compliance; false: they act on the computed modes only (the paper's)
 
     def __post_init__(self):
         # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
@@ -101,8 +104,9 @@ class Analysis:
                 raise ValidationError(f"analysis.{name}", f"expected a finite positive number, got {_shown(v)}")
         if not isinstance(self.residual, bool):
             raise ValidationError("analysis.residual", f"expected true or false, got {_shown(self.residual)}")
-        if not isinstance(self.damped_static_modes, bool):
-            raise ValidationError("analysis.damped_static_modes", f"expected true or false, got {_shown(self.damped_static_modes)}")
+        for name in ("damped_static_modes", "gimbal_residual"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValidationError(f"analysis.{name}", f"expected true or false, got {_shown(getattr(self, name))}")
         if not isinstance(self.static_modes, str) or self.static_modes not in ("RBE2", "RBE3"):
             raise ValidationError("analysis.static_modes", f"expected 'RBE2' or 'RBE3', got {_shown(self.static_modes)}")
         if not isinstance(self.step_actuator, str):

@@ -266,7 +266,7 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
         system = assemble_system(mesh, hw)
     with step(STAGES[1]):
         modal = compute_modal_data(system, hw, n_modes=system.n_rigid + settings.fem_modes, zeta=0.0,
-                                   residual=True, progress=progress)
+                                   residual=True, gimbal_residual=settings.gimbal_residual, progress=progress)
     with step(STAGES[2]):
         damping, modal = damped(modal, hw, settings)
         model = build_masv_model(modal, hw, settings)
