@@ -31,6 +31,20 @@ of ``Gamma^T`` and ``psi``, and the port adds the static slopes ``psi_s A^-1 Gam
 slopes before the load terms (``S_load``), so that the loads projected on the dynamic modes give
 ``Gamma_in f`` and the condensed stiffness ``Omega_d^2 + K_tilde_dd - K_tilde_ds A^-1 K_tilde_sd``.
 
+**The condensation forms** (SPEC 4.5), named by ``condensation`` and ``structural_beta``:
+
+* ``paper``, quasi-static: Eqs. 52-61, the static modes follow ``Omega_s^-2 (Gamma_s f + psi_beta,s^T tau_ext)``
+  and carry no load stiffness;
+* ``loaded``, quasi-static: SPEC 4.5, ``eta_s = A^-1 (Gamma_s f + psi_beta,s^T tau_ext - K_tilde_sd eta_d)``;
+* ``paper`` or ``loaded`` with Kelvin-Voigt static modes (``structural_beta``, below): the static
+  modes are first-order states; with ``loaded`` every load term acts on them, the gimbal damper
+  included, from ``eta_d'`` and from their own rate.
+
+In every form ``tau_ext`` loads the static modes.  The quasi-static forms give the static modes no
+rate of their own: the gimbal damper acts on the dynamic part only (``E_vel`` holds ``psi_tilde_d``,
+so ``D_eff = diag(2 zeta omega)_d + sum_e psi_tilde_d^T D_n psi_tilde_d``, symmetric); a form that
+gives them a rate carries all of it (the Kelvin-Voigt forms).
+
 **Damped static modes (Kelvin-Voigt, beyond the paper).**  With stiffness-proportional structural
 damping ``C = beta K_struct`` (SPEC 4.4) every static mode has the loss factor ``beta omega``, which the
 quasi-static forms above drop (at 10 Hz and beta = 1.6e-4 s that is 0.01 rad of phase on each static
@@ -282,8 +296,12 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
         X_a = W_g + G_s.T @ Eta_s + (R_res @ F_r if n_r else 0.0)
         F = K_ac[:, None] * (X_i - X_a)
     else:
-        F = K_0 @ (X_i - W_g)
-        X_a = W_g + part.C_s @ F
+        # the external gimbal torques' static share (SPEC 4.5): eta_s += Q_tau tau_ext, which moves the
+        # strokes by X_tau tau_ext and so the force f = K_0 (x_i - Gamma^T eta - X_tau tau_ext)
+        Eta_tau = part.Q_tau @ TAU if part.Q_tau is not None and part.Q_tau.size else np.zeros((part.static.size, N))
+        X_tau = modal.gamma[part.static].T @ Eta_tau
+        F = K_0 @ (X_i - W_g - X_tau)
+        X_a = W_g + part.C_s @ F + X_tau
     Zd_dot = -Z_d / tau[:, None] + F / A_p[:, None]
     FB = k_fb[:, None] * X_a + k_d[:, None] * Zd_dot
     keep = np.ones(m)
@@ -312,8 +330,9 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
             pts, pbs = e.psi_tilde[:, sta], e.psi_beta[:, sta]
             L_rel, L_abs = (W_rel + pts @ Eta_s, W_abs + pbs @ Eta_s) if static_loaded else (W_rel, W_abs)
         else:
-            L_rel, L_abs = (W_rel, W_abs) if part.S_load is None else (W_rel + part.S_load[i, 0] @ F,
-                                                                       W_abs + part.S_load[i, 1] @ F)
+            pt_tau = e.psi_tilde[:, part.static] @ Eta_tau          # the static modes' share of tau_ext
+            L_rel, L_abs = (W_rel, W_abs) if part.S_load is None else (
+                W_rel + part.S_load[i, 0] @ F + pt_tau, W_abs + part.S_load[i, 1] @ F + e.psi_beta[:, part.static] @ Eta_tau)
         g_rel = -e.K_n @ L_rel - e.D_n @ W_rv
         g_abs = -gravity_stiffness(e.mass, g, e.r_cg) @ L_abs + TAU[3 * i:3 * i + 3]   # Eq. 27
         f_0 = -follower_thrust_stiffness(e.thrust, e.u0) @ L_abs                      # Eq. 30
@@ -321,10 +340,12 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
         if kv and static_loaded and n_s:
             rhs = rhs + pts.T @ g_rel + pbs.T @ g_abs + e.phi_0[:, sta].T @ f_0
             M_s = M_s + pts.T @ e.D_n @ pts
+        elif kv and n_s:                      # unloaded static modes: tau_ext loads them all the same
+            rhs = rhs + pbs.T @ TAU[3 * i:3 * i + 3]
         if kv:
             beta_xyz = W_rel + pts @ Eta_s + (S_res[i] @ F_r if S_res is not None else 0.0)
         else:
-            beta_xyz = W_rel + part.S[i] @ F
+            beta_xyz = W_rel + part.S[i] @ F + pt_tau
         # gimbal-axis components: pinv(axes) = (A^T A)^-1 A^T is a left inverse of A = [a_pitch a_yaw],
         # so for a rotation in span(axes) (the roll about the third Cardan direction is locked, as in the
         # FE and multibody models) it gives the exact Cardan coordinates even for non-orthogonal axes; a
@@ -355,8 +376,10 @@ def port_system(modal: ModalData, actuators: tuple, part: Partition, K_0: np.nda
 def modal_maps(modal: ModalData, dyn: np.ndarray, part: Partition | None = None):
     """``E_in`` (J, n_v), ``E_pos`` (m + 6 n_e, J), ``E_vel`` (3 n_e, J) over the dynamic modes.
 
-    With a loaded partition (SPEC 4.5) the output slopes are those of ``eta_d + eta_s`` with
-    ``eta_s = -P eta_d`` (the force share is the port's): ``Gamma_out^T``, ``psi_d - psi_s P``."""
+    With a loaded partition (SPEC 4.5) the position slopes are those of ``eta_d + eta_s`` with
+    ``eta_s = -P eta_d`` (the force share is the port's): ``Gamma_out^T``, ``psi_d - psi_s P``; the
+    velocity slopes are the dynamic modes' alone, ``psi_tilde_d`` (the quasi-static static modes have
+    no rate, so the gimbal damper gives the symmetric ``D_eff`` of SPEC 4.5)."""
     G = modal.gamma[dyn]
     loaded = part is not None and part.condensation == "loaded" and part.static.size
     sta = part.static if loaded else None
@@ -369,7 +392,7 @@ def modal_maps(modal: ModalData, dyn: np.ndarray, part: Partition | None = None)
         pt, pb, p0 = e.psi_tilde[:, dyn], e.psi_beta[:, dyn], e.phi_0[:, dyn]
         ins += [pt.T, pb.T, p0.T]
         pos += [out(e.psi_tilde), out(e.psi_beta)]
-        vel += [out(e.psi_tilde)]
+        vel += [pt]           # quasi-static static modes have no rate: D_n on the dynamic part only (SPEC 4.5)
     return np.hstack(ins), np.vstack(pos), np.vstack(vel)
 
 

@@ -61,12 +61,19 @@ class Partition:
     S_load: np.ndarray | None = None      # (n_e, 2, 3, m) static slopes psi_tilde_s, psi_beta_s A^-1 Gamma_s
     #: the loaded static modes (rad/m per N): eta_s = Q_f f - P eta_d, Q_f = A^-1 Gamma_s (n_s, m)
     Q_f: np.ndarray | None = None
+    #: the static modes under the external gimbal torques (per N m): eta_s += Q_tau tau_ext,
+    #: Q_tau = A^-1 psi_beta,s^T (n_s, 3 n_e), engines in order; A = Omega_s^2 in the paper's form
+    Q_tau: np.ndarray | None = None
 
-    def static_displacement(self, f, eta_d) -> np.ndarray:
-        """Quasi-static static-mode displacements ``eta_s`` (n_s,) for actuator forces ``f`` (N) and
-        dynamic-mode displacements ``eta_d``: ``A^-1 (Gamma_s f - K_tilde_sd eta_d)`` (SPEC 4.5), or
-        ``Gamma_s f / omega_s^2`` for the paper's condensation."""
-        return self.Q_f @ np.asarray(f, float) - self.P @ np.asarray(eta_d, float)
+    def static_displacement(self, f, eta_d, tau_ext=None) -> np.ndarray:
+        """Quasi-static static-mode displacements ``eta_s`` (n_s,) for actuator forces ``f`` (N),
+        dynamic-mode displacements ``eta_d`` and external gimbal torques ``tau_ext`` (3 per engine,
+        N m, default 0): ``A^-1 (Gamma_s f + psi_beta,s^T tau_ext - K_tilde_sd eta_d)`` (SPEC 4.5),
+        or ``(Gamma_s f + psi_beta,s^T tau_ext) / omega_s^2`` for the paper's condensation."""
+        eta = self.Q_f @ np.asarray(f, float) - self.P @ np.asarray(eta_d, float)
+        if tau_ext is not None and self.Q_tau is not None and self.Q_tau.size:
+            eta = eta + self.Q_tau @ np.asarray(tau_ext, float)
+        return eta
 
 
 def partition_modes(modal: ModalData, cutoff_hz: float | None = None, *, residual: bool = True,
@@ -97,15 +104,20 @@ def partition_modes(modal: ModalData, cutoff_hz: float | None = None, *, residua
     if condensation == "loaded" and sta.size and modal.n_engines:
         Kt = modal_load_stiffness(modal.engines, modal.gravity, slice(None))      # (K, K) every computed mode
         loaded = bool(np.any(Kt[sta]) or np.any(Kt[:, sta]))
+    # tau_ext loads the static modes like an actuator force, in every form (SPEC 4.5)
+    Psi_bs = (np.hstack([e.psi_beta[:, sta].T for e in modal.engines]) if modal.n_engines
+              else np.zeros((sta.size, 0)))
     if loaded:
         K_ss, K_sd, K_ds = Kt[np.ix_(sta, sta)], Kt[np.ix_(sta, dyn)], Kt[np.ix_(dyn, sta)]
         A = np.diag(omega[sta] ** 2) + K_ss
         g = np.linalg.solve(A, G_s)                       # A^-1 Gamma_s (n_s, m)
         P = np.linalg.solve(A, K_sd)                      # A^-1 K_sd (n_s, J)
+        Q_tau = np.linalg.solve(A, Psi_bs)                # A^-1 psi_beta,s^T (n_s, 3 n_e)
         G_in = G_d - K_ds @ g
         G_out = G_d - P.T @ G_s
     else:                                                 # the paper's (and K_tilde = 0): Eqs. 52, 61
         g = G_s / omega[sta, None] ** 2                   # (n_s, m)
+        Q_tau = Psi_bs / omega[sta, None] ** 2
     C_s = G_s.T @ g
     S = np.zeros((modal.n_engines, 3, m))
     S_load = np.zeros((modal.n_engines, 2, 3, m))
@@ -121,7 +133,7 @@ def partition_modes(modal: ModalData, cutoff_hz: float | None = None, *, residua
     if not loaded:
         C_s = 0.5 * (C_s + C_s.T)     # symmetric in exact arithmetic; the loaded C_s is not (follower thrust)
     return Partition(dyn, sta, C_s, S, cutoff_hz, bool(residual and modal.R_res is not None),
-                     "loaded" if loaded else condensation, G_in, G_out, P, S_load if loaded else None, g)
+                     "loaded" if loaded else condensation, G_in, G_out, P, S_load if loaded else None, g, Q_tau)
 
 
 def effective_stiffness(K_ac: np.ndarray, C_s: np.ndarray) -> np.ndarray:
