@@ -273,18 +273,22 @@ def linearized_parts(model: ExudynTVCModel, eps_q: float = 1e-7, eps_v: float = 
     names, _ = _outputs(model)
     ny = len(names)
 
-    K = np.zeros((n2, n2)); H = np.zeros((n2, n2)); Gq = np.zeros((n1, n2)); Cqo = np.zeros((ny, n2))
+    K = np.zeros((n2, n2)); Gq = np.zeros((n1, n2)); Cqo = np.zeros((ny, n2))
+    dCq = np.zeros((n2, ev.na, n2))          # d C_q / d q_k: H = d(C_q^T lambda)/dq for any lambda
     for k in range(n2):
         res = []
         for s in (+1, -1):
             q = q0.copy(); q[k] += s * eps_q
             ev.set(q=q)
-            res.append((ev.F(), ev.Cq().T @ lam0, ev.G(), _outputs(model)[1]))
+            res.append((ev.F(), ev.Cq(), ev.G(), _outputs(model)[1]))
         K[:, k] = -(res[0][0] - res[1][0]) / (2 * eps_q)
-        H[:, k] = (res[0][1] - res[1][1]) / (2 * eps_q)
+        dCq[k] = (res[0][1] - res[1][1]) / (2 * eps_q)
         Gq[:, k] = (res[0][2] - res[1][2]) / (2 * eps_q)
         Cqo[:, k] = (res[0][3] - res[1][3]) / (2 * eps_q)
     ev.set(q=q0)
+    if point == "reference":
+        lam0 = engine_load_reactions(model, ev.F(), Cq0)
+    H = np.einsum("kaj,a->jk", dCq, lam0)
     D = np.zeros((n2, n2)); Gv = np.zeros((n1, n2))
     for k in range(n2):
         res = []
@@ -332,6 +336,33 @@ def linearized_parts(model: ExudynTVCModel, eps_q: float = 1e-7, eps_v: float = 
         F_y=N.T @ Fy[:, order], G_z=Gq[order] @ N, G_zdot=Gv[order] @ N, G_y=Gy[np.ix_(order, order)],
         G_u=Gu[order], C_z=Cqo @ N, C_y=Cyo[:, order], N=N, output_names=names,
         input_names=[sig.command(a) for a in acts], ode1_order=order, ode1_names=onames)
+
+
+def engine_rows(model: ExudynTVCModel) -> np.ndarray:
+    """ODE2 coordinate indices of the engines' rigid-body nodes (6 each, Rxyz)."""
+    mbs = model.mbs
+    return np.concatenate([mbs.GetNodeODE2Index(e.node) + np.arange(6) for e in model.engines.values()]
+                          ) if model.engines else np.zeros(0, int)
+
+
+def engine_load_reactions(model: ExudynTVCModel, F0: np.ndarray, Cq: np.ndarray) -> np.ndarray:
+    """Joint reactions ``lambda`` that carry each engine's own loads (gravity, thrust) into the
+    gimbal at the reference configuration: the engine rows of ``F(0) + C_q^T lambda = 0`` solved for
+    ``lambda`` (least squares: the load torques about the free gimbal axes are no reaction's).
+
+    That is the preload of SPEC 4.2's linearisation: the gravity torque ``m [g]x [r]x`` on the engine
+    about its gimbal and the follower thrust at the gimbal, with the actuators and the gimbal spring
+    unloaded; the joint's geometric stiffness ``d(C_q^T lambda)/dq`` then moves Exudyn's gravity and
+    thrust stiffness from its node to the gimbal exactly.  The loaded equilibrium's reactions differ
+    by the share of the engine's weight the actuators carry once the structure has deformed (and by
+    the rotation of the joint frame): on a compliant structure with a gimbal spring that share is not
+    small (4e-4 of the spring modes on the single engine with E x 0.01), and it belongs to the
+    equilibrium linearisation (``point="equilibrium"``), with the actuator preload's own geometric
+    stiffness, not to the reference one."""
+    rows = engine_rows(model)
+    if not rows.size or not np.any(F0[rows]):
+        return np.zeros(Cq.shape[0])
+    return np.linalg.lstsq(Cq[:, rows].T, -F0[rows], rcond=None)[0]
 
 
 def state_matrices(parts: LinearizedParts) -> tuple:
