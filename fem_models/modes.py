@@ -225,17 +225,27 @@ def solve_modes(system: FESystem, n_modes: int, *, sigma: float | None = None, p
     return w, V
 
 
+def _kept_dofs(system: FESystem) -> np.ndarray:
+    held = np.zeros(system.n_dofs, bool)
+    held[system.beta_index] = True
+    held[system.interface_index] = True          # free: a statically determinate support (SPEC 6.4)
+    return np.flatnonzero(~held)
+
+
+def held_stiffness_factor(system: FESystem):
+    """Factor of ``K_c``: the stiffness with the gimbal angles (and a free structure's interface)
+    held, SPEC 6.4 (:func:`spd_lu`)."""
+    keep = _kept_dofs(system)
+    return spd_lu(system.K[keep][:, keep].tocsc())
+
+
 def relieved_shapes(system: FESystem, Phi_r: np.ndarray, loads: np.ndarray, *, lu=None):
     """Inertia-relieved static shapes ``G P loads`` (nq, s) of the load vectors ``loads`` (nq, s) and
     the factor ``lu`` of ``K_c`` (module docstring: ``P = I - M Phi_r Phi_r^T``, ``G = pad(K_c^-1)``,
     zeros on the held rows).  One factorisation serves every call that passes ``lu`` back."""
-    nq = system.n_dofs
-    held = np.zeros(nq, bool)
-    held[system.beta_index] = True
-    held[system.interface_index] = True          # free: a statically determinate support (SPEC 6.4)
-    keep = np.flatnonzero(~held)
+    keep = _kept_dofs(system)
     if lu is None:
-        lu = spd_lu(system.K[keep][:, keep].tocsc())
+        lu = held_stiffness_factor(system)
     PL = project_rigid(system, Phi_r, loads)
     X = np.zeros_like(PL)
     X[keep] = lu.solve(np.ascontiguousarray(PL[keep]))
@@ -318,7 +328,7 @@ def residual_vectors(system: FESystem, Phi: np.ndarray, shapes: np.ndarray):
 
 def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = None, f_max_hz: float | None = None,
                        zeta: float = 0.005, residual: bool = True, gimbal_residual: bool = True,
-                       patch_model: str | None = None, progress=None) -> ModalData:
+                       patch_model: str | None = None, progress=None, return_modes: bool = False):
     """Modal data of engines + structure (SPEC 4.1, 6.4).
 
     Parameters
@@ -336,6 +346,8 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         Compute the exact residual flexibility ``R_res``, ``S_res``.
     gimbal_residual : bool
         Append the gimbal ports' residual vectors (SPEC 4.6, :func:`modal_data_from_modes`).
+    return_modes : bool
+        Return ``(modal, (w2, V))``: also the eigenpairs, for :func:`mode_count_study`.
     """
     system = _as_system(system_or_mesh, hardware, patch_model)
     n_r = system.n_rigid
@@ -356,15 +368,16 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
         k = n_r + 20 if n_modes is None else int(n_modes)
         w2, V = solve_modes(system, k, progress=progress)
     t_eig = time.perf_counter() - t0
-    return modal_data_from_modes(system, w2, V, zeta=zeta, residual=residual, gimbal_residual=gimbal_residual,
-                                 progress=progress,
-                                 provenance={"solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + exact residual, " + _factor_name(system.n_dofs),
-                                             "t_eigen_s": f"{t_eig:.3f}"})
+    md = modal_data_from_modes(system, w2, V, zeta=zeta, residual=residual, gimbal_residual=gimbal_residual,
+                               progress=progress,
+                               provenance={"solver": "scipy eigsh shift-invert Lanczos (sigma < 0) + exact residual, "
+                                                     + _factor_name(system.n_dofs), "t_eigen_s": f"{t_eig:.3f}"})
+    return (md, (w2, V)) if return_modes else md
 
 
 def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, zeta: float = 0.005,
                           residual: bool = True, gimbal_residual: bool = True, progress=None,
-                          provenance: dict | None = None) -> ModalData:
+                          provenance: dict | None = None, factor=None) -> ModalData:
     """Modal data (SPEC 4.1, 6.4) from given eigenpairs ``K V = M V diag(w2)`` of the system, sorted,
     M-orthonormal: computed here (:func:`compute_modal_data`) or imported (the modal route,
     :mod:`fem_models.io.modal`).  The ``2 n_e`` zero modes are replaced by the exact gimbal null
@@ -376,7 +389,10 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
     ``tau_ext`` act on the structure's exact static compliance at the gimbal, as the actuator forces
     do through ``R_res``; ``R_res`` and ``S_res`` then cover what neither the modes nor the vectors
     hold (``S_res`` vanishes to rounding: the gimbal rotation's static shapes are in the basis).
-    Off, the gimbal loads act on the computed modes only: the paper's form."""
+    Off, the gimbal loads act on the computed modes only: the paper's form.
+
+    ``factor``: the factor of ``K`` with the gimbal angles held from an earlier call on the same
+    system (:func:`relieved_shapes`), reused; the new one is in ``provenance`` no longer."""
     n_e = len(system.engines)
     n_r = system.n_rigid
     hw = system.hardware
@@ -390,13 +406,13 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
     Phi_r = rigid_basis(system)
     Phi = np.hstack([Phi_r, V[:, n_r:]])
     omega = np.concatenate([np.zeros(n_r), np.sqrt(w2[n_r:])])
-    lu = None
+    lu = factor
     n_rv = 0
     t1 = time.perf_counter()
     if gimbal_residual and n_e:
         if progress:
             progress("gimbal residual vectors: static shapes of the gimbal-port loads, one sparse Cholesky factor")
-        shapes, lu = relieved_shapes(system, Phi_r, gimbal_port_loads(system))
+        shapes, lu = relieved_shapes(system, Phi_r, gimbal_port_loads(system), lu=lu)
         w2z, Z = residual_vectors(system, Phi, shapes)
         if w2z.size and w2z[0] < w2[-1] * (1 - 1e-9):
             raise ValidationError("modes", f"a gimbal residual vector lies at {np.sqrt(max(w2z[0], 0)) / 2 / np.pi:.6g} Hz, "
@@ -438,6 +454,23 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
                      actuator_engine=system.actuator_engine, engines=tuple(engines), R_res=R_res, S_res=S_res,
                      gravity=hw.gravity, rigid_tol_hz=RIGID_TOL_HZ, provenance=prov,
                      n_body_modes=n_r - 2 * n_e, n_residual_vectors=n_rv)
+
+
+def mode_count_study(system: FESystem, w2: np.ndarray, V: np.ndarray, counts, *, gimbal_residual: bool = True,
+                     zeta: float = 0.0) -> list[ModalData]:
+    """The modal data of the lowest ``n`` eigenpairs ``(w2, V)`` for each ``n`` of ``counts``
+    (rigid modes included), each with its own exact residual and, with ``gimbal_residual``, its own
+    residual vectors (V10's convergence with the FEM mode count, at one factorisation)."""
+    out, lu = [], None
+    for n in counts:
+        n = int(n)
+        if not system.n_rigid < n <= w2.size:
+            raise ValidationError("counts", f"expected mode counts {system.n_rigid + 1}..{w2.size}, got {n}")
+        if lu is None:
+            lu = held_stiffness_factor(system)
+        out.append(modal_data_from_modes(system, w2[:n], V[:, :n], zeta=zeta, residual=True,
+                                         gimbal_residual=gimbal_residual, factor=lu))
+    return out
 
 
 # -- derived frequencies (SPEC 4.3), used for calibration and tests ---------------------------

@@ -68,6 +68,7 @@ class Formulations:
     exudyn: object = None
     linear: ExudynLinear | None = None
     damping: object = None              # fem_models.damping.ResolvedDamping used by both formulations
+    eigen: tuple | None = None          # (w2, V): the FE eigenpairs the modal data come from (V10's mode-count study)
 
     @property
     def actuator_params(self) -> dict:
@@ -265,8 +266,9 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
             mesh = build_structure(hw, maxh=settings.maxh, progress=progress)
         system = assemble_system(mesh, hw)
     with step(STAGES[1]):
-        modal = compute_modal_data(system, hw, n_modes=system.n_rigid + settings.fem_modes, zeta=0.0,
-                                   residual=True, gimbal_residual=settings.gimbal_residual, progress=progress)
+        modal, eigen = compute_modal_data(system, hw, n_modes=system.n_rigid + settings.fem_modes, zeta=0.0,
+                                          residual=True, gimbal_residual=settings.gimbal_residual, progress=progress,
+                                          return_modes=True)
     with step(STAGES[2]):
         damping, modal = damped(modal, hw, settings)
         model = build_masv_model(modal, hw, settings)
@@ -277,7 +279,7 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
             ex = build_exudyn(mesh, hw, settings, progress, damping)
         with step(STAGES[4]):
             lin = linearise(ex)
-    return Formulations(case, settings, hw, mesh, system, modal, model, kin, ex, lin, damping)
+    return Formulations(case, settings, hw, mesh, system, modal, model, kin, ex, lin, damping, eigen)
 
 
 def unloaded(f: Formulations) -> Formulations:
