@@ -7,9 +7,8 @@ modes to 100 Hz (``compute_modal_data(f_max_hz=100)``) with the exact residual, 
 memory per size, and the fitted growth exponent ``t ~ DoF^p`` (least squares in log-log) of each
 phase.  Target (issue 12): the 200,000-DoF model under 90 s and 8 GB.
 
-Measured 14 Dec 2026 17:33 (load average 3.4): 202,980 DoF in 92.4 s (mesh 18.2, assembly 2.0,
-eigen 55.8, residual 16.3), peak 1.83 GB; exponents mesh 0.74, eigen 1.34, residual 1.13, total
-1.11, memory 0.76 (the README's issue-12 table).  Under load 17.5 the same run took 274.2 s.
+The figures are recorded in ``benchmarks/RESULTS.md`` (sections ``fem`` and ``fem-sweep``) by the
+run itself (``benchmarks/results.py``).
 
 Run: python benchmarks/fem.py [--fine-maxh 0.2] [--modes 200]
      python benchmarks/fem.py --sweep [--sweep-maxh 0.2 0.14 0.11 0.082] [--out sweep.json]
@@ -156,7 +155,7 @@ def sweep(maxhs, out=None) -> list:
     return rows
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--fine-maxh", type=float, default=0.2)
     ap.add_argument("--modes", type=int, nargs="*", default=[50, 200, 800])
@@ -164,7 +163,7 @@ def main():
     ap.add_argument("--sweep-maxh", type=float, nargs="+", default=list(SWEEP_MAXH))
     ap.add_argument("--one", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", default=None)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.one is not None:
         print(json.dumps(one_size(args.one)))
         return
@@ -176,4 +175,10 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import results
+
+    argv = sys.argv[1:]
+    name = None if "--one" in argv else ("fem-sweep" if "--sweep" in argv else "fem")
+    title = ("FEM size sweep: the core stage to 200,000 DoF, modes to 100 Hz + exact residual" if name == "fem-sweep"
+             else "FEM: default and fine core-stage meshes, exact residual against summed modes")
+    raise SystemExit(results.run(main, name, title, argv))

@@ -89,13 +89,13 @@ def structured_flops(model, f, ins, outs):
     return per_f * f.size, {"elastic modes": n_el, "r_w": r_w, "r_v": r_v, "bordered N": N, "port states": n_x}
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--modes", type=int, default=1000)
     ap.add_argument("--freqs", type=int, default=1000)
     ap.add_argument("--dense-freqs", type=int, default=100,
                     help="frequencies of the no-slycot dense reference (every k-th of the grid)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     md = synthetic_modal(args.modes)
     a, _ = rs25_reference()
     t0 = time.perf_counter()
@@ -144,4 +144,8 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    import results
+
+    raise SystemExit(results.run(main, "frf", "Frequency response: structured MASV solve against python-control"))

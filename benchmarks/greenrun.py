@@ -25,6 +25,7 @@ import sys
 import time
 
 sys.exudynFast = True
+import results  # noqa: E402  (benchmarks/results.py, before this directory leaves sys.path)
 # benchmarks/multibody.py is named like the package: drop this directory so `import multibody` finds the package
 from pathlib import Path  # noqa: E402
 sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
@@ -44,14 +45,14 @@ OPTIONS = {
 }
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", default="single-engine")
     ap.add_argument("--options", nargs="+", default=list(OPTIONS), choices=list(OPTIONS))
     ap.add_argument("--png", default="greenrun_notch.png")
     ap.add_argument("--report", help="stored green-run rows (JSON with 'results' and 'dwell'): write their report")
     ap.add_argument("--out", default="greenrun-report", help="report directory for --report")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.report:
         report(a.report, a.out)
         return
@@ -101,4 +102,6 @@ def report(path: str, out: str) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # --report re-renders stored rows: it measures nothing, so it records nothing
+    raise SystemExit(results.run(main, None if "--report" in sys.argv else "greenrun",
+                                 "Green Run programme: V12 notch against amplitude per nonlinear option"))

@@ -8,46 +8,9 @@ OP4 double-precision bigmat in the g-set, 6 per grid) in in-lbf-s.  Timed: ``imp
 ``compute_modal_data(f_max_hz=100, residual=True)``; peak memory is the process's max RSS.
 
 Run: ``PYTHONPATH=. python benchmarks/import.py [--maxh 0.12]``.  Core stage (grading 0.5): maxh 0.25 m ->
-20,202 DoF, 0.12 m -> 64,692 DoF; about 0.08 m for 2e5 DoF (DoF ~ maxh^-3, not run yet).
-
-Measured 14 Dec 2026 on the shared 2-core machine (load average 28-36), in-lbf-s:
-
-=========  ================  =======================  ========  =========
-DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
-=========  ================  =======================  ========  =========
-20,202     16.6              113.8 s (22 modes)       130 s     0.53 GB
-64,692     124.3             371.3 s (22 modes)       496 s     1.09 GB
-=========  ================  =======================  ========  =========
-Measured again 14 Dec 2026 14:31 with the machine nearly idle (load average 2.9-3.1: one other
-job), after the f_max loop reuses its LU:
-
-=========  ================  =======================  ========  =========
-DoF        import (s)        modes to 100 Hz + R_res  total     peak RSS
-=========  ================  =======================  ========  =========
-20,202     2.3               3.4 s (22 modes)         5.7 s     0.54 GB
-=========  ================  =======================  ========  =========
-
-So the 130 s above was mostly load, not the code.  Where the import goes (each stage timed on its
-own; the first import also loads pyyeti): bulk data 0.39 s, OP4 0.33 s, g-set to translations
-0.04 s, faces, patches and units 0.54 s, rigid-body check 0.03 s, and the semi-definite check's LU
-of ``K_ff`` 0.58 s.  The LU is the largest stage and the only one that grows faster than the
-model.  (A cProfile breakdown put the bulk data first at 2.0 s.  That was the profiler's per-call
-overhead on pyyeti's Python card loop: a vectorised GRID/CTETRA reader was only 1.2-3x faster, so
-it was not kept.)  The modes' 2.8 s are one shift-invert LU and two Lanczos runs (18 modes reach
-47 Hz, so 36 are asked for); the residual is 0.3 s (one more LU).  At 2e5 DoF the three LUs
-(import check, shift-invert, residual) dominate: 3-D fill, about n^2 in time.  The 2e5 run was not
-made because the heavy-job queue (13 jobs) did not reach it before the deadline.
-Fourth session (issue 11): the semi-definite check is MKL PARDISO's inertia
-(``fem_models/io/inertia.py``) instead of SuperLU without pivoting, whose LU of ``K_ff`` was
-123.6 s of the 217.7 s idle run at 202,980 DoF (peak 7.47 GB).  Under ``flock`` at load average
-2-3: import 16.3 s, of which the check 6.3 s (bulk 1.6, OP4 3.0), modes to 100 Hz + residual
-84.9 s (eigen 65.1, residual 17.5), total 101.2 s (target 120 s: met), peak RSS 2.33 GB (target
-8 GB: met).  Under ``flock`` with load average 15 falling to 7: import 28.5 s, of which the check 11.9 s (bulk 2.4, OP4 6.2), modes to
-100 Hz + residual 152.9 s (eigen 123.9, residual 23.7: NGSolve's factorisations, 56.5 + 15.4 s
-idle before), total 181.4 s, peak RSS 2.31 GB.  (An earlier run at load 13-15: import 45.2 s,
-check 20.8 s, total 323.9 s.)
+20,202 DoF, 0.12 m -> 64,692 DoF, 0.08 m -> 202,980 DoF (DoF ~ maxh^-3).  The figures are recorded
+in ``benchmarks/RESULTS.md`` (section ``import``) by the run itself (``benchmarks/results.py``).
 The timed part runs in a child process (its peak RSS is its own, not the mesher's).
-The machine has 2 cores shared with other jobs: times are upper bounds of an idle machine's.
 """
 from __future__ import annotations
 
@@ -144,8 +107,13 @@ def main(argv=None):
         size = sum(p.stat().st_size for p in paths.values()) / 1e6
         print(f"model: {args.case} maxh {args.maxh} m: {mesh.n_dofs} DoF, M nnz {mesh.M.nnz}, K nnz {mesh.K.nnz}; "
               f"mesh + assembly {t_mesh:.1f} s; write bulk + OP4 (in-lbf-s) {t_write:.1f} s, {size:.0f} MB", flush=True)
-        subprocess.run([sys.executable, __file__, "--read", d, "--case", args.case], check=True)
+        child = subprocess.run([sys.executable, __file__, "--read", d, "--case", args.case], check=True,
+                               stdout=subprocess.PIPE, text=True)
+        print(child.stdout, end="")
 
 
 if __name__ == "__main__":
-    main()
+    import results
+
+    raise SystemExit(results.run(main, None if "--read" in sys.argv else "import",
+                                 "Import: a large Nastran model in, modes to 100 Hz and the exact residual out"))

@@ -33,6 +33,7 @@ import sys
 import time
 
 sys.exudynFast = True
+import results  # noqa: E402  (benchmarks/results.py, before this directory leaves sys.path)
 # this file is named like the package: drop its own directory so `import multibody` finds the package
 from pathlib import Path  # noqa: E402
 sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
@@ -273,4 +274,8 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    name = ("multibody-solver-sweep" if "--solver-sweep" in sys.argv else
+            "multibody-profile" if "--profile" in sys.argv else "multibody")
+    raise SystemExit(results.run(main, name, "Multibody: Exudyn build time, simulated s per wall s, step accuracy"
+                                 + {"multibody-solver-sweep": " (Exudyn solver settings)",
+                                    "multibody-profile": " (profile)"}.get(name, "")))

@@ -112,4 +112,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import sys
+
+    import results
+
+    raise SystemExit(results.run(main, "sweep", "Sweep on Dask: samples per second, overhead against a plain loop, scaling"))

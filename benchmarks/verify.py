@@ -29,6 +29,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+import results  # noqa: E402  (benchmarks/results.py, before this directory leaves sys.path)
 # benchmarks/multibody.py is named like the package: drop this directory so `import multibody` finds it
 sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
@@ -149,4 +150,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(results.run(main, "verify", "masv verify: wall and CPU time per step"))
