@@ -1,0 +1,90 @@
+"""The documentation site: generated from the code, and built by MkDocs with warnings as errors."""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from verification import tolerances
+from verification.cli import build_parser
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _hooks():
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "docs" / "hooks.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+HOOKS = _hooks()
+
+
+def _subparsers():
+    action = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return action.choices
+
+
+def test_cli_reference_has_every_command_and_every_option():
+    text = HOOKS.cli_reference()
+    for name, sub in _subparsers().items():
+        assert f"## masv {name}\n" in text, name
+        for action in sub._actions:
+            for opt in action.option_strings:
+                if opt not in ("-h", "--help"):
+                    assert f"`{opt}`" in text.split(f"## masv {name}\n", 1)[1], (name, opt)
+
+
+def test_cli_reference_follows_the_parser(monkeypatch):
+    """A parser change shows in the reference without editing any page."""
+    from verification import cli
+
+    original = cli.build_parser
+
+    def changed():
+        p = original()
+        sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+        sub.choices["cases"].add_argument("--only-probe", help="a probe option, 5 %% of it")
+        return p
+
+    monkeypatch.setattr(cli, "build_parser", changed)
+    assert "| `--only-probe` `ONLY_PROBE` | a probe option, 5 % of it |" in HOOKS.cli_reference()
+
+
+def test_tolerance_table_has_every_tolerance_with_its_value():
+    text = HOOKS.tolerance_table()
+    for name, value in tolerances.ALL.items():
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{name}` |"))
+        shown = re.search(r"\| `[^`]+` \| `([^`]+)` \|", row).group(1)
+        assert eval(shown, {}) == pytest.approx(value), name          # the source expression itself
+
+
+def test_every_page_in_the_nav_exists_and_every_example_is_included():
+    nav = (ROOT / "mkdocs.yml").read_text()
+    pages = re.findall(r":\s+([\w/.-]+\.md)\s*$", nav, re.M)
+    assert pages and all((ROOT / "docs" / p).is_file() for p in pages)
+    tutorials = " ".join((ROOT / "docs" / "tutorials" / p).read_text() for p in
+                         [q.name for q in (ROOT / "docs" / "tutorials").glob("*.md")])
+    for example in (ROOT / "examples").glob("*.py"):
+        assert f'--8<-- "examples/{example.name}"' in tutorials, example.name
+
+
+@pytest.mark.slow
+def test_site_builds_with_warnings_as_errors(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "WARNING" not in p.stderr
+    site = tmp_path / "site"
+    cli = (site / "reference" / "cli" / "index.html").read_text()
+    assert "masv verify" in cli and "--baselines" in cli
+    assert "pendulum_frequency_hz" in (site / "reference" / "api" / "masv" / "index.html").read_text()
+    assert "load_resonance_frequency_hz" in (site / "tutorials" / "simplex_resonances" / "index.html").read_text()
