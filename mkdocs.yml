@@ -65,7 +65,14 @@ nav:
       - MASV from modal data: tutorials/masv_margins.md
   - Reference:
       - Command line: reference/cli.md
+      - results.json format: reference/results-json.md
       - "API: masv": reference/api/masv.md
       - "API: fem_models": reference/api/fem_models.md
       - "API: multibody": reference/api/multibody.md
       - "API: verification": reference/api/verification.md
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn

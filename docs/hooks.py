@@ -5,6 +5,8 @@
   default, choices and help text).
 * ``<!-- masv:tolerances -->`` becomes the table of every tolerance in
   :mod:`verification.tolerances`, with the ``#:`` comment that states where the value comes from.
+* ``<!-- masv:analysis -->`` becomes the table of a case's ``[analysis]`` settings: the fields of
+  :class:`verification.cases.Analysis`, their defaults and the comments beside them.
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 CLI_MARK = "<!-- masv:cli -->"
 TOL_MARK = "<!-- masv:tolerances -->"
+ANALYSIS_MARK = "<!-- masv:analysis -->"
 
 
 def _cell(text) -> str:
@@ -104,10 +107,31 @@ def tolerance_table() -> str:
     return "\n".join(rows) + "\n"
 
 
+def analysis_table() -> str:
+    """The fields of ``verification.cases.Analysis`` with their defaults and trailing comments."""
+    source = (ROOT / "verification" / "cases.py").read_text(encoding="utf-8")
+    lines = source.splitlines()
+    cls = next(n for n in ast.parse(source).body if isinstance(n, ast.ClassDef) and n.name == "Analysis")
+    rows = ["| `[analysis]` key | default | meaning |", "|---|---|---|"]
+    for node in cls.body:
+        if not (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)):
+            continue
+        comment = [lines[node.lineno - 1].partition("#")[2].strip()]
+        k = node.end_lineno
+        while k < len(lines) and lines[k].lstrip().startswith("#") and "=" not in lines[k].partition("#")[0]:
+            comment.append(lines[k].lstrip()[1:].strip())
+            k += 1
+        default = ast.get_source_segment(source, node.value) if node.value is not None else ""
+        rows.append(f"| `{node.target.id}` | `{_cell(default)}` | {_cell(' '.join(comment))} |")
+    return "\n".join(rows) + "\n"
+
+
 def on_page_markdown(markdown: str, page=None, config=None, files=None, **kwargs) -> str:
     """MkDocs event: fill in the generated parts of a page."""
     if CLI_MARK in markdown:
         markdown = markdown.replace(CLI_MARK, cli_reference())
     if TOL_MARK in markdown:
         markdown = markdown.replace(TOL_MARK, tolerance_table())
+    if ANALYSIS_MARK in markdown:
+        markdown = markdown.replace(ANALYSIS_MARK, analysis_table())
     return markdown
