@@ -88,3 +88,27 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     assert "masv verify" in cli and "--baselines" in cli
     assert "pendulum_frequency_hz" in (site / "reference" / "api" / "masv" / "index.html").read_text()
     assert "load_resonance_frequency_hz" in (site / "tutorials" / "simplex_resonances" / "index.html").read_text()
+
+
+TOP_DIRS = ("masv", "fem_models", "multibody", "verification", "tests", "benchmarks", "docs", "examples")
+
+
+def test_readme_is_a_short_guide_with_the_two_commands():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 300
+    ci = (ROOT / ".ci" / "run").read_text()
+    test_cmd = next(line for line in ci.splitlines() if "pytest" in line and not line.startswith("#"))
+    assert "python -m pip install . && masv verify" in text
+    assert test_cmd.split("&&", 1)[1].strip() in text            # the README's test command is what CI runs
+
+
+def _named_paths(text: str):
+    for m in re.finditer(r"`((?:%s)/[A-Za-z0-9_./-]*[A-Za-z0-9_])`" % "|".join(TOP_DIRS), text):
+        yield m.group(1)
+
+
+def test_every_repository_path_named_in_readme_and_docs_exists():
+    sources = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    missing = [(src.relative_to(ROOT).as_posix(), p) for src in sources for p in _named_paths(src.read_text())
+               if not (ROOT / p).exists()]
+    assert not missing
