@@ -88,6 +88,30 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     assert "masv verify" in cli and "--baselines" in cli
     assert "pendulum_frequency_hz" in (site / "reference" / "api" / "masv" / "index.html").read_text()
     assert "load_resonance_frequency_hz" in (site / "tutorials" / "simplex_resonances" / "index.html").read_text()
+    assert not _unresolved_and_external(site)
+
+
+def _unresolved_and_external(site: Path) -> list:
+    """Local links and resources of the built pages that do not resolve, and resources (scripts,
+    styles, images, fonts) loaded from elsewhere: the site must work offline.  Links to other
+    sites (``<a href="https://...">``) are allowed.  ``404.html`` is served at the site's root
+    with absolute paths, so it is left out."""
+    bad = []
+    for page in site.rglob("*.html"):
+        if page.name == "404.html" and page.parent == site:
+            continue
+        for tag, url in re.findall(r'<(\w+)[^>]*?\b(?:href|src)="([^"]*)"', page.read_text()):
+            if url.startswith(("http://", "https://", "//")):
+                if tag != "a":
+                    bad.append((page.relative_to(site).as_posix(), url))
+                continue
+            path = url.split("#")[0].split("?")[0]
+            if not path or url.startswith(("mailto:", "data:", "javascript:")):
+                continue
+            target = page.parent / path
+            if not (target / "index.html" if path.endswith("/") else target).exists():
+                bad.append((page.relative_to(site).as_posix(), url))
+    return bad
 
 
 TOP_DIRS = ("masv", "fem_models", "multibody", "verification", "tests", "benchmarks", "docs", "examples")
@@ -112,3 +136,13 @@ def test_every_repository_path_named_in_readme_and_docs_exists():
     missing = [(src.relative_to(ROOT).as_posix(), p) for src in sources for p in _named_paths(src.read_text())
                if not (ROOT / p).exists()]
     assert not missing
+
+
+def test_the_site_link_check_finds_broken_links_and_remote_resources(tmp_path):
+    (tmp_path / "guide").mkdir()
+    (tmp_path / "guide" / "index.html").write_text("ok")
+    (tmp_path / "index.html").write_text(
+        '<a href="guide/">fine</a><a href="https://example.org/">a link out</a><a href="#top">here</a>'
+        '<a href="missing/">broken</a><script src="https://cdn.example.org/x.js"></script><img src="fig.png">')
+    assert sorted(_unresolved_and_external(tmp_path)) == [
+        ("index.html", "fig.png"), ("index.html", "https://cdn.example.org/x.js"), ("index.html", "missing/")]
