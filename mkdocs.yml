@@ -3,6 +3,8 @@ site_description: Cross-verification of the MASV thrust-vector-control model aga
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  hooks.py
 
 theme:
   name: material

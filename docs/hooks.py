@@ -51,8 +51,6 @@ def _argument_row(action: argparse.Action) -> str:
         facts.append("one of " + ", ".join(f"`{c}`" for c in action.choices))
     if action.required and action.option_strings:
         facts.append("required")
-    if isinstance(action, argparse._AppendAction):
-        facts.append("repeatable")
     if action.default not in (None, False, argparse.SUPPRESS) and action.option_strings:
         facts.append(f"default `{action.default}`")
     return f"| {name} | {_cell(_help(action))} | {_cell('; '.join(facts))} |"
@@ -81,7 +79,7 @@ def cli_reference() -> str:
                 "```text", sub.format_usage().strip(), "```", ""]
         rows = [a for a in sub._actions if not isinstance(a, argparse._HelpAction)]
         if rows:
-            out += ["| argument | meaning | |", "|---|---|---|"] + [_argument_row(a) for a in rows]
+            out += ["| argument | meaning | notes |", "|---|---|---|"] + [_argument_row(a) for a in rows]
     return "\n".join(out) + "\n"
 
 
