@@ -4,7 +4,8 @@ A benchmark does not write its figures into prose that ages: it calls :func:`run
 :func:`record`), which replaces its own section of ``RESULTS.md`` with what it printed, the command
 that regenerates it, the source revision and the machine.  Other sections are kept as they are.
 
-The file is replaced atomically (written beside it, then ``os.replace``) under an exclusive
+The file is replaced atomically (``masv.files.atomic_write_text``: written beside it, then moved
+over it) under an exclusive
 ``flock`` of a lock file beside it, so two benchmarks finishing at once both land and a kill leaves
 the old or the new file, never half of one.
 
@@ -25,8 +26,9 @@ import re
 import shlex
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+from masv.files import atomic_write_text
 
 #: The results file next to this module.
 RESULTS = Path(__file__).with_name("RESULTS.md")
@@ -95,21 +97,6 @@ def replace_section(text: str, name: str, new: str) -> str:
     return text.rstrip("\n") + "\n\n" + new
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 def record(name: str, title: str, body: str, command: str, *, path: Path = RESULTS, **meta) -> Path:
     """Replace the section ``name`` of ``path`` (``RESULTS.md``) with ``body``; returns the path.
 
@@ -122,7 +109,7 @@ def record(name: str, title: str, body: str, command: str, *, path: Path = RESUL
     with open(lock, "a") as lk:
         fcntl.flock(lk, fcntl.LOCK_EX)
         old = path.read_text(encoding="utf-8") if path.exists() else HEADER
-        _write_atomic(path, replace_section(old, name, new))
+        atomic_write_text(path, replace_section(old, name, new))
     return path
 
 

@@ -28,7 +28,7 @@ RULES = {
                             r"|\b(?:on|of|from) main\b(?! (?:process|thread|loop|module|program))"
                             r"|\bmain \([0-9a-f]{7,40}\)"
                             r"|\b(?:before|after) (?:the|this|that) merges?\b"),
-    "a load average": r"\bload averages?\b|\b(?:at|under|beside) load \d",
+    "the machine's load": r"\bload[ ]averages?\b|\b(?:at|under|beside) load \d",
     "who ran what beside whom": (r"\b(?:engineer|developer)s?'s? (?:jobs?|runs?)\b"
                                  r"|\bheavy[- ]?(?:job[- ]?)?(?:lock|queue)\b|heavy\.lock"
                                  r"|\bbeside (?:two|three|four|other|another|the other)\b[^.\n]*\bjobs?\b"),
@@ -57,7 +57,7 @@ def offending_lines(text: str):
     for k, line in enumerate(text.splitlines(), 1):
         cleaned = ALLOWED.sub("", line)
         for name, rx in compiled.items():
-            if rx.search(cleaned) and not (name == "a load average" and MEASURES_LOAD.search(line)):
+            if rx.search(cleaned) and not (name == "the machine's load" and MEASURES_LOAD.search(line)):
                 yield name, k, line.strip()
 
 
@@ -66,7 +66,7 @@ def offending_lines(text: str):
     ("the fix of issue 12 (see #12)", "an issue number"),
     ("RBE2 (default, the lead's rigid fittings)", "who leads"),
     ("on this branch, against main (29b8df2)", "a branch as history"),
-    ("at load 3-5 beside two other engineers' jobs", "a load average"),
+    ("at load 3-5 beside two other engineers' jobs", "the machine's load"),
     ("nice 10 beside two other engineers' jobs", "who ran what beside whom"),
     ("under the heavy-job lock", "who ran what beside whom"),
 ])
