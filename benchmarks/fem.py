@@ -5,7 +5,7 @@ Size sweep (``--sweep``): the core stage at four mesh sizes up to at least 200,0
 size in its own process (so its peak memory is its own max RSS): DoF, mesh and assembly time, the
 modes to 100 Hz (``compute_modal_data(f_max_hz=100)``) with the exact residual, time and peak
 memory per size, and the fitted growth exponent ``t ~ DoF^p`` (least squares in log-log) of each
-phase.  Target (issue 12): the 200,000-DoF model under 90 s and 8 GB.
+phase.  Target: the 200,000-DoF model under 90 s and 8 GB.
 
 The figures are recorded in ``benchmarks/RESULTS.md`` (sections ``fem`` and ``fem-sweep``) by the
 run itself (``benchmarks/results.py``).
@@ -87,7 +87,7 @@ def run(maxh, n_modes_list):
 SWEEP_MAXH = (0.2, 0.14, 0.11, 0.08)
 #: Modes kept: every mode up to this frequency (Hz).
 SWEEP_F_MAX_HZ = 100.0
-#: Issue 12 target at 200,000 DoF.
+#: Target at 200,000 DoF.
 TARGET_S, TARGET_GB, TARGET_DOFS = 90.0, 8.0, 200_000
 
 
@@ -129,7 +129,7 @@ def sweep(maxhs, out=None) -> list:
         r = json.loads(p.stdout.strip().splitlines()[-1])
         rows.append(r)
         print(f"maxh {h}: {r['fe_dofs']} FE DoF, {r['total_s']:.1f} s, {r['peak_rss_gb']:.2f} GB", flush=True)
-    print(f"\n1-min load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (times are wall clock)")
+    print(f"\n1-min load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (times are wall clock)")
     print("| maxh m | FE DoF (estimate) | modes to 100 Hz | mesh s | assembly s | eigen s | exact residual s | "
           "total s | peak RSS GB | K_s[0] MN/m | pendulum[0] Hz |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")

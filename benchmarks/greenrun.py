@@ -1,4 +1,4 @@
-"""Green Run programme (issue 14): apparent notch against command amplitude, per nonlinear option.
+"""Green Run programme: apparent notch against command amplitude, per nonlinear option.
 
 For one case (default single-engine, --quick settings), the V12 programme
 (:mod:`verification.suite.nonlinear`: a stepped sine of 9 dwells over ±20 % of the linear notch per
@@ -14,7 +14,7 @@ Usage: python benchmarks/greenrun.py [--case single-engine] [--options off frict
 
 ``--report`` writes the ``masv greenrun`` report (term-by-term table, the shift's parts, the
 explanation in words, the figure) of stored rows without simulating: the core-stage rows measured
-for the README (``benchmarks/data/greenrun-core-stage-quick.json``, its ``about`` says how).
+for the user guide (``benchmarks/data/greenrun-core-stage-quick.json``, its ``about`` says how).
 """
 from __future__ import annotations
 

@@ -84,7 +84,7 @@ def read_and_solve(d: str, case: str) -> None:
     print(f"import + modes + residual: {t_import + t_modes:.1f} s (target < 120 s); peak RSS {rss_gb():.2f} GB "
           f"(target < 8 GB)")
     with open("/proc/loadavg") as fh:
-        print(f"load average at the end: {fh.read().split()[:3]}")
+        print(f"/proc/loadavg at the end: {fh.read().split()[:3]}")
 
 
 def main(argv=None):

@@ -8,7 +8,7 @@ difference over its peak).  Prints a table (wall s, simulated s per wall s, ms p
 iterations and Jacobian evaluations per run, error) and the JSON record.
 Uses the fast Exudyn module (``sys.exudynFast = True`` before importing exudyn).
 
-``--solver-sweep`` (issue 12): on core-stage-ambient at h = 1e-4 s, each of Exudyn's solver
+``--solver-sweep``: on core-stage-ambient at h = 1e-4 s, each of Exudyn's solver
 settings in :data:`SOLVER_VARIANTS` (and Craig-Bampton mode counts ``--sweep-modes``) against the
 default of ``multibody.simulate``: wall and CPU time, simulated s per wall s and per CPU s, Newton
 iterations and Jacobians, the stroke error against h = 2.5e-5 s (same settings) and the largest
@@ -47,7 +47,7 @@ from multibody.exudyn_model import build_exudyn_model  # noqa: E402
 from multibody.simulate import simulate, suggest_step  # noqa: E402
 
 
-#: Core-stage simulated seconds per wall second at h = 1e-4 s: target of issue 12 and the figure
+#: Core-stage simulated seconds per wall second at h = 1e-4 s: the target and the figure
 #: before it (idle machine), with the stroke error against h = 2.5e-5 s then (fraction of peak).
 TARGET_RATE, BASELINE_RATE, BASELINE_ERR = 0.1, 0.025, 2e-4
 
@@ -179,7 +179,7 @@ def solver_sweep(t_end: float, n_modes: int, sweep_modes=(), h=1e-4, h_ref=2.5e-
 
 def sweep_table(sw: dict) -> str:
     rows = [f"{sw['case']}, h = {sw['h']:g} s, t_end = {sw['t_end']:g} s, error = RMS(x_a - x_a[h_ref = {sw['h_ref']:g} s]) "
-            f"/ peak; 1-min load average {sw['load_average_1min']:.1f}",
+            f"/ peak; 1-min load {sw['load_average_1min']:.1f}",
             "| variant | CB coordinates | wall s | CPU s | sim-s/wall-s | Newton | Jacobians | err x_a | max diff from default |",
             "|---|---|---|---|---|---|---|---|---|"]
     for r in sw["rows"]:
@@ -246,7 +246,7 @@ def main(argv=None):
     if args.profile:
         p = profile_case(args.cases[-1], args.t_end, args.n_modes, body=args.bodies[-1])
         print(f"cProfile of {p['case']} ({p['body']} body), {p['t_end']:g} s at h = {p['h']:g} s: {p['profiled_s']:.2f} s "
-              f"profiled; 1-min load average {os.getloadavg()[0]:.1f}")
+              f"profiled; 1-min load {os.getloadavg()[0]:.1f}")
         print("| function | calls | own s | cumulative s | cumulative share |\n|---|---|---|---|---|")
         for k, v in sorted(p["functions"].items(), key=lambda kv: -kv[1]["cumulative_s"]):
             print(f"| {k} | {v['calls']} | {v['own_s']:.3f} | {v['cumulative_s']:.3f} | "
@@ -257,14 +257,14 @@ def main(argv=None):
     steps = (1e-3, None, 1e-4) if args.steps is None else tuple(h or None for h in args.steps)
     results = [run_case(c, args.t_end, args.n_modes, steps=steps, body=b) for c in args.cases for b in args.bodies]
     print(f"t_end = {args.t_end} s, error = RMS(x_a - x_a[h_ref]) / peak (same body), h_ref = {results[0]['h_ref']} s; "
-          f"1-min load average {os.getloadavg()[0]:.1f}")
+          f"1-min load {os.getloadavg()[0]:.1f}")
     print(table(results))
     for c in results:
         for r in c["runs"]:
             if c["case"].startswith("core-stage") and abs(r["h"] - 1e-4) < 1e-12:
                 print(f"{c['case']} ({c['body']} body) at h = 1e-4 s: {r['sim_s_per_wall_s']:.3f} sim-s per wall-s, "
-                      f"{r['sim_s_per_cpu_s']:.3f} per CPU-s; target {TARGET_RATE:g} (issue 12), baseline "
-                      f"{BASELINE_RATE:g} (main before issue 12, idle machine): "
+                      f"{r['sim_s_per_cpu_s']:.3f} per CPU-s; target {TARGET_RATE:g}, baseline "
+                      f"{BASELINE_RATE:g} (before the performance work, idle machine): "
                       f"{r['sim_s_per_wall_s'] / BASELINE_RATE:.2f}x the baseline (wall), stroke error "
                       f"{100 * r['rms_err_over_peak_x_a']:.3f} % of peak (baseline {100 * BASELINE_ERR:.2f} %)")
     for line in body_comparison(results):

@@ -1,6 +1,6 @@
 """Benchmark: a MASV sweep on Dask, samples per second with 1 and 2 local workers against a plain loop.
 
-Issue 13 targets, on the 2-core machine: scaling ratio (2 workers over 1) at least 1.7, and the
+Targets, on a 2-core machine: scaling ratio (2 workers over 1) at least 1.7, and the
 sweep's overhead over a plain loop in one process under 10 % at 2,000 samples.
 
 Run: ``PYTHONPATH=. python benchmarks/sweep.py [--case core-stage-ambient] [--quick] [--samples 2000]``.
@@ -14,7 +14,7 @@ workers), so the plain loop and a worker do the same work.  Figures printed, per
 wall time, samples/s, and the CPU seconds per sample summed over the processes that evaluated the
 samples.  On a loaded machine the wall-clock ratios measure the other users as much as the sweep;
 the CPU time per sample per worker does not (a worker that gets half a core takes twice the wall
-time for the same CPU time), so it is printed beside the load average: the Dask overhead in CPU
+time for the same CPU time), so it is printed beside the machine's load: the Dask overhead in CPU
 terms is ``cpu/sample (Dask) / cpu/sample (loop) - 1``.  Extrapolation to 2,000 samples (when a
 smaller count is measured on the slow core-stage case) uses only the per-sample figures and the
 fixed costs measured here: ``t(N) = t_fixed + N t_sample``.
@@ -33,7 +33,7 @@ import time  # noqa: E402
 
 
 def _load() -> str:
-    return "load average %.2f %.2f %.2f" % os.getloadavg()
+    return "load %.2f %.2f %.2f (1, 5, 15 min)" % os.getloadavg()
 
 
 def main(argv=None) -> int:

@@ -4,9 +4,9 @@ Runs :func:`verification.runner.run_case` on each case (default and/or ``--quick
 prints, per step of the runner ("FEM mesh", "V4 residual vs all modes", ...), the wall time, the
 CPU time of the main process (all its threads: on a machine loaded by other jobs the CPU time is the
 steadier figure), the share of the run's wall time, and the step's figure of the baseline profile
-(``BASELINE``: main before issue 12, core-stage-ambient default, idle 2-core machine, the figures
+(``BASELINE``: the runner before the performance work, core-stage-ambient default, idle 2-core machine, the figures
 of ``verification.runner.FEM_STEPS`` as first measured).  The totals are compared with the targets
-of issue 12: default under 30 s, ``--quick`` under 15 s, and with the baseline totals (80 s
+of the performance work: default under 30 s, ``--quick`` under 15 s, and with the baseline totals (80 s
 default, 60 s quick, idle), as ratios.  The worker processes of ``verification.workers`` (V3's beam
 and V4 from the start, V9's simulation) are timed as a whole: their CPU seconds are printed beside
 the main process's, and the step that waits for a worker shows only the wait.
@@ -33,7 +33,7 @@ import results  # noqa: E402  (benchmarks/results.py, before this directory leav
 # benchmarks/multibody.py is named like the package: drop this directory so `import multibody` finds it
 sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-#: Per-step wall seconds before issue 12 (core-stage-ambient default, idle machine): the runner's
+#: Per-step wall seconds before the performance work (core-stage-ambient default, idle machine): the runner's
 #: first profile (``verification.runner.FEM_STEPS``), kept here because the runner's table is an
 #: estimate of the time left and may be updated.
 BASELINE = {"FEM mesh": 7.4, "FEM modes + exact residual": 3.8, "MASV": 0.1, "Exudyn model": 8.1,
@@ -41,7 +41,7 @@ BASELINE = {"FEM mesh": 7.4, "FEM modes + exact residual": 3.8, "MASV": 0.1, "Ex
             "V5 geometry": 3.0, "V6 spring eigenfrequencies": 0.7, "V7 load stiffness": 0.1,
             "V8 closed loop": 13.3, "V9 step response": 19.9, "V10 cutoff convergence": 0.1,
             "V11 baseline": 0.5, "plots": 0.1}
-#: Totals before issue 12 (idle machine, s) and the targets of issue 12 (s).
+#: Totals before the performance work (idle machine, s) and its targets (s).
 BASELINE_TOTAL = {"default": 80.0, "quick": 60.0}
 TARGET_TOTAL = {"default": 30.0, "quick": 15.0}
 
@@ -100,7 +100,7 @@ def table(r: dict) -> str:
     mode = r["mode"]
     rows = [(f"{r['case']} ({mode}): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU in the main process + "
              f"{r['cpu_workers_s']:.1f} s in worker processes (V3 beam + V4, V9 simulation), {r['passed']}/{r['checks']} "
-             f"checks pass, 1-min load average {r['load_average_1min']:.1f} on {os.cpu_count()} cores"),
+             f"checks pass, 1-min load {r['load_average_1min']:.1f} on {os.cpu_count()} cores"),
             "| step | wall s | CPU s | share of run | baseline s (idle) | baseline / now (wall) |",
             "|---|---|---|---|---|---|"]
     for s in sorted(r["steps"], key=lambda s: -s["wall_s"]):

@@ -105,7 +105,7 @@ class SparseCholesky:
     its own fill-reducing ordering, supernodal, only ``L`` stored); ``solve(b)`` for ``b`` of shape
     ``(n,)`` or ``(n, k)``.
 
-    Issue 12 (FEM at scale): SuperLU, even in symmetric mode with minimum-degree ordering of
+    FEM at scale: SuperLU, even in symmetric mode with minimum-degree ordering of
     ``A^T + A``, stores ``L`` and ``U`` with a poorer ordering.  Measured on a single-engine mesh of
     58,949 DoF (one process, CPU s): SuperLU 27.8 s and 65.9 M nonzeros in ``L + U`` (about 0.8 GB),
     this factor 7.9 s and 0.26 GB; the solutions agree to 1.3e-11 relative.  SuperLU's fill is the
@@ -115,7 +115,7 @@ class SparseCholesky:
     From :data:`PARDISO_MIN_DOFS` unknowns on, :func:`spd_lu` uses MKL PARDISO's Cholesky instead
     (:mod:`fem_models.pardiso`; below it every number keeps its digits). First measured (``pypardiso``, already a dependency for the
     import's inertia check, METIS ordering, one thread) on the clamped core stage shifted by
-    ``(2 pi)^2 M``, 194,538 DoF, load average 9.6: factor 11.4 s against this one's 39.9 s, one
+    ``(2 pi)^2 M``, 194,538 DoF, a loaded machine: factor 11.4 s against this one's 39.9 s, one
     solve 0.34 s against 0.76 s, 64.8 M nonzeros in its ``L`` (0.52 GB) against this factor's 0.56 GB;
     solutions within 4.1e-12.
     """
@@ -180,7 +180,7 @@ def spd_lu(A):
     stiffness with the gimbals held) with a ``solve(b)`` method: :class:`SparseCholesky` below
     :data:`PARDISO_MIN_DOFS` unknowns, :class:`fem_models.pardiso.PardisoCholesky` from there on.
 
-    Before issue 12's scale work this was SuperLU in symmetric mode with minimum-degree ordering
+    Before the FEM-at-scale work this was SuperLU in symmetric mode with minimum-degree ordering
     of ``A^T + A`` (half the fill of COLAMD on the 15k-DoF core stage); the sparse Cholesky has
     again 3x less memory and is 3.5x faster at 59k DoF, solutions within 1.3e-11; PARDISO is a
     further 2.8x on the factor and 2.2x on a solve at 193k DoF."""

@@ -1,12 +1,12 @@
 """Sparse Cholesky factor of a large symmetric positive definite matrix by MKL PARDISO.
 
-Issue 12 (FEM at scale): the shift-invert operator ``K - sigma M`` of the Lanczos solve and the
+FEM at scale: the shift-invert operator ``K - sigma M`` of the Lanczos solve and the
 held stiffness of the exact residual are the costs that grow fastest with the mesh
 (``benchmarks/fem.py --sweep``).  NGSolve's supernodal sparse Cholesky
 (:class:`fem_models.modes.SparseCholesky`) factorised the clamped 194,538-DoF core stage in 39.9 s;
 PARDISO's (``mtype = 2``, real symmetric positive definite, METIS nested dissection) in 11.4 s, one
-solve 0.34 s against 0.76 s, with solutions within 4.1e-12 (measured on this machine, issue 12's
-note).  :func:`fem_models.modes.spd_lu` uses this factor from :data:`fem_models.modes.PARDISO_MIN_DOFS`
+solve 0.34 s against 0.76 s, with solutions within 4.1e-12 (measured on the project's 2-core
+machine).  :func:`fem_models.modes.spd_lu` uses this factor from :data:`fem_models.modes.PARDISO_MIN_DOFS`
 unknowns on, below it NGSolve's (the embedded cases, up to 25,671 DoF, keep their digits).
 
 Reproducibility: PARDISO runs on ONE thread here (``mkl_domain_set_num_threads(1, PARDISO)``), as

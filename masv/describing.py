@@ -1,4 +1,4 @@
-"""Describing functions: amplitude-dependent linear equivalents of the load-path nonlinearities (issue 14).
+"""Describing functions: amplitude-dependent linear equivalents of the load-path nonlinearities (SPEC V12).
 
 For a sinusoidal input ``x = A sin(w t)`` the describing function of a nonlinearity ``y(x, x')``
 is the first Fourier harmonic of ``y`` divided by the input (Gelb & Vander Velde, *Multiple-Input

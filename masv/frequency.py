@@ -1,4 +1,4 @@
-"""Fast frequency response of a MASV model exploiting its structure (``shared/notes/performance.md``).
+"""Fast frequency response of a MASV model exploiting its structure (``benchmarks/frf.py`` times it).
 
 The modal part is diagonal, so its transfer from generalised loads to modal slopes is
 ``T(s) = [E_pos; s E_vel] diag(1/(s^2 + 2 zeta omega s + omega^2)) E_in``: one matrix product over

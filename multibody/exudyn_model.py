@@ -6,7 +6,7 @@ Model (SPEC Section 7)
   reference node of the floating frame is fixed to ground (``ObjectJointGeneric``, all 6 axes).
   Static modes (recorded in ``model.metadata["static_modes"]``):
 
-  * ``"RBE2"`` (default, the lead's rigid fittings): ``ComputeHurtyCraigBamptonModes(RBE2)`` with
+  * ``"RBE2"`` (default, rigid fittings): ``ComputeHurtyCraigBamptonModes(RBE2)`` with
     the clamp as the FIRST interface (excluded: its rigid motion is the floating frame, which is
     grounded, so every clamp node is fixed = Dirichlet clamp) and every gimbal / actuator patch as a
     further interface whose nodes follow a rigid-body motion about the patch's weighted centroid.
@@ -30,7 +30,7 @@ Model (SPEC Section 7)
   counterpart.  The actuators add none.
 
 - Structure body (``structure_body``): ``"ffrf"`` is the ``ObjectFFRFreducedOrder`` above;
-  ``"linear"`` (clamped RBE2 only; issue 12) puts the same ``M_r``, ``K_r``, ``D_r`` and gravity
+  ``"linear"`` (clamped RBE2 only) puts the same ``M_r``, ``K_r``, ``D_r`` and gravity
   load in a constant-matrix ``ObjectGenericODE2`` whose coordinates are the patch motions (a rigid
   node at each gimbal point, a point node at each actuator patch centroid, one generic node for the
   actuator patch rotations and the eigenmodes), :mod:`multibody.linear_body`: the same model up to

@@ -1,4 +1,4 @@
-"""Linear constant-matrix structure body (issue 12): the clamped RBE2 thrust structure as one
+"""Linear constant-matrix structure body: the clamped RBE2 thrust structure as one
 ``ObjectGenericODE2`` in place of ``ObjectFFRFreducedOrder``.
 
 Why it is the same model

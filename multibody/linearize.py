@@ -29,7 +29,7 @@ The static equilibrium is solved with the actuators frozen (``x_i = 0``, springs
 gravity and thrust; the DPF state is set to its steady value ``z_d = tau_d f0 / A_p``.  The actuator
 equations are linear, so this choice of ``x_i`` does not change the Jacobians.
 
-The linearisation point (issue 10 item 2): ``point="reference"`` (what the verification compares)
+The linearisation point: ``point="reference"`` (what the verification compares)
 takes every Jacobian at the reference configuration ``q = 0`` (the undeformed geometry MASV and
 its FE modes are built on) with the preload of the loaded equilibrium, i.e. its joint reactions
 ``lambda0`` in ``H`` and the loads themselves in ``K = -dF/dq``.  That is the linearisation SPEC 4.2

@@ -1,4 +1,4 @@
-"""Nonlinear elements of the Exudyn TVC model (issue 14): friction, deadband, bearing, load spring.
+"""Nonlinear elements of the Exudyn TVC model (SPEC V12): friction, deadband, bearing, load spring.
 
 The options and their parameters are :class:`fem_models.hardware.nonlinear.Nonlinear` (its
 docstring has the TOML layout and the laws).  :func:`multibody.exudyn_model.build_exudyn_model`

@@ -3,7 +3,7 @@
 Integrator: Exudyn's generalized-alpha (``spectral_radius`` rho_inf, default 0.9; 1.0 is the
 trapezoidal rule without numerical damping), ODE1 actuator states integrated together with the
 ODE2 structure/engine coordinates; modified Newton with ``relativeTolerance = 1e-6``
-(``notes/exudyn.md``: the default 1e-8 stalls for small excitations).
+(Exudyn's default 1e-8 stalls for small excitations).
 
 Newton Jacobian (the cost): by default Exudyn differentiates item by item, so the Jacobian lacks
 the actuator cross terms (spring force <- ``x_i``, ODE1 right-hand side <- ``x_a``).  For h ~ 1e-3

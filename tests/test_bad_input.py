@@ -1,4 +1,4 @@
-"""Bad input is refused up front (issue 9): one row per class of bad input, over every field class
+"""Bad input is refused up front: one row per class of bad input, over every field class
 of the case TOML, the config files themselves and every command-line option of every command.
 
 Each row must exit 2 within seconds, print a message naming the field, write nothing (no report

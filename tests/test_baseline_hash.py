@@ -1,4 +1,4 @@
-"""V11 baselines keyed by content (issue 9): the key follows the physics and the settings that
+"""V11 baselines keyed by content: the key follows the physics and the settings that
 determine the baseline values, not the case name."""
 from __future__ import annotations
 
@@ -69,7 +69,7 @@ def test_swapping_two_actuators_names_changes_the_key():
     (("hardware", "gravity"), [0.0, 0.0, -9.81]), (("hardware", "structure", "params", "arm_depth"), 0.14),
     (("hardware", "structure", "material", "E"), 2.1e11), (E0 + ("nozzle", "sections"), 256),
     (A0 + ("engine_point",), [0.75, 0.0, -0.56]),
-    (("analysis", "condensation"), "paper"), (("analysis", "damped_static_modes"), False),   # both move V11 (issue 10)
+    (("analysis", "condensation"), "paper"), (("analysis", "damped_static_modes"), False),   # both move V11
 ])
 def test_what_determines_the_values_changes_the_key(path, value):
     assert baseline_key(_case("single-engine", (path, value)), False) != baseline_key(load_case("single-engine"), False)

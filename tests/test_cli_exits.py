@@ -1,4 +1,4 @@
-"""How the command line ends (issue 9): one line and exit 130/143 on SIGINT/SIGTERM, exit 3 with
+"""How the command line ends: one line and exit 130/143 on SIGINT/SIGTERM, exit 3 with
 the traceback in a log file on an internal error, exit 2 (and the earlier report untouched) when
 bad input is found only inside a case.  Never a traceback on the terminal."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Property-based: mutated valid configs never give a traceback (issue 9).
+"""Property-based: mutated valid configs never give a traceback.
 
 Hypothesis (derandomized, bounded) mutates the rs25-simplex and single-engine cases: it replaces
 values by other types, signs and magnitudes, deletes keys and adds keys, one to three times, and

@@ -1,4 +1,4 @@
-"""The Craig-Bampton basis cache of the Exudyn model (issue 12): reused only for the same content,
+"""The Craig-Bampton basis cache of the Exudyn model: reused only for the same content,
 and a model built from the cache is the model computed afresh."""
 from __future__ import annotations
 

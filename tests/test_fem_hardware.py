@@ -65,7 +65,7 @@ def test_parsed_hardware_equals_the_toml_values(name):
         assert e.pitch_axis.tolist() == te["pitch_axis"] and e.yaw_axis.tolist() == te["yaw_axis"]
         assert e.thrust == te["thrust"] and e.thrust_direction.tolist() == te["thrust_direction"]
         assert e.nozzle == NozzleGeometry(**te["nozzle"])
-        assert e.K_n.tolist() == te["K_n"] and e.D_n.tolist() == te["D_n"]      # representative values (issue 10)
+        assert e.K_n.tolist() == te["K_n"] and e.D_n.tolist() == te["D_n"]      # representative values
     rs25 = actuator_preset("rs25")
     for a, ta in zip(hw.actuators, t["actuators"]):
         assert (a.name, a.engine) == (ta["name"], ta["engine"])

@@ -93,7 +93,7 @@ def test_axis_rotates_the_body():
 
 
 def test_mass_properties_cache_returns_the_computed_values_and_cannot_be_corrupted():
-    """Issue 12: the revolved-shell integration is done once per geometry; the cached result is
+    """The revolved-shell integration is done once per geometry; the cached result is
     the uncached one bit for bit, for equal geometries only."""
     from fem_models.hardware import nozzle as nz
 

@@ -1,4 +1,4 @@
-"""Flight boundary conditions (issue 11): a free-free structure with the vehicle's rigid-body modes.
+"""Flight boundary conditions: a free-free structure with the vehicle's rigid-body modes.
 
 Closed forms: the rigid-body mass matrix against the mesh's exact volume integrals plus the engines
 and the payload; the inertia-relief residual against the dense sum over every elastic mode; the

@@ -1,4 +1,4 @@
-"""Issue 14 (Green Run): nonlinear elements against closed forms, describing functions, identification.
+"""The Green Run: nonlinear elements against closed forms, describing functions, identification.
 
 Closed forms: Coulomb oscillator decay 4 F_c / k per cycle; the dead-zone describing function
 (Slotine & Li Eq. 5.17) and the cubic one against an independent quadrature; the bearing spring in
@@ -176,7 +176,7 @@ def test_bearing_in_series_moves_the_notch_by_the_series_law(coarse):
     from verification.identify import linear_notch_hz
 
     hw, mesh = coarse
-    # the series law of the bearing and the structure alone: the shipped gimbal spring K_n (issue 10)
+    # the series law of the bearing and the structure alone: the shipped gimbal spring K_n
     # bypasses the bearing block (multibody.gimbal: structure to engine), a parallel path the law has not
     hw = dataclasses.replace(hw, engines=tuple(dataclasses.replace(e, K_n=np.zeros((3, 3)), D_n=np.zeros((3, 3)))
                                                for e in hw.engines))
@@ -307,7 +307,7 @@ def test_gimbal_damping_enters_masv_where_exudyn_has_it(coarse):
 
     With every FE mode dynamic in MASV (cutoff above all of them).  At the case's 100 Hz cutoff
     MASV's shift is 0.72 of Exudyn's at every c from 2e4 to 2e5 N m s/rad: the quasi-static
-    residual flexibility carries no gimbal damping (the damping finding of issue 10); for the
+    residual flexibility carries no gimbal damping; for the
     dampers V12 meets (c < 1e5) that is below 0.3 % of the notch."""
     from masv.analysis import piston_antiresonance_hz
     from verification.describing_model import equivalent_model
@@ -462,7 +462,7 @@ def test_block_node_limits_are_the_bearing_only_and_the_no_bearing_models(block_
 def test_block_node_balances_the_block_torque(block_inputs):
     """At any w the block's torque balance holds on MASV's outputs: A F = Z_b delta + i w c theta_b
     (massless block; delta = theta_b - theta_e from the <engine>-block and engine rotations), and
-    the rotations' residual share (S_res) off: MASV's residual carries no gimbal damping (issue 10),
+    the rotations' residual share (S_res) off: MASV's residual carries no gimbal damping,
     so with it the balance holds to the residual's share of theta_b (2e-6 here)."""
     from masv import signals
     from masv.frequency import frequency_response

@@ -1,4 +1,4 @@
-"""``masv greenrun`` (issue 14 target): input checked before any model is built; the term set and
+"""``masv greenrun``: input checked before any model is built; the term set and
 the term-by-term table obey their definitions (each term alone, all together, thrust = hot-fire
 linear minus ambient linear; the sum of the terms plus the interaction is the all-on shift)."""
 from __future__ import annotations

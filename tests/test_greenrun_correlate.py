@@ -1,4 +1,4 @@
-"""Issue 14: correlation honesty and the `masv correlate` command.
+"""Correlation honesty and the `masv correlate` command.
 
 "Measured" data: the Exudyn model of the shipped hardware (gimbal springs K_n/D_n on) with a
 gimbal bearing the fit is not told (K_b = 2e7 N m/rad, its gimbal block 20 kg / 1 kg m^2),
@@ -45,7 +45,7 @@ def setup(request):
     # bearing, MASV at 250 Hz differs from Exudyn by 1.1e-3 RMS in this band (undamped, K_n on;
     # 3.4e-4 at 1000 Hz), which at n = 480 biases K_b by +1.8 % (0.9 standard errors, measured on
     # noise-free data): the formulations' agreement, not the bearing model, and not what this
-    # test is about (README, Green Run section).
+    # test is about (docs/guide/correlate.md).
     case, st = _settings(request.param, cutoff_hz=1000.0)
     f = F.build(case, st, exudyn=False, kinematics=False)
     assert np.any(f.hardware.engines[0].K_n != 0) and np.any(f.modal.engines[0].K_n != 0)   # springs on

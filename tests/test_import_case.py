@@ -1,4 +1,4 @@
-"""Issue 11 target: a verification engineer's own Nastran / Abaqus model verified end to end.
+"""A verification engineer's own Nastran / Abaqus model verified end to end.
 
 The Nastran variant also gives modes beside the matrices (the modal route, V13).
 

@@ -1,4 +1,4 @@
-"""Free-free (flight) imported models (issue 11) and the inertia behind the semi-definite check.
+"""Free-free (flight) imported models and the inertia behind the semi-definite check.
 
 * :func:`fem_models.io.inertia.inertia` against dense eigenvalues (Sylvester's law of inertia),
   including a matrix that needs 2x2 pivots.

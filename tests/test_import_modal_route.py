@@ -1,4 +1,4 @@
-"""The modal route (issue 11): modes given beside the matrices go straight into MASV, and V13
+"""The modal route: modes given beside the matrices go straight into MASV, and V13
 compares them with the project's modes of the same matrices.
 
 The "Nastran" modes are written with the project's OP4 writer from a known model: the exported

@@ -1,4 +1,4 @@
-"""Deterministic results that do not depend on the installation (issues 9 and 10).
+"""Deterministic results that do not depend on the installation.
 
 Two runs of the same case give the same results.json, byte for byte apart from the creation time,
 the timings and the installation record, one with slycot installed and one without it

@@ -1,4 +1,4 @@
-"""The Exudyn linearisation point (issue 10 item 2, ``multibody.linearize``).
+"""The Exudyn linearisation point (``multibody.linearize``).
 
 V8 compares MASV with Exudyn linearised at the reference configuration with the equilibrium's
 preload; the loaded-equilibrium linearisation differs by the preload effect, which must vanish

@@ -128,7 +128,7 @@ def hotfire_quick():
     # differs from all-dynamic by 0.25 / 0.05 / 0.15 dB (measured): the static modes' neglected
     # inertia (paper Section 4), not the thrust; V8 compares with Exudyn, not with this reference.
     # f_c = 100 Hz, the case's cutoff when this was measured (the case's 250 Hz, above the
-    # actuator-attachment modes, would leave no static modes among 24: issue 10, README).
+    # actuator-attachment modes, would leave no static modes among 24: docs/guide/choices.md).
     st = dataclasses.replace(case.settings(True), fem_modes=24, cutoff_hz=100.0)
     f = build(case, st, exudyn=False, kinematics=False)
     return f.hardware, st, f.modal, static_damping_of(f.modal, st)
@@ -143,7 +143,7 @@ def test_hot_fire_cross_paths_loaded_condensation_agrees_with_all_dynamic_paper_
     0.025 / 0.078 / 0.043 dB, paper 11.0 / 6.2 / 5.6 dB on x_a[E1-yaw], x_a[E2-pitch], x_a[E2-yaw] per
     i_c[E1-pitch].  With quasi-static (undamped) static modes in both, the loaded condensation misses
     by 0.41 / 0.069 / 0.13 dB and the paper's by 9.9 / 6.2 / 5.1 dB: in a damped structure the loaded
-    condensation needs the static modes' damping too to reach 0.1 dB.  (Undamped, before issue 10's
+    condensation needs the static modes' damping too to reach 0.1 dB.  (Undamped, without the default
     damping and gimbal springs: loaded 0.025 / 0.080 / 0.044 dB, paper 5.6 / 4.2 / 23.1 dB.)"""
     from verification.compare import response_differences
     from verification.suite.closed_loop import response_pairs

@@ -1,4 +1,4 @@
-"""MKL PARDISO's Cholesky (fem_models.pardiso) for large FE models (issue 12): it solves what
+"""MKL PARDISO's Cholesky (fem_models.pardiso) for large FE models: it solves what
 NGSolve's factor solves, refuses what is not positive definite, and is the same bits run to run."""
 import numpy as np
 import pytest

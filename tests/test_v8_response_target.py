@@ -1,4 +1,4 @@
-"""Issue 10's response target: direct strokes within 0.2 dB / 1 deg wherever within 40 dB of the peak.
+"""V8's response target: direct strokes within 0.2 dB / 1 deg wherever within 40 dB of the peak.
 
 Physics stated by the tests (single engine, quick settings, damped, K_n, D_n, gravity):
 - what limits MASV's direct stroke response is the quasi-static treatment of the static modes, not

@@ -80,7 +80,7 @@ def test_wrong_gamma_sign_is_caught_and_reported(monkeypatch, tmp_path):
     doc = json.loads(out.read_text())
     validate_results_json(doc)
     case = doc["cases"][0]
-    # damped (issue 10) the flipped sign no longer makes MASV unstable (it did at zeta = 0, with an
+    # damped, the flipped sign no longer makes MASV unstable (it did at zeta = 0, with an
     # undamped mode on the edge); it is caught by the comparison with Exudyn, and the case fails
     assert any(not c["passed"] and c["id"] == "V8" for c in case["checks"])
     assert doc["summary"]["cases_failed"] == 1

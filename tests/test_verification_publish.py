@@ -1,4 +1,4 @@
-"""Publishing the report directory (issue 9): user files are never deleted, output paths are checked
+"""Publishing the report directory: user files are never deleted, output paths are checked
 before any work, the publication is one atomic step that survives SIGINT/SIGTERM/SIGKILL at every
 stage, and concurrent runs into one --out both end cleanly with one complete report."""
 from __future__ import annotations

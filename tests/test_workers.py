@@ -1,4 +1,4 @@
-"""Worker processes of a run (issue 12, ``verification.workers``): a step computed in a spawned
+"""Worker processes of a run (``verification.workers``): a step computed in a spawned
 worker gives exactly what the main process computes from the same inputs, and the runner's
 parallel run equals its serial one."""
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """V11: pendulum / load-resonance (and piston antiresonance) frequencies against stored baselines.
 
-A baseline is found by the **content** that determines its values, not by the case name
-(issue 9): an edited copy of a case that keeps its name has no baseline until one is stored
+A baseline is found by the **content** that determines its values, not by the case name,
+so an edited copy of a case that keeps its name has no baseline until one is stored
 for it, and an unchanged copy under another name finds the embedded one.
 
 The key is the SHA-256 of the canonical JSON (sorted keys, no blanks, every number written as a
@@ -18,7 +18,7 @@ float with ``repr``, ``-0.0`` as ``0.0``) of :func:`key_document`:
   the effective static ``condensation`` (:func:`verification.cases.condensation_of`: ``"loaded"``
   or ``"paper"``, so a case that leaves it to the default and one that names the same form share
   a baseline) and ``damped_static_modes`` (the Kelvin-Voigt static modes, ``masv.model``); both
-  move the V11 values (issue 10).  Left out: the case and hardware names and descriptions (no
+  move the V11 values.  Left out: the case and hardware names and descriptions (no
   physics), the Exudyn settings ``cb_modes``/``static_modes`` and the V8-V10 settings (V11
   compares MASV only), and the preset name of an actuator (its parameters are hashed).
 - Simplex cases: the actuator parameters and the rigid load (``J_n``, ``R``, ``K_L``, ``K_n``,

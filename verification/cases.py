@@ -83,7 +83,7 @@ class Analysis:
     #                                     (masv.model, beyond the paper); false: the paper's quasi-static form
 
     def __post_init__(self):
-        # strict TOML types (issue 9): an integer is a TOML integer, a number a TOML int or float,
+        # strict TOML types: an integer is a TOML integer, a number a TOML int or float,
         # a flag a TOML boolean, never a string or a bool read as something else
         for name in ("fem_modes", "cb_modes", "n_freq"):
             v = getattr(self, name)

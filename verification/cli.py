@@ -487,9 +487,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .sweep.command import add_parser as add_sweep_parser
     add_sweep_parser(sub, case_args)
-    from .correlate_command import add_parser as add_correlate   # issue 14
+    from .correlate_command import add_parser as add_correlate   # masv correlate
     add_correlate(sub, case_args)
-    from .greenrun_command import add_parser as add_greenrun     # issue 14 target
+    from .greenrun_command import add_parser as add_greenrun     # masv greenrun
     add_greenrun(sub, case_args)
     return p
 
@@ -543,7 +543,7 @@ def _internal_error(exc: BaseException) -> int:
 
 
 def _fast_exudyn() -> None:
-    """Use Exudyn's fast module (no range checks, the same numbers, ~1.7x faster: notes/exudyn.md)
+    """Use Exudyn's fast module (no range checks, the same numbers, ~1.7x faster on these models)
     for the command line's runs, unless Exudyn is already imported (a caller chose) or
     ``MASV_EXUDYN_CHECKED=1`` asks for the checked module.  It must be decided before the first
     ``import exudyn``."""

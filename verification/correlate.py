@@ -1,4 +1,4 @@
-"""Correlation with measured transfer functions: read, overlay, fit chosen parameters (issue 14 item 4).
+"""Correlation with measured transfer functions: read, overlay, fit chosen parameters.
 
 Measured data: the piston transfer ``x_a / i_c`` (m/A) of one actuator, from
 

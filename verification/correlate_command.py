@@ -1,4 +1,4 @@
-"""``masv correlate``: fit chosen model parameters to a measured piston transfer function (issue 14).
+"""``masv correlate``: fit chosen model parameters to a measured piston transfer function.
 
     masv correlate --case NAME --measured F.csv|F.uff --fit K_L_scale,bearing_stiffness [--actuator A]
                    [--f-min HZ --f-max HZ] --out DIR

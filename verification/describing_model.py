@@ -16,7 +16,7 @@ deflection amplitude ``d`` m, frequency ``w``), each nonlinear option of
   notch ``1/K = 1/(K_L r^2) + 1/K_b``.  The correlation fit (:mod:`verification.correlate`) uses
   :func:`with_block` where :func:`block_node_holds`, this form elsewhere.
 
-**The gimbal block node** (issue 14; the topology of :func:`multibody.nonlinear.gimbal_host`).  With
+**The gimbal block node** (the topology of :func:`multibody.nonlinear.gimbal_host`).  With
 the bearing on, the Cardan joint carries the gimbal block, the actuators' engine points are on the
 block, friction acts between the structure and the block, and the engine hangs on the block through
 ``K_b`` (and ``D_b + beta K_b``, SPEC 4.4) about pitch and yaw; the gimbal spring ``K_n``/``D_n``

@@ -182,9 +182,9 @@ def build_exudyn(mesh, hardware, settings: Analysis, progress=None, damping=None
     ``structure_body``: ``multibody.exudyn_model.build_exudyn_model``'s; ``"auto"`` (the default):
     the linear constant-matrix body (``multibody.linear_body``) on clamped RBE2 structures, the FFRF
     body otherwise.  The linear body moves no V6-V9 number by more than 4e-5 of its tolerance
-    (README, issue 12) and makes the linearisation ~10x and V9's simulation ~9x cheaper.
+    (docs/guide/concepts.md) and makes the linearisation ~10x and V9's simulation ~9x cheaper.
 
-    The linear checks (V6-V9) compare this model with MASV: the nonlinear options of issue 14 are
+    The linear checks (V6-V9) compare this model with MASV: the Green Run's nonlinear options are
     switched off here (V12 builds its own model with them, :mod:`verification.suite.nonlinear`)."""
     from fem_models.hardware.nonlinear import Nonlinear
     from multibody.exudyn_model import build_exudyn_model
@@ -258,7 +258,7 @@ def build(case: Case, settings: Analysis, *, exudyn: bool = True, kinematics: bo
     step = step or _no_step
     hw = case.hardware
     with step(STAGES[0]):
-        if hw.structure.imported:                         # issue 11: the user's own model
+        if hw.structure.imported:                         # the user's own model
             from fem_models.io.assemble import imported_structure
             mesh = imported_structure(hw.structure.file, hw)
         else:

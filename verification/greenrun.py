@@ -1,4 +1,4 @@
-"""Green Run programme (issue 14 target): the apparent load resonance against command amplitude,
+"""Green Run programme: the apparent load resonance against command amplitude,
 ambient against hot fire, explained term by term.
 
 For each case (e.g. ``core-stage-ambient`` and ``core-stage-hotfire``: the same article without

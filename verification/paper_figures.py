@@ -1,4 +1,4 @@
-"""The paper's result figures on a FEM case (issue 10 item 6): Figs. 5, 6 and 7.
+"""The paper's result figures on a FEM case: Figs. 5, 6 and 7.
 
 * **Fig. 5**, servo loop break of one actuator as a Nichols chart (SPEC 4.3: opened at its valve
   torque summing junction, every other loop closed): MASV's static approximation (only the gimbal

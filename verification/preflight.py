@@ -1,4 +1,4 @@
-"""One validation pass before any computation (issue 9).
+"""One validation pass before any computation.
 
 Every command of the ``masv`` command line calls :func:`check_args` on its options and
 :func:`check_case` on each case it will run, before the first mesh, eigen-solution or time step.

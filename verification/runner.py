@@ -250,10 +250,10 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
     v9_at = _Mark(res)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_gimbal_modes], res)
-    if f.hardware.structure.imported:                      # issue 11: modes given beside the matrices
+    if f.hardware.structure.imported:                      # modes given beside the matrices
         with step("V13 modal route"):
             modal_route.v13(f, res)
-    if not f.hardware.nonlinear.off:                       # issue 14: only cases with nonlinear options
+    if not f.hardware.nonlinear.off:                       # only cases with nonlinear options
         with step("V12 notch against amplitude"):
             nonlinear.v12(f, res, progress=say)
     with step("V11 baseline"):

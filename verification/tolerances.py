@@ -2,7 +2,7 @@
 
 Tolerances are never loosened to make a case pass: a failing check is a finding to explain.  Each
 value is set from the accuracy the method guarantees (or the agreement measured on the embedded
-cases) with a stated margin, and from the size of the faults it must catch (issue 10).
+cases) with a stated margin, and from the size of the faults it must catch.
 """
 from __future__ import annotations
 
@@ -47,8 +47,8 @@ V7_REL = 1e-4
 RIGID_BODY_REL = 1e-3
 #: V8: closed-loop eigenvalue frequencies, and frequency responses (magnitude dB, phase deg).
 V8_FREQ_REL = 0.01
-#: Issue 10's response target, 0.2 dB / 1 deg wherever within V8_DYNAMIC_RANGE_DB of the peak (was
-#: 0.5 dB / 3 deg).  What limited the agreement was MASV's quasi-static static modes: at f_c = 100 Hz
+#: The response target, 0.2 dB / 1 deg wherever within V8_DYNAMIC_RANGE_DB of the peak.
+#: What limited the agreement was MASV's quasi-static static modes: at f_c = 100 Hz
 #: the actuator-attachment modes at 203-240 Hz (20-41 % of each actuator's structural compliance)
 #: lose their inertia, which shifts the 0.5 %-damped load resonance by ~2e-4 and the direct strokes
 #: by 0.21-0.34 dB near 9.7 Hz.  With the embedded cases' f_c = 250 Hz above them (measured on all
@@ -58,7 +58,7 @@ V8_FREQ_REL = 0.01
 V8_MAG_DB = 0.2
 V8_PHASE_DEG = 1.0
 #: V8: closed-loop damping ratios |zeta_MASV - zeta_Exudyn| of the matched eigenvalues (absolute).
-#: Measured on main (zeta = 0): <= 1.5e-4 single-engine quick, <= 1e-4 core stage; the gimbal
+#: Measured undamped (zeta = 0): <= 1.5e-4 single-engine quick, <= 1e-4 core stage; the gimbal
 #: damper D_n of the embedded hardware alone is ~1e-2 at the load resonance, the structural
 #: damping 5e-3.  5e-4 keeps a factor >= 3 over the measured agreement and fails a missing D_n or
 #: a structural damping off by 10 %.
@@ -106,7 +106,7 @@ V12_CUBIC_RATIO = 0.3
 #: times K_b / (K_b + s c), which differ from MASV's by O(c w / K_b).  With the block node (the
 #: default) MASV has Exudyn's topology and this limit does not apply.
 V12_BEARING_FRICTION_RATIO = 0.05
-#: V13 (modal route, issue 11): modes given beside the matrices (Nastran SOL 103) against the
+#: V13 (modal route): modes given beside the matrices (Nastran SOL 103) against the
 #: project's modes of the same matrices.  Two converged eigensolvers of one matrix pair agree to
 #: far better than these; the slack is for what Nastran writes: eigenvalues printed or stored to 7
 #: digits and OUGV1 eigenvectors in single precision (pyYeti's inboard OP2 matches its f06 to 5e-7)

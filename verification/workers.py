@@ -1,4 +1,4 @@
-"""Worker processes of a run (issue 12): independent steps on the machine's second core.
+"""Worker processes of a run: independent steps on the machine's second core.
 
 A step that needs only its (picklable) inputs runs in a spawned process while the main process
 goes on: V9's step simulation (:mod:`verification.suite.time_response`) and the FE-only checks V3

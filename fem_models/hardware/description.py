@@ -309,7 +309,7 @@ class Hardware:
     structure: StructureSpec | None = None
     gravity: np.ndarray = field(default_factory=lambda: np.array(STANDARD_GRAVITY))
     description: str = ""
-    nonlinear: Nonlinear = field(default_factory=Nonlinear)   # issue 14 options, all off by default
+    nonlinear: Nonlinear = field(default_factory=Nonlinear)   # Green Run options, all off by default
 
     def __post_init__(self):
         if not isinstance(self.nonlinear, Nonlinear):

@@ -1,4 +1,4 @@
-"""Nonlinear elements of the TVC load path (issue 14, SPEC V12): friction, deadband, bearing, load spring.
+"""Nonlinear elements of the TVC load path (SPEC V12): friction, deadband, bearing, load spring.
 
 Each element is an optional, named part of the hardware description with physical parameters; the
 default of every one is *off* (``None``), and with every option off every formulation is exactly
@@ -29,7 +29,7 @@ behave as Coulomb friction (stick is then a steep viscous branch of slope ``T_c 
 tanh law's first harmonic at peak rate ``v`` is 0.98 of Coulomb's for ``w_s / v = 0.2``, 0.88 for
 0.5 and 0.64 for 1 (``masv.describing.numerical``).  Cost: with the bearing on, the friction acts on
 the light gimbal block, and with a deadband as well each gap closure kicks the block across the
-steep branch, so the Newton Jacobian is re-formed about every step (README, Green Run); a larger
+steep branch, so the Newton Jacobian is re-formed about every step (docs/guide/greenrun.md); a larger
 ``w_s`` is the measured remedy.
 
 Topology with the bearing on: the Cardan joint connects the structure to the *gimbal block* (a

@@ -220,7 +220,7 @@ def _engine_frame_mass_properties(nozzle: NozzleGeometry):
     """Mass, cg and inertia about the cg in the engine frame (axis -z), computed once per geometry
     in a process (``NozzleGeometry`` is a frozen dataclass of numbers: equal geometries are equal
     keys).  The revolved shell costs ~0.6 s per engine at 512 sections, and every case load resolves
-    every engine (issue 12: 2.5 s of each core-stage load)."""
+    every engine (2.5 s of each core-stage load)."""
     m, cg, I = _engine_frame_mass_properties_cached(nozzle)
     return m, np.array(cg), np.array(I)
 

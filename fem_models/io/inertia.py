@@ -9,8 +9,8 @@ Kaufman 1x1 / 2x2 pivoting) and reads the numbers of positive and negative eigen
 the factor's fill run to run (measured: 63.9 M against 64.8 M nonzeros in ``L`` at 194,538 DoF);
 the inertia is an integer either way, but the check's cost and memory should not vary.
 
-Issue 11, measured on the 202,980-DoF core stage (clamped ``K_ff`` of 194,538 DoF, load average
-6-7 on 2 cores): PARDISO 9.5-11 s, peak RSS 0.96 GB (the matrix included), 64.8 M nonzeros in ``L``;
+Measured on the 202,980-DoF core stage (clamped ``K_ff`` of 194,538 DoF, 2 cores, other work
+running): PARDISO 9.5-11 s, peak RSS 0.96 GB (the matrix included), 64.8 M nonzeros in ``L``;
 SuperLU without pivoting (the check before, ``splu(diag_pivot_thresh=0)`` with minimum-degree
 ordering of ``A^T + A``) 123.6 s idle.  PARDISO's SPD Cholesky (``mtype = 2``) is 9.3 s, no faster
 than the indefinite factorisation, and reports no inertia: not used.  NGSolve's

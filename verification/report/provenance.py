@@ -1,4 +1,4 @@
-"""Where a result comes from (issue 10, item 5): package versions, project version, source revision.
+"""Where a result comes from: package versions, project version, source revision.
 
 Versions are read with ``importlib.metadata`` (the heavy packages are never imported just for a
 version).  Everything here is the same for two runs of the same installation and source tree, so

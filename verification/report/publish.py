@@ -1,4 +1,4 @@
-"""Writing the report directory (issue 9): never delete a user's file, publish in one atomic step.
+"""Writing the report directory: never delete a user's file, publish in one atomic step.
 
 Rules
 -----

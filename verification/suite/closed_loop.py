@@ -5,7 +5,7 @@ direct path ``x_a[j]/i_c[j]``, of cross-coupling paths between actuators and of 
 over ``band_hz`` where each response is within ``V8_DYNAMIC_RANGE_DB`` of its own peak, and the
 servo loop break of every actuator (paper Fig. 5: margins; the Nichols overlay for the first).
 The direct paths' agreement (largest dB and deg within ``V8_DYNAMIC_RANGE_DB`` of the peak, and
-where) is also a table, ``direct_paths``, and one summary finding: issue 10's 0.2 dB / 1 deg target.
+where) is also a table, ``direct_paths``, and one summary finding: the 0.2 dB / 1 deg target.
 
 A failing response check gets a computed diagnosis: the same comparison with every computed mode
 dynamic in MASV (is the static partition the cause?) and, if that does not explain it, with gravity
@@ -194,7 +194,7 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
 def direct_path_row(freqs, H_masv, H_exudyn, label) -> list:
     """One row of the ``direct_paths`` table: the largest magnitude (dB) and phase (deg) difference of
     Exudyn against MASV where ``|H_MASV|`` is within ``V8_DYNAMIC_RANGE_DB`` of its peak (the
-    quantity of issue 10's response target), and the frequencies where each occurs."""
+    quantity of the response target), and the frequencies where each occurs."""
     mag = np.abs(H_masv)
     keep = mag >= mag.max() * 10 ** (-tol.V8_DYNAMIC_RANGE_DB / 20)
     db = np.where(keep, np.abs(20 * np.log10(np.abs(H_exudyn) / np.where(keep, mag, 1.0))), -np.inf)
@@ -203,7 +203,7 @@ def direct_path_row(freqs, H_masv, H_exudyn, label) -> list:
 
 
 def _direct_paths(rows, st, res: CaseResult) -> None:
-    """The direct paths' agreement as a table and one summary line (issue 10's 0.2 dB / 1 deg target
+    """The direct paths' agreement as a table and one summary line (the 0.2 dB / 1 deg target
     is V8's tolerance, :data:`verification.tolerances.V8_MAG_DB`)."""
     if not rows:
         return

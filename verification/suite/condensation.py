@@ -1,4 +1,4 @@
-"""What the modelling choices cost, reported beside V8 (informational, issue 10 items 2 and 3).
+"""What the modelling choices cost, reported beside V8 (informational).
 
 * **Preload effect**: the Exudyn model linearised about its loaded static equilibrium (gravity sag,
   thrust deflection) against the same model linearised at the reference configuration with the
@@ -63,7 +63,7 @@ def largest_static_share(modal, partition):
     actuator's structural compliance ``gamma_kj^2 / omega_k^2`` over ``sum_elastic + R_res,jj``, or
     None when the static set is empty.  Quasi-static, a mode loses its inertia, about
     ``(f / f_k)^2`` of its share at frequency ``f``: on a lightly damped load resonance a share of
-    20-40 % at 200-240 Hz is enough for 0.25-0.34 dB on the direct strokes near 10 Hz (issue 10)."""
+    20-40 % at 200-240 Hz is enough for 0.25-0.34 dB on the direct strokes near 10 Hz."""
     sta = np.asarray(partition.static)
     if not sta.size:
         return None

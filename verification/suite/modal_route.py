@@ -1,4 +1,4 @@
-"""V13 (issue 11, the modal route): modes given beside the imported matrices against the project's
+"""V13 (the modal route): modes given beside the imported matrices against the project's
 modes of the same matrices, and MASV built from them.
 
 When a case's imported structure is an interface TOML naming ``model.modes`` (Nastran SOL 103

@@ -1,4 +1,4 @@
-"""Dispersion and design-space sweeps of the MASV model on Dask (issue 13).
+"""Dispersion and design-space sweeps of the MASV model on Dask.
 
     spec      the sweep TOML: parameters by name, their distributions or grids, validated
     sampling  Latin hypercube / Sobol samples (scipy.stats.qmc), seeded; grids crossed

@@ -106,7 +106,7 @@ def apply(variant: Variant, params, values) -> tuple:
                     thrust[e.name] = v * e.thrust if p.relative else v
         elif p.kind == "load_stiffness_scale":
             modal = scale_structure_stiffness(modal, v)
-            if cutoff is not None:      # the cutoff follows the structure: the same modes dynamic (issue 10's
+            if cutoff is not None:      # the cutoff follows the structure: the same modes dynamic (the
                 cutoff = cutoff * math.sqrt(v)   # attachment modes stay above f_c in the rebuilt E -> s E FEM too)
         elif p.kind == "zeta":
             modal = dataclasses.replace(modal, zeta=np.where(modal.omega > 0, v, 0.0))
