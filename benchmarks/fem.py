@@ -5,11 +5,10 @@ Size sweep (``--sweep``): the core stage at four mesh sizes up to at least 200,0
 size in its own process (so its peak memory is its own max RSS): DoF, mesh and assembly time, the
 modes to 100 Hz (``compute_modal_data(f_max_hz=100)``) with the exact residual, time and peak
 memory per size, and the fitted growth exponent ``t ~ DoF^p`` (least squares in log-log) of each
-phase.  Target (issue 12): the 200,000-DoF model under 90 s and 8 GB.
+phase.  Target: the 200,000-DoF model under 90 s and 8 GB.
 
-Measured 14 Dec 2026 17:33 (load average 3.4): 202,980 DoF in 92.4 s (mesh 18.2, assembly 2.0,
-eigen 55.8, residual 16.3), peak 1.83 GB; exponents mesh 0.74, eigen 1.34, residual 1.13, total
-1.11, memory 0.76 (the README's issue-12 table).  Under load 17.5 the same run took 274.2 s.
+The figures are recorded in ``benchmarks/RESULTS.md`` (sections ``fem`` and ``fem-sweep``) by the
+run itself (``benchmarks/results.py``).
 
 Run: python benchmarks/fem.py [--fine-maxh 0.2] [--modes 200]
      python benchmarks/fem.py --sweep [--sweep-maxh 0.2 0.14 0.11 0.082] [--out sweep.json]
@@ -88,7 +87,7 @@ def run(maxh, n_modes_list):
 SWEEP_MAXH = (0.2, 0.14, 0.11, 0.08)
 #: Modes kept: every mode up to this frequency (Hz).
 SWEEP_F_MAX_HZ = 100.0
-#: Issue 12 target at 200,000 DoF.
+#: Target at 200,000 DoF.
 TARGET_S, TARGET_GB, TARGET_DOFS = 90.0, 8.0, 200_000
 
 
@@ -130,7 +129,7 @@ def sweep(maxhs, out=None) -> list:
         r = json.loads(p.stdout.strip().splitlines()[-1])
         rows.append(r)
         print(f"maxh {h}: {r['fe_dofs']} FE DoF, {r['total_s']:.1f} s, {r['peak_rss_gb']:.2f} GB", flush=True)
-    print(f"\n1-min load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (times are wall clock)")
+    print(f"\n1-min load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (times are wall clock)")
     print("| maxh m | FE DoF (estimate) | modes to 100 Hz | mesh s | assembly s | eigen s | exact residual s | "
           "total s | peak RSS GB | K_s[0] MN/m | pendulum[0] Hz |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -156,7 +155,7 @@ def sweep(maxhs, out=None) -> list:
     return rows
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--fine-maxh", type=float, default=0.2)
     ap.add_argument("--modes", type=int, nargs="*", default=[50, 200, 800])
@@ -164,7 +163,7 @@ def main():
     ap.add_argument("--sweep-maxh", type=float, nargs="+", default=list(SWEEP_MAXH))
     ap.add_argument("--one", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", default=None)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.one is not None:
         print(json.dumps(one_size(args.one)))
         return
@@ -176,4 +175,10 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import results
+
+    argv = sys.argv[1:]
+    name = None if "--one" in argv else ("fem-sweep" if "--sweep" in argv else "fem")
+    title = ("FEM size sweep: the core stage to 200,000 DoF, modes to 100 Hz + exact residual" if name == "fem-sweep"
+             else "FEM: default and fine core-stage meshes, exact residual against summed modes")
+    raise SystemExit(results.run(main, name, title, argv))
