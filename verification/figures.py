@@ -39,6 +39,20 @@ def response_errors(freqs_hz, pairs: dict, tol_db: float, tol_deg: float, dynami
     return fig
 
 
+def mode_count_convergence(n_modes, err_resvec, err_paper, cutoff_hz: float) -> Figure:
+    """Largest relative pendulum / load-resonance error against the FEM mode count, at one cutoff."""
+    fig = Figure(figsize=(6.5, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.semilogy(n_modes, np.maximum(err_resvec, 1e-16), "o-", label="gimbal residual vectors (SPEC 4.6)")
+    ax.semilogy(n_modes, np.maximum(err_paper, 1e-16), "s--", label="paper's form (gimbal loads on computed modes only)")
+    ax.set_xlabel("elastic FEM modes computed")
+    ax.set_ylabel("max relative error vs full FEM")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    ax.set_title(f"V10: convergence with the FEM mode count (f_c {cutoff_hz:g} Hz)")
+    return fig
+
+
 def cutoff_convergence(cutoffs_hz, err_residual, err_truncated, title: str = "V10: convergence with the cutoff") -> Figure:
     """Largest relative pendulum-frequency error against the cutoff, with and without the residual."""
     fig = Figure(figsize=(6.5, 4), layout="constrained")

@@ -237,6 +237,7 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
         geometry.v5(f, res)
     with step("V6 spring eigenfrequencies"):
         f_fem = structure.v6(f, res)
+        f_load = structure.v6_load_resonance(f, res)
     with step("V7 load stiffness"):
         structure.v7(f, res)
     with step("V8 closed loop"):
@@ -250,6 +251,7 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
     v9_at = _Mark(res)
     with step("V10 cutoff convergence"):
         cutoff.v10(f, f_fem[: f.modal.n_gimbal_modes], res)
+        cutoff.v10_mode_count(f, f_fem[: f.modal.n_gimbal_modes], f_load, res)
     if f.hardware.structure.imported:                      # modes given beside the matrices
         with step("V13 modal route"):
             modal_route.v13(f, res)

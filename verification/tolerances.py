@@ -77,6 +77,10 @@ V8_DYNAMIC_RANGE_DB = 40.0
 V9_RMS_OF_PEAK = 0.02
 #: V10: with the exact residual the error must not grow with the cutoff (slack for rounding).
 V10_MONOTONE_SLACK = 1e-9
+#: V10, FEM mode count: the error must not grow with the count beyond this fraction of itself plus
+#: this absolute floor (the errors reach 1e-8 and below, where the eigen-solutions' rounding shows).
+V10_MODES_SLACK = 1e-3
+V10_MODES_FLOOR = 1e-8
 #: V10: the exact residual must be MORE accurate than truncation at every cutoff: its error at most
 #: 1/V10_RESIDUAL_GAIN of truncation's (measured ratios 1.4 at 60 Hz and 2.3 at 100-200 Hz on
 #: single-engine quick).  With the residual removed the ratio is exactly 1 and the check fails.

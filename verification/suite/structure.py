@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from masv.analysis import pendulum_modes
+from masv.analysis import load_resonance_frequencies_hz, pendulum_modes
 from masv.partition import load_stiffness, partition_modes
 
 from .. import tolerances as tol
@@ -30,6 +30,9 @@ V6_CUTOFF_FRACTION = 0.25
 V6_EXUDYN_FRACTION = 0.5
 #: ... and at most this many elastic modes beyond the gimbal modes.
 V6_MAX_EXTRA_MODES = 8
+#: The full FEM's rigid actuators (load resonance, SPEC 4.3): springs this many times ``K_ac``; the
+#: actuator compliance left, 1e-8 of ``1/K_ac``, moves a load resonance by less than 1e-8 relative.
+RIGID_ACTUATOR_FACTOR = 1e8
 
 
 def loaded_load_compliance(modal) -> np.ndarray:
@@ -92,6 +95,24 @@ def v6(f, res: CaseResult) -> np.ndarray:
                                                   "modes above f_c limit its accuracy as a mode approaches f_c"))
         res.checks.append(relative_check("V6", f"spring mode {k + 1} frequency", "Hz", f_fem[k], "full FEM",
                                          f_ex[k], "Exudyn (actuators frozen)", tol.V6_REL_EXUDYN))
+    return f_fem
+
+
+def v6_load_resonance(f, res: CaseResult) -> np.ndarray:
+    """Load-resonance frequencies (actuators rigid, SPEC 4.3): MASV against the full FEM with the
+    actuators as springs of :data:`RIGID_ACTUATOR_FACTOR` ``K_ac``.  Returns the full-FEM ones (Hz)."""
+    from fem_models.modes import full_fem_frequencies_hz
+
+    modal, st = f.modal, f.settings
+    n, nb = modal.n_gimbal_modes, modal.n_body_modes
+    f_fem = full_fem_frequencies_hz(f.system, n + nb, actuator_stiffness=RIGID_ACTUATOR_FACTOR * f.actuator_stiffness,
+                                    loads=True)[nb:]
+    fl = load_resonance_frequencies_hz(f.masv)
+    for k in range(n):
+        res.checks.append(relative_check("V6", f"load-resonance mode {k + 1} frequency (actuators rigid)", "Hz", f_fem[k],
+                                         "full FEM", fl[k], f"MASV (f_c {st.cutoff_hz:g} Hz)", tol.V6_REL_MASV,
+                                         note="set by the structure alone: the backup structure's compliance at the "
+                                              "actuators and the gimbal, with the loads' stiffness"))
     return f_fem
 
 
