@@ -98,7 +98,35 @@ def test_residual_flexibility_equals_all_mode_sum(small, pm):
         # carries ~1e-16 absolute rounding, so compare at 1e-7 of its largest entry
         assert np.abs(S - S_all).max() <= 1e-7 * np.abs(S_all).max()
     # computed frequencies equal the dense ones
-    np.testing.assert_allclose(md.omega[nr:] ** 2, w2[nr:nr + md.n_modes - nr], rtol=1e-6)
+    ne = md.n_eigenmodes
+    np.testing.assert_allclose(md.omega[nr:ne] ** 2, w2[nr:ne], rtol=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pm", ["rigid", "rbe3"])
+def test_gimbal_ports_compliance_is_exact_with_the_residual_vectors(small, pm):
+    """SPEC 4.6: the static compliance between every pair of gimbal-port loads (relative rotation,
+    engine rotation, gimbal translation) from the computed modes and the residual vectors equals the
+    dense sum over ALL elastic modes (to 1e-7 of its largest entry: the dense sum's own rounding,
+    6e-16 absolute, is 6e-8 of it with the RBE3 fitting); the computed modes alone miss part of it
+    (more than 1e-4 on this coarse model with 12 elastic modes, max entry error / max entry)."""
+    _, _, out = small
+    s, md = out[pm]
+    w2, V = la.eigh(s.K.toarray(), s.M.toarray())
+    nr = md.n_rigid
+    rows = np.vstack([np.vstack([e.psi_tilde.toarray(), e.psi_beta.toarray(), e.phi_0.toarray()]) for e in s.engines])
+    g = V[:, nr:].T @ rows.T
+    C_all = g.T @ (g / w2[nr:, None])
+
+    def modal(n):
+        p = np.vstack([np.vstack([e.psi_tilde, e.psi_beta, e.phi_0]) for e in md.engines])[:, nr:n]
+        return p @ (p.T / md.omega[nr:n, None] ** 2)
+
+    assert md.n_residual_vectors > 0
+    assert np.abs(modal(md.n_modes) - C_all).max() <= 1e-7 * np.abs(C_all).max()
+    assert np.abs(modal(md.n_eigenmodes) - C_all).max() > 1e-4 * np.abs(C_all).max()
+    for i, e in enumerate(s.engines):            # no gimbal-angle residual is left for the actuators
+        assert np.abs(md.S_res[i]).max() <= 1e-9 * np.abs(e.psi_tilde @ V[:, nr:] @ (V[:, nr:].T @ s.B / w2[nr:, None])).max()
 
 
 def test_rbe3_and_rigid_patch_agree_on_rigid_motion(single):

@@ -173,6 +173,18 @@ def v4(hw, res: CaseResult, system=None):
                                   f"({hw.name}, {system.M.shape[0]} DoF)", "1", err, "relative", tol.V4_REL,
                                   "dense sum over all elastic modes", "one-factorisation residual (SPEC 6.4)",
                                   note=f"max entry error / max entry; model: {why}"))
+    # the gimbal ports (SPEC 4.6): their compliance is carried by the modes and the residual vectors
+    rows = np.vstack([np.vstack([e.psi_tilde.toarray(), e.psi_beta.toarray(), e.phi_0.toarray()]) for e in system.engines])
+    g_all = V[:, nr:].T @ rows.T
+    C_all = g_all.T @ (g_all / w2[nr:, None])
+    p_md = np.vstack([np.vstack([e.psi_tilde, e.psi_beta, e.phi_0]) for e in md.engines])[:, nr:]
+    C_md = p_md @ (p_md.T / md.omega[nr:, None] ** 2)
+    err = float(np.abs(C_md - C_all).max() / np.abs(C_all).max())
+    res.checks.append(bound_check("V4", f"gimbal-port compliance: {md.n_eigenmodes - nr} modes + {md.n_residual_vectors} "
+                                  f"residual vectors vs all {w2.size - nr} modes ({hw.name})", "1", err, "relative",
+                                  tol.V4_REL, "dense sum over all elastic modes", "modes + gimbal residual vectors (SPEC 4.6)",
+                                  note="relative rotation, engine rotation and translation at every gimbal, every load "
+                                       "pair; max entry error / max entry"))
 
 
 def fe_checks(hw) -> CaseResult:
