@@ -279,7 +279,7 @@ def test_kill_at_every_stage_leaves_old_or_new_report(tmp_path):
         write_report([_result("next")], out, command="next", settings={})
         assert _complete(out) == "next", label
         assert _temporaries(tmp) == [], label
-        assert sorted(n for n in os.listdir(tmp) if n != "r.json") == [".rep.masv-lock", "rep"], label
+        assert sorted(n for n in os.listdir(tmp) if n != "r.json") == ["rep"], label
 
 
 def _cli(out: Path, **env):
@@ -316,7 +316,7 @@ def test_two_concurrent_runs_into_one_out(tmp_path):
     assert any("waiting for it to finish" in e for _, e in outs)
     assert _complete(out).startswith("masv verify --case rs25-simplex")
     assert _temporaries(tmp_path) == []
-    assert sorted(os.listdir(tmp_path)) == [".rep.masv-lock", "rep"]
+    assert sorted(os.listdir(tmp_path)) == ["rep"]
 
 
 @pytest.mark.parametrize("handler", ["raise", "exit"])
@@ -333,13 +333,12 @@ def test_sigterm_handler_leaves_no_temporary(tmp_path, handler, stage):
 def test_previous_version_leftovers_are_repaired_and_removed(tmp_path):
     """The previous version's swap, killed between its renames, left the report hidden as
     ``.rep.old-*`` and no ``rep``: the next run puts it back before replacing it, and removes the
-    ``.rep.*.tmp`` build directories."""
+    ``.rep.*.tmp`` build directories and the lock file ``.rep.masv-lock`` earlier versions left."""
     hidden = tmp_path / ".rep.old-0123456789ab"
     write_report([_result()], hidden, command="old", settings={})
     (tmp_path / ".rep.abcd.tmp" / "case").mkdir(parents=True)
     (tmp_path / ".rep.abcd.tmp" / "case" / "x.png").write_bytes(PNG)
-    for lock in tmp_path.glob("*.masv-lock"):         # the lock of writing the hidden copy here
-        lock.unlink()
+    (tmp_path / ".rep.masv-lock").write_text("12345\n")     # the lock file an earlier version left
     from verification.report.publish import _remove_stale
 
     _remove_stale(tmp_path / "rep")

@@ -201,7 +201,7 @@ def test_write_report_creates_files(tmp_path):
     assert "http://" not in html and "https://" not in html                  # self-contained
     assert 'class="failrow"' in html and "geometry" in html and "Exudyn solver diverged" in html
     assert "PASS" in (out / "report.txt").read_text()
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "elsewhere", "rep"]  # no temp dirs
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["elsewhere", "rep"]  # no temp dirs
 
 
 def test_failure_midway_leaves_existing_report_untouched(tmp_path):
@@ -209,12 +209,13 @@ def test_failure_midway_leaves_existing_report_untouched(tmp_path):
     write_report(_results()[1:2], out, command="old", settings={})      # a report this tool wrote
     before = _snapshot(out)
     json_path = tmp_path / "run.json"
-    json_path.write_text("old json")
+    old_json = '{"schema": "masv-verify", "version": 2, "cases": []}'     # an earlier run's --json
+    json_path.write_text(old_json)
     with pytest.raises(RuntimeError, match="disk on fire"):
         write_report(_results(broken=True), out, command="c", settings={}, json_path=json_path)
     assert _snapshot(out) == before
-    assert json_path.read_text() == "old json"
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "rep", "run.json"]
+    assert json_path.read_text() == old_json
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep", "run.json"]
 
 
 def test_json_path_that_is_a_directory_is_refused_before_writing(tmp_path):
@@ -226,7 +227,7 @@ def test_json_path_that_is_a_directory_is_refused_before_writing(tmp_path):
     with pytest.raises(ValidationError, match=r"^--json: .*is a directory"):
         write_report(_results()[:1], out, command="c", settings={}, json_path=json_path)
     assert _snapshot(out) == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "is_a_dir", "rep"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["is_a_dir", "rep"]
     assert [p.name for p in json_path.iterdir()] == ["x"]
 
 
@@ -249,7 +250,7 @@ def test_failing_json_write_keeps_the_finished_report(tmp_path, monkeypatch):
     doc = json.loads((out / "results.json").read_text())
     validate_results_json(doc)
     assert doc["command"] == "new"
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "rep"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
 
 
 def test_failure_without_existing_dir_leaves_nothing(tmp_path):
@@ -268,7 +269,7 @@ def test_success_replaces_existing_dir_completely(tmp_path):
     assert names == [".masv-report", "V6_open-loop", "V6_open-loop/bode.png", "report.html", "report.txt",
                      "results.json"]
     validate_results_json(json.loads((out / "results.json").read_text()))
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.masv-lock", "rep"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
 
 
 def test_previous_version_report_without_marker_is_replaced(tmp_path):

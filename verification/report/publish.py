@@ -19,11 +19,14 @@ Rules
   report complete under ``DIR``.  Where ``renameat2`` is missing (other systems, some file systems)
   the old directory is renamed aside (``.<name>.masv-old.<pid>.<token>``) and the new one renamed in;
   a run killed between the two is repaired by the next run (the aside copy is renamed back).
-* A lock (``fcntl.flock`` on ``.<name>.masv-lock`` beside ``DIR``, left in place; for a merged
-  directory ``DIR/.masv-lock`` inside it) serialises runs
-  publishing into the same ``DIR``: the second waits (``progress`` says so) and then replaces the
-  first one's report.  Holding the lock, a run removes the temporaries of dead runs (nobody else can
-  be writing them) before it writes its own.
+* A lock serialises runs publishing into the same ``DIR``: ``fcntl.flock`` on the folder that
+  holds ``DIR`` (for a merged directory, on ``DIR`` itself, which is never swapped), opened
+  read-only: no lock file is created, beside ``DIR`` or anywhere in the user's folders.  Where a
+  folder cannot be opened for it, the lock is a file in a folder of masv's own in the system's
+  temporary directory (:func:`lock_fallback_dir`).  The second run waits (``progress`` says so)
+  and then replaces the first one's report.  Holding the lock, a run removes the temporaries of
+  dead runs (nobody else can be writing them) before it writes its own, and the lock files
+  ``.<name>.masv-lock`` that earlier versions left beside ``DIR``.
 * ``--json FILE`` is written after the report is published; if that fails, the report stays and a
   ``ValidationError("--json", ...)`` says so.
 * Signals: a handler that raises (``KeyboardInterrupt``, ``SystemExit``) gets the temporaries
@@ -77,16 +80,31 @@ def _old_prefix(out: Path) -> str:
     return f".{out.name}.masv-old."
 
 
+#: The lock file name of earlier versions inside a merged directory (removed when found).
 MERGE_LOCK = ".masv-lock"
 
 
-def lock_path(out_dir, mode: str = "replace") -> Path:
-    """The lock file: beside ``out_dir``, or inside it for a merged directory (which is never
-    swapped, and whose parent, e.g. that of ``--out $PWD``, is none of the tool's business)."""
+def lock_target(out_dir, mode: str = "replace") -> Path:
+    """What a run publishing ``out_dir`` locks: the folder holding it, or for a merged directory
+    (never swapped) the directory itself."""
     out = Path(out_dir).absolute()
-    if mode == "merge":
-        return out / MERGE_LOCK
-    return out.parent / f".{out.name}.masv-lock"
+    return out if mode == "merge" else out.parent
+
+
+def lock_fallback_dir() -> Path:
+    """masv's own folder for lock files where a folder cannot be locked directly."""
+    import tempfile
+    return Path(tempfile.gettempdir()) / f"masv-locks-{os.getuid()}"
+
+
+def _legacy_lock(p: Path) -> bool:
+    """A lock file of an earlier version: a small regular file holding a process id (or nothing)."""
+    try:
+        if p.is_symlink() or not p.is_file() or p.stat().st_size > 64:
+            return False
+        return p.read_text(encoding="ascii", errors="replace").strip().isdigit() or p.stat().st_size == 0
+    except OSError:
+        return False
 
 
 def _read_marker(d: Path) -> dict | None:
@@ -146,6 +164,17 @@ def _legacy_report(d: Path) -> bool:
     deep = files - top
     return (top <= set(REPORT_FILES) and all(f.count("/") == 1 and f.endswith(".png") for f in deep)
             and all("/" not in x for x in dirs))
+
+
+def _is_results_json(p: Path) -> bool:
+    """Whether the file ``p`` is a "masv-verify" JSON document (one masv wrote)."""
+    try:
+        if p.stat().st_size > 256 * 2**20:
+            return False
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+    return isinstance(doc, dict) and doc.get("schema") == SCHEMA_NAME
 
 
 def _refusal(out: Path, why: str) -> ValidationError:
@@ -242,6 +271,9 @@ def preflight(out_dir, json_path=None, force: bool = False) -> str | None:
             raise ValidationError("--json", f"{jp} is a directory; expected a file name")
         if jp.exists() and not jp.is_file():
             raise ValidationError("--json", f"{jp} exists and is not a regular file")
+        if jp.is_file() and not _is_results_json(jp):
+            raise ValidationError("--json", f"{jp} exists and is not a masv results.json; refusing to replace a "
+                                            "file masv did not write (move it away or choose another name)")
         _check_creatable(jp, "--json")
         if out_dir is not None:
             o = Path(out_dir).absolute().resolve()
@@ -301,6 +333,9 @@ def _remove_stale(out: Path) -> None:
     if old and not os.path.lexists(out):
         newest = max(old, key=lambda n: (parent / n).stat().st_mtime)
         os.rename(parent / newest, out)         # the only copy of the old report: put it back
+    if _legacy_lock(parent / f".{out.name}.masv-lock"):
+        with contextlib.suppress(OSError):
+            os.unlink(parent / f".{out.name}.masv-lock")
     for n in os.listdir(parent):
         p = parent / n
         if not p.is_dir() or p.is_symlink():
@@ -310,23 +345,29 @@ def _remove_stale(out: Path) -> None:
             shutil.rmtree(p, ignore_errors=True)
 
 
+def _open_lock(target: Path) -> int:
+    try:
+        return os.open(target, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        import hashlib
+        d = lock_fallback_dir()
+        d.mkdir(mode=0o700, exist_ok=True)
+        key = hashlib.sha256(os.fsencode(str(target.resolve()))).hexdigest()[:32]
+        return os.open(d / f"{key}.lock", os.O_RDWR | os.O_CREAT, 0o600)
+
+
 @contextlib.contextmanager
 def _locked(out: Path, mode: str, progress):
-    lp = lock_path(out, mode)
-    fd = os.open(lp, os.O_RDWR | os.O_CREAT, 0o644)
+    target = lock_target(out, mode)
+    fd = _open_lock(target)
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            try:
-                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "?"
-            except OSError:
-                holder = "?"
             if progress:
-                progress(f"masv: another run (pid {holder}) is writing {out}; waiting for it to finish")
+                progress(f"masv: another run is writing {out if mode == 'merge' else f'into {target}'}; "
+                         "waiting for it to finish")
             fcntl.flock(fd, fcntl.LOCK_EX)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield
     finally:
         os.close(fd)                                # releases the lock
@@ -384,9 +425,9 @@ def _fsync_dir(d: Path) -> None:
 
 # --------------------------------------------------------------------------- writing
 
-def _marker_text(doc: dict, files, owns: bool) -> str:
-    return json.dumps({"tool": TOOL, "schema": SCHEMA_NAME, "version": SCHEMA_VERSION, "created": doc["created"],
-                       "owns_directory": owns, "files": sorted(files)}, indent=2) + "\n"
+def _marker_text(doc: dict, files, owns: bool, kind: str = "verify") -> str:
+    return json.dumps({"tool": TOOL, "schema": SCHEMA_NAME, "version": SCHEMA_VERSION, "kind": kind,
+                       "created": doc["created"], "owns_directory": owns, "files": sorted(files)}, indent=2) + "\n"
 
 
 def _write_tree(root: Path, contents: dict[str, bytes]) -> None:
@@ -397,17 +438,26 @@ def _write_tree(root: Path, contents: dict[str, bytes]) -> None:
 
 
 def _publish_new(out: Path, contents: dict[str, bytes], figure_rels: list[str], doc: dict) -> None:
-    parent = out.parent
-    tmp = parent / f"{_tmp_prefix(out)}{os.getpid()}.{secrets.token_hex(4)}"
-    with _temporary(tmp):
-        tmp.mkdir()
-        _stage("temp-created")
+    def build(tmp: Path) -> None:
         figs = {r: contents[r] for r in figure_rels}
         _write_tree(tmp, figs)
         _stage("figures-written")
         _write_tree(tmp, {r: d for r, d in contents.items() if r not in figs})
         _stage("files-written")
-        (tmp / MARKER).write_text(_marker_text(doc, contents, True), encoding="utf-8")
+
+    _publish_built(out, build, lambda files: _marker_text(doc, files, True))
+
+
+def _publish_built(out: Path, build, marker) -> None:
+    """Build the new directory with ``build(tmp)`` in a temporary sibling, add the marker
+    ``marker(files)`` and publish it in one atomic step (module docstring)."""
+    parent = out.parent
+    tmp = parent / f"{_tmp_prefix(out)}{os.getpid()}.{secrets.token_hex(4)}"
+    with _temporary(tmp):
+        tmp.mkdir()
+        _stage("temp-created")
+        build(tmp)
+        (tmp / MARKER).write_text(marker(_tree(tmp)[0]), encoding="utf-8")
         os.chmod(tmp, 0o755)
         _stage("marker-written")
         if os.path.lexists(out):
@@ -446,7 +496,7 @@ def _check_merge(out: Path, contents: dict[str, bytes]) -> set[str]:
     return ours
 
 
-def _merge(out: Path, contents: dict[str, bytes], doc: dict) -> None:
+def _merge(out: Path, contents: dict[str, bytes], doc: dict, kind: str = "verify") -> None:
     ours = _check_merge(out, contents)
     for rel in list(contents) + [MARKER]:            # temporaries of killed merging runs
         p = out / rel
@@ -456,7 +506,11 @@ def _merge(out: Path, contents: dict[str, bytes], doc: dict) -> None:
                     q.unlink()
     for rel, data in contents.items():
         atomic_write_bytes(out / rel, data)
-    atomic_write_text(out / MARKER, _marker_text(doc, ours | set(contents) | {MERGE_LOCK}, False))
+    if MERGE_LOCK in ours and _legacy_lock(out / MERGE_LOCK):     # an earlier version's lock file
+        with contextlib.suppress(OSError):
+            os.unlink(out / MERGE_LOCK)
+        ours.discard(MERGE_LOCK)
+    atomic_write_text(out / MARKER, _marker_text(doc, ours | set(contents), False, kind))
 
 
 def write_report(results: list[CaseResult], out_dir, *, command: str, settings: dict, json_path=None,
@@ -527,4 +581,33 @@ def write_report(results: list[CaseResult], out_dir, *, command: str, settings: 
                 raise ValidationError("--json", f"cannot write {json_path} ({exc.strerror or exc}); the report "
                                                 f"in {out_dir} is complete") from exc
             _stage("json-written")
+    return Path(out_dir)
+
+
+def publish_tree(out_dir, build, *, kind: str, force: bool = False, progress=None) -> Path:
+    """Write the files that ``build(folder)`` creates into ``out_dir`` by the rules of the report
+    directory (module docstring): a new directory, or one masv wrote, is replaced in one atomic
+    step; with ``force``, a directory of the user's gets the files added (never overwriting one it
+    did not write).  ``kind`` names the command in the marker.  Call :func:`preflight` on
+    ``out_dir`` before the work; this checks again, under the lock, before anything is written."""
+    import datetime
+    import tempfile
+
+    out = Path(out_dir).absolute()
+    preflight(out, None, force)
+    doc = {"created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    lock_mode = "merge" if inspect_out(out, force) == "merge" else "replace"
+    with _locked(out, lock_mode, progress):
+        mode = inspect_out(out, force)
+        if (mode == "merge") != (lock_mode == "merge"):
+            raise ValidationError("--out", f"{out_dir} changed while this run was waiting to write it; run again")
+        if mode != "merge":
+            _remove_stale(out)
+            _publish_built(out, build, lambda files: _marker_text(doc, files, True, kind))
+            return Path(out_dir)
+        with tempfile.TemporaryDirectory(prefix="masv-") as staging:
+            build(Path(staging))
+            contents = {rel: (Path(staging) / rel).read_bytes() for rel in sorted(_tree(Path(staging))[0])}
+            _merge(out, contents, doc, kind)
     return Path(out_dir)
