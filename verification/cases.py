@@ -276,7 +276,9 @@ def case_names() -> list[str]:
 def case_path(name: str) -> Path:
     p = CASE_DIR / f"{name}.toml"
     if not p.is_file():
-        raise ValidationError("case", f"unknown case {name!r}; known: {case_names()}")
+        from .commands_common import did_you_mean
+        hint = did_you_mean(name, case_names())
+        raise ValidationError("case", f"unknown case {name!r}{hint}{' ' if hint else '; '}known: {case_names()}")
     return p
 
 

@@ -37,8 +37,9 @@ def _cases(args):
 def _load_cases(args, default_all: bool = False):
     from .cases import DEFAULT_CASE, case_names, load_case, load_case_file
 
-    if getattr(args, "config", None):
-        return [load_case_file(args.config)]
+    configs = getattr(args, "config", None)
+    if configs:
+        return [load_case_file(c) for c in ([configs] if isinstance(configs, str) else configs)]
     names = getattr(args, "case", None) or (case_names() if default_all else [DEFAULT_CASE])
     if isinstance(names, str):
         names = [names]
@@ -48,11 +49,10 @@ def _load_cases(args, default_all: bool = False):
 # -- verify ---------------------------------------------------------------------------------------
 
 def cmd_verify(args) -> int:
-    from .report import format_table, preflight, write_report
+    from .report import format_summary, format_table, write_report
     from .runner import run_case
 
-    cases = _cases(args)
-    preflight(args.out, args.json, args.force)      # every output path, before the first expensive step
+    cases = _cases(args)        # every output path was checked with them (commands_common.check_command)
     say = _progress(args)
     results = []
     for case in cases:
@@ -60,7 +60,7 @@ def cmd_verify(args) -> int:
         results.append(run_case(case, quick=args.quick, progress=say, baselines=args.baselines or ()))
     command = "masv " + " ".join(sys.argv[1:]) if args.argv is None else "masv " + " ".join(args.argv)
     settings = {"quick": args.quick, "cases": [c.name for c in cases]}
-    print(format_table(results))
+    print(format_table(results) if args.all else format_summary(results))
     if args.out:
         path = write_report(results, args.out, command=command, settings=settings, json_path=args.json,
                             force=args.force, progress=say)
@@ -224,8 +224,11 @@ def cmd_convergence(args) -> int:
     if args.out:
         from masv import plots
         from masv.files import atomic_path
+        from .commands_common import check_output_file, png_metadata
+        check_output_file(args.out, "--out", suffix=".png")      # again: a file may have appeared meanwhile
         with atomic_path(args.out, suffix=".png") as tmp:
-            plots.ks_convergence(conv, f"{case.name}: K_s against cutoff").savefig(tmp, dpi=110, format="png")
+            plots.ks_convergence(conv, f"{case.name}: K_s against cutoff").savefig(tmp, dpi=110, format="png",
+                                                                                    metadata=png_metadata())
         say(f"plot: {args.out}")
     if args.json:
         print(dumps({"case": case.name, "cutoff_hz": conv.cutoff_hz, "actuators": list(conv.actuator_names),
@@ -253,6 +256,7 @@ def cmd_figures(args) -> int:
 
     from masv.files import atomic_path
 
+    from .commands_common import check_output_pngs, png_is_ours, png_metadata
     from .paper_figures import paper_figures
     from .preflight import single_case
 
@@ -261,16 +265,20 @@ def cmd_figures(args) -> int:
     if case.kind != "fem":
         raise ValidationError("--case", f"case {case.name!r} is a {case.kind!r} case; the paper's figures need a FEM case")
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValidationError("--out", f"expected a directory, {str(out)!r} is a file")
+    label = f"{case.name}{'-quick' if args.quick else ''}"
+    check_output_pngs(out, f"{label}-")              # also in the validation pass: before the work
     say = _progress(args)
     f = _formulations(case, args.quick, say)
+    figs = paper_figures(f)
+    for name in figs:                                # a file of the user's that appeared meanwhile
+        path = out / f"{label}-{name}.png"
+        if path.exists() and not png_is_ours(path):
+            raise ValidationError("--out", f"{path} exists and was not written by masv; refusing to replace it")
     out.mkdir(parents=True, exist_ok=True)
-    label = f"{case.name}{'-quick' if args.quick else ''}"
-    for name, (fig, _) in paper_figures(f).items():
+    for name, (fig, _) in figs.items():
         path = out / f"{label}-{name}.png"
         with atomic_path(path, suffix=".png") as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+            fig.savefig(tmp, dpi=110, format="png", metadata=png_metadata())
         print(path)
     return 0
 
@@ -392,8 +400,14 @@ def build_parser() -> argparse.ArgumentParser:
         # always "append", so that a repeated --case is seen and refused by the one-case commands
         # (preflight.single_case) instead of silently keeping the last
         g.add_argument("--case", action="append",
-                       help="embedded case name (see `masv cases`)" + ("; repeat for several" if many else ""))
-        g.add_argument("--config", help="a case TOML file (copy an embedded one and edit it)")
+                       help="embedded case name (see `masv cases`)" + ("; repeat for several, each is run" if many else
+                                                                        "; one case (a repeated --case is refused)"))
+        if many:
+            g.add_argument("--config", action="append",
+                           help="a case TOML file (copy an embedded one and edit it); repeat for several, each is run")
+        else:
+            g.add_argument("--config", help="a case TOML file (copy an embedded one and edit it); one file (a "
+                                            "repeated --config is refused)")
         s.add_argument("--quick", action="store_true", help="coarse meshes and fewer modes (the case's [quick] table)")
 
     def zeta_arg(s):
@@ -415,6 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="write into an --out directory that masv did not write: the report's files are added "
                         "(each replaced atomically), no other file is touched or removed")
+    s.add_argument("--all", action="store_true",
+                   help="print every check's row on the terminal (default: failures and warnings first, then one "
+                        "line per check id and the verdict, within 100 columns)")
     s.set_defaults(func=cmd_verify)
 
     s = sub.add_parser("diff", help="what changed between two results.json files (regression review)")
@@ -453,14 +470,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("convergence", help="K_s against cutoff frequency (paper Figure 6)")
     case_args(s)
-    s.add_argument("--out", help="write the plot to this PNG file")
+    s.add_argument("--out", help="write the plot to this PNG file (a new file, or one masv wrote: a file of the "
+                                 "user's is never replaced)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_convergence)
 
     s = sub.add_parser("figures", help="the paper's Figs. 5-7 (loop break Nichols, K_s against cutoff, piston x_a/i_c) as PNG files")
     case_args(s)
     s.add_argument("--out", default=".", help="directory the PNG files are written into (created if missing; "
-                                              "nothing in it is deleted, files of the same name are replaced)")
+                                              "nothing in it is deleted; a file of the same name is replaced only "
+                                              "when masv wrote it, else the run is refused before the work)")
     s.set_defaults(func=cmd_figures)
 
     s = sub.add_parser("baseline", help="check or update the stored V11 baselines (found by content, not by name)")
@@ -491,6 +510,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_correlate(sub, case_args)
     from .greenrun_command import add_parser as add_greenrun     # issue 14 target
     add_greenrun(sub, case_args)
+    from .commands_common import refuse_repeated
+    refuse_repeated(p)
     return p
 
 
@@ -506,6 +527,7 @@ def _preflight(args) -> None:
     """The one validation pass before any computation (verification.preflight): options, then
     every case the command will run, with the settings of the run."""
     from . import preflight
+    from .commands_common import check_command
 
     preflight.check_args(args)
     if args.command == "simplex":
@@ -518,10 +540,11 @@ def _preflight(args) -> None:
         return
     cases = _load_cases(args, default_all=args.command == "baseline")
     for case in cases:
-        if args.command != "geometry":            # geometry meshes nothing and runs nothing
+        if args.command not in ("geometry", "export"):   # geometry meshes nothing; export checks its --maxh
             preflight.check_case(case, getattr(args, "quick", False))
         if args.command == "frf":
             preflight.check_frf_signals(case, args)
+    check_command(args, cases)
     args.loaded_cases = cases
 
 
@@ -563,9 +586,11 @@ def main(argv=None) -> int:
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        from .commands_common import parse
+
         parser = build_parser()
         try:
-            args = parser.parse_args(argv)
+            args = parse(parser, argv)
         except SystemExit as exc:       # argparse exits 2 on bad usage, 0 for --help
             return exc.code if isinstance(exc.code, int) else 2
         args.argv = argv

@@ -273,3 +273,133 @@ def check_scheduler(address: str, option: str = "--scheduler", timeout_s: float 
         raise ValidationError(option, f"no Dask scheduler answers at {address} ({why} after "
                                       f"{time.perf_counter() - t0:.1f} s; limit {timeout_s:g} s): start one "
                                       "(`dask scheduler`) or leave --scheduler out for a local cluster") from None
+
+
+# -- the paths and sizes of each command, in the one validation pass ------------------------------
+
+def _inputs(args) -> dict:
+    """The input files of a command line, by option."""
+    out = {}
+    configs = getattr(args, "config", None)
+    for k, c in enumerate([configs] if isinstance(configs, str) else configs or ()):
+        out[f"--config[{k}]" if isinstance(configs, list) and len(configs) > 1 else "--config"] = c
+    for opt in ("spec", "nonlinear", "interface", "hardware"):
+        if getattr(args, opt, None):
+            out[f"--{opt}"] = getattr(args, opt)
+    return out
+
+
+#: The files ``masv export`` writes, by format (fem_models.io.writers).
+EXPORT_FILES = {"nastran": ("model.bdf", "model.op4", "interface.toml"),
+                "abaqus": ("model.inp", "model_MASS1.mtx", "model_STIF1.mtx", "interface.toml")}
+#: The files ``masv sweep`` writes.
+SWEEP_FILES = ("sweep.parquet", "sweep.csv", "sweep.html", "sweep.json")
+
+
+def check_out_dir(out, force: bool, names=(), inputs=None, option: str = "--out") -> None:
+    """An output directory by the report-directory rules (:mod:`verification.report.publish`),
+    before the work: with ``force`` on a directory of the user's, none of the files ``names``
+    the command will write may be there already unless masv wrote it; not one of ``inputs``."""
+    from .report.publish import _check_merge, preflight
+
+    mode = preflight(out, None, force)
+    if mode == "merge" and names:
+        _check_merge(Path(out), dict.fromkeys(names, b""))
+    check_not_an_input(out, option, inputs or {})
+
+
+def check_command(args, cases) -> None:
+    """Paths, sizes and addresses of the in-scope commands, after the cases are loaded and before
+    any work (exit 2 naming the option).  Outputs: never a directory where a file is expected, a
+    path under a file, an unwritable folder, one of the inputs, or a file of the user's."""
+    from .report.publish import preflight as check_out
+
+    cmd = args.command
+    inputs = _inputs(args)
+    if cmd == "verify":
+        from .report.publish import REPORT_FILES
+        check_out(args.out, args.json, args.force)
+        if args.out:
+            check_out_dir(args.out, args.force, REPORT_FILES)
+        for opt in ("out", "json"):
+            if getattr(args, opt):
+                check_not_an_input(getattr(args, opt), f"--{opt}", inputs)
+    elif cmd == "convergence" and args.out:
+        check_output_file(args.out, "--out", inputs, suffix=".png")
+    elif cmd == "figures":
+        label = f"{cases[0].name}{'-quick' if args.quick else ''}-"
+        check_output_pngs(args.out, label)
+    elif cmd == "export":
+        check_export(args, cases[0])
+    elif cmd == "baseline":
+        check_baseline_into(args)
+    elif cmd == "greenrun":
+        from .greenrun_command import check_amplitude_units, parse_amplitudes
+        if args.nonlinear:
+            check_input_file(args.nonlinear, "--nonlinear")
+        check_amplitude_units(parse_amplitudes(args.amplitudes), cases)
+        from .report.publish import REPORT_FILES
+        check_out_dir(args.out, args.force, REPORT_FILES, inputs)
+
+
+def check_baseline_into(args) -> None:
+    """``baseline check --into DIR`` reads DIR (it must exist: checking against the embedded
+    baselines instead would say PASS on the wrong ones); ``update``/``rekey`` write there."""
+    if not args.into:
+        return
+    d = Path(args.into)
+    if args.action == "check":
+        if not d.is_dir():
+            raise ValidationError("--into", f"{args.into} is not a directory of stored baselines (`masv baseline "
+                                            "update --into DIR` writes one); without --into the embedded ones are used")
+    elif os.path.lexists(d) and not d.is_dir():
+        raise ValidationError("--into", f"{args.into} exists and is not a directory")
+    elif d.is_dir():
+        if not os.access(d, os.W_OK | os.X_OK):
+            raise ValidationError("--into", f"cannot write into {args.into}: the folder is not writable")
+    else:
+        check_creatable(d.absolute(), "--into")
+
+
+def check_export(args, case) -> None:
+    """``masv export``: a FEM case, a mesh size ``--maxh`` whose mesh stays within the FE limit,
+    and an output directory by the report-directory rules."""
+    import math
+
+    from fem_models.structures import estimate_mesh
+
+    from .preflight import MAX_FE_DOFS
+
+    if case.kind != "fem":
+        raise ValidationError("--case", f"case {case.name!r} has no FE model (kind {case.kind!r}); expected a FEM case")
+    if args.maxh is not None:
+        if not (math.isfinite(args.maxh) and args.maxh > 0):
+            raise ValidationError("--maxh", f"expected a finite positive mesh size in m, got {args.maxh!r}")
+        if case.hardware.structure.imported:
+            raise ValidationError("--maxh", "the case's structure is an imported model: it has no mesh size to set")
+        est = estimate_mesh(case.hardware, args.maxh)
+        if est.n_dofs > MAX_FE_DOFS:
+            lo = _smallest_maxh(case.hardware, args.maxh)
+            want = f"expected --maxh >= {lo:.3g} m for this structure" if lo else "expected a larger --maxh"
+            raise ValidationError("--maxh", f"a mesh size of {args.maxh:g} m gives about {est.n_dofs:,} FE degrees of "
+                                            f"freedom and {est.bytes / 1e9:,.1f} GB (estimated without meshing, good to "
+                                            f"a factor 1.5); the limit is {MAX_FE_DOFS:,} DoF: {want}")
+    check_out_dir(args.out, args.force, EXPORT_FILES[args.format])
+
+
+def _smallest_maxh(hw, maxh: float) -> float | None:
+    """About the smallest mesh size within the FE limit (bisection on the estimate, in log), or
+    None when no mesh size up to 10^4 times ``maxh`` is (the parts' thickness bounds the element)."""
+    import math
+
+    from fem_models.structures import estimate_mesh
+
+    from .preflight import MAX_FE_DOFS
+
+    lo, hi = math.log(maxh), math.log(max(maxh, 1e-3) * 1e4)
+    if estimate_mesh(hw, math.exp(hi)).n_dofs > MAX_FE_DOFS:
+        return None
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if estimate_mesh(hw, math.exp(mid)).n_dofs <= MAX_FE_DOFS else (mid, hi)
+    return math.exp(hi)

@@ -27,7 +27,9 @@ def add_parser(sub, case_args) -> None:
     case_args(s, many=True)
     s.add_argument("--nonlinear", help="TOML file with a [nonlinear] table (default: the case's, else the shipped "
                                        "representative Green Run set)")
-    s.add_argument("--amplitudes", default="5e-5,2e-4,8e-4", help="comma-separated command amplitudes, A")
+    s.add_argument("--amplitudes", default="5e-5,2e-4,8e-4",
+                   help="comma-separated command amplitudes in A (5e-5 is 50 uA), positive, increasing, at most 8, "
+                        "each at most 0.1 m of stroke at the actuator's DC gain")
     s.add_argument("--actuator", help="actuator driven (default: the first)")
     s.add_argument("--dwell", default=None, metavar="POINTS,SPAN,SETTLE,MEASURE,FIRST,STEPS",
                    help="stepped sine: dwell frequencies, their half span (fraction of the linear notch), settling "
@@ -47,6 +49,31 @@ def parse_amplitudes(text: str) -> tuple:
     except ValueError:
         raise ValidationError("--amplitudes", f"expected comma-separated numbers in A, got {text!r}") from None
     return check_amplitudes(vals)
+
+
+#: Largest stroke amplitude (m) a command amplitude may ask for at the actuator's DC gain: a TVC
+#: actuator strokes a few centimetres (the reference's 10 m/A DC gain gives 0.1 m at 10 mA).
+MAX_STROKE_AMPLITUDE_M = 0.1
+
+
+def check_amplitude_units(amps, cases) -> None:
+    """The amplitudes (A) ask for at most :data:`MAX_STROKE_AMPLITUDE_M` of stroke at each case's
+    largest actuator DC gain ``k_tm / k_fb`` (m/A); values in microamps or milliamps written as
+    plain numbers (``50,200,800``) are refused with the unit expected."""
+    from masv.validation import ValidationError
+
+    gains = [a.params.k_tm / a.params.k_fb for c in cases if c.kind == "fem" for a in c.hardware.actuators
+             if a.params.k_fb > 0]
+    if not gains:
+        return
+    g = max(gains)
+    top = max(amps)
+    if top * g > MAX_STROKE_AMPLITUDE_M:
+        hint = (f" ({top:g} looks like microamps: {top:g} uA is {top * 1e-6:g} A)" if top >= 1 else "")
+        raise ValidationError("--amplitudes", f"{top:g} A asks for about {top * g:.3g} m of stroke at the actuator's "
+                                              f"DC gain k_tm/k_fb = {g:.3g} m/A; the amplitudes are in A{hint}: expected "
+                                              f"0 < amplitude <= {MAX_STROKE_AMPLITUDE_M / g:.3g} A "
+                                              f"({MAX_STROKE_AMPLITUDE_M:g} m of stroke; the default is 5e-5,2e-4,8e-4)")
 
 
 def parse_dwell(text) -> dict:

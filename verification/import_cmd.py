@@ -29,10 +29,17 @@ def add_parsers(sub) -> None:
 
     s = sub.add_parser("export", help="export an embedded case's FE model to Nastran (bulk + OP4) or Abaqus (.inp + .mtx)")
     s.add_argument("format", choices=FORMATS)
-    s.add_argument("--case", required=True, help="embedded case name (see `masv cases`)")
-    s.add_argument("-o", "--out", required=True, help="output directory")
+    s.add_argument("--case", required=True, help="embedded case name (see `masv cases`); one case (a repeated "
+                                                 "--case is refused)")
+    s.add_argument("-o", "--out", required=True,
+                   help="output directory: new, empty or one masv export wrote (replaced once the new files are "
+                        "complete); a directory of the user's is refused before the work")
+    s.add_argument("--force", action="store_true",
+                   help="write into a directory masv did not write: its files are added, no other file is "
+                        "touched, and a file of the same name (model.bdf, interface.toml) is refused")
     s.add_argument("--units", default="SI", choices=sorted(UNIT_SYSTEMS), help="unit system of the written files")
-    s.add_argument("--maxh", type=float, default=None, help="mesh size override, m")
+    s.add_argument("--maxh", type=float, default=None,
+                   help="mesh size override, m (finite, positive, and a mesh within the FE limit of 150,000 DoF)")
     s.add_argument("--field", default="large", choices=("large", "free"), help="Nastran GRID field format")
     s.set_defaults(func=cmd_export)
 
@@ -65,23 +72,26 @@ def cmd_export(args) -> int:
 
     from .cases import load_case
 
-    case = load_case(args.case)
-    if case.kind != "fem":
-        raise ValidationError("case", f"case {case.name!r} has no FE model (kind {case.kind!r})")
-    if args.maxh is not None and not args.maxh > 0:
-        raise ValidationError("maxh", f"expected a positive mesh size in m, got {args.maxh}")
+    from .commands_common import check_export
+    from .report.publish import publish_tree
+
+    case = load_case(args.case[0] if isinstance(args.case, list) else args.case)
+    check_export(args, case)                      # also in the command line's validation pass
     if case.hardware.structure.imported:          # an imported model goes out as it came in
         from fem_models.io.assemble import imported_structure
-        if args.maxh is not None:
-            raise ValidationError("maxh", "the case's structure is an imported model: it has no mesh size to set")
         mesh = imported_structure(case.hardware.structure.file, case.hardware)
     else:
         mesh = build_structure(case.hardware, maxh=args.maxh)
-    if args.format == "nastran":
-        paths = write_nastran(mesh, args.out, units=args.units, field=args.field, boundary=case.hardware.boundary)
-    else:
-        paths = write_abaqus(mesh, args.out, units=args.units, boundary=case.hardware.boundary)
+    written = {}
+
+    def build(d):
+        if args.format == "nastran":
+            written.update(write_nastran(mesh, d, units=args.units, field=args.field, boundary=case.hardware.boundary))
+        else:
+            written.update(write_abaqus(mesh, d, units=args.units, boundary=case.hardware.boundary))
+
+    out = publish_tree(args.out, build, kind="export", force=args.force)
     print(f"exported {case.name} ({mesh.n_nodes} nodes, {mesh.n_dofs} DoF) in {args.units}:")
-    for k, v in paths.items():
-        print(f"  {k}: {v}")
+    for k, v in written.items():
+        print(f"  {k}: {out / v.name}")
     return 0

@@ -43,6 +43,7 @@ def _v1_to_v2(doc: dict, field: str) -> dict:
             c["checks"] = [dict(k, signals=k.get("signals", [])) for k in c["checks"]]
             for k in c["checks"]:
                 k["id"], k["quantity"], k["passed"] = str(k["id"]), str(k["quantity"]), bool(k["passed"])
+                k["error_kind"], k["unit"] = str(k["error_kind"]), str(k.get("unit", ""))
                 _num(k["error"]), _num(k["tolerance"]), _num(k["reference"]["value"]), _num(k["compared"]["value"])
             c["name"], c["status"] = str(c["name"]), str(c["status"])
             cases.append(c)

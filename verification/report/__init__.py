@@ -17,9 +17,9 @@ from .provenance import run_provenance
 from .publish import MARKER, cleanup_temporaries, inspect_out, preflight, write_report
 from .results_json import (SCHEMA_NAME, SCHEMA_VERSION, document_text, dumps, json_safe, load_schema,
                            results_to_json, validate_results_json)
-from .text_report import format_table, text_report
+from .text_report import format_summary, format_table, text_report
 
-__all__ = ["SCHEMA_NAME", "SCHEMA_VERSION", "FIGURE_DPI", "MARKER", "format_table", "text_report",
+__all__ = ["SCHEMA_NAME", "SCHEMA_VERSION", "FIGURE_DPI", "MARKER", "format_summary", "format_table", "text_report",
            "results_to_json", "validate_results_json", "load_schema", "write_report", "preflight",
            "inspect_out", "cleanup_temporaries", "json_safe", "dumps", "document_text", "figure_files",
            "summary", "verdict", "render_figures", "render_html", "run_provenance"]

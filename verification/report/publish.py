@@ -179,7 +179,7 @@ def _is_results_json(p: Path) -> bool:
 
 def _refusal(out: Path, why: str) -> ValidationError:
     return ValidationError("--out", f"{out} {why}; refusing to replace it (nothing of yours is deleted). "
-                                    "Choose another --out, or pass --force to write the report's files into "
+                                    "Choose another --out, or pass --force to write masv's files into "
                                     "it and leave every other file alone")
 
 

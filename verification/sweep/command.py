@@ -37,14 +37,21 @@ class ProgressBar:
 
 
 def _validate_args(args) -> None:
+    """Every option of ``masv sweep`` before the spec is read (exit 2 naming the option)."""
+    from ..commands_common import SWEEP_FILES, check_input_file, check_out_dir, check_scheduler
+    from ..preflight import single_case
+
+    single_case(args)
     if args.samples is not None and args.samples < 1:
         raise ValidationError("--samples", f"expected a positive number of samples, got {args.samples}")
     if args.workers < 1:
         raise ValidationError("--workers", f"expected at least one worker, got {args.workers}")
-    if args.scheduler is not None and "://" not in args.scheduler:
-        raise ValidationError("--scheduler", f"expected a scheduler address like tcp://host:8786, got {args.scheduler!r}")
     if args.verify_worst is not None and args.verify_worst < 0:
         raise ValidationError("--verify-worst", f"expected a number >= 0, got {args.verify_worst}")
+    check_input_file(args.spec, "--spec")
+    check_out_dir(args.out, args.force, SWEEP_FILES, {"--spec": args.spec, "--config": args.config})
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
 
 
 def cmd_sweep(args) -> int:
@@ -52,12 +59,15 @@ def cmd_sweep(args) -> int:
     from . import report
     from .engine import dask_client, run_dask
     from .sampling import sample_table
-    from .spec import METRICS, check_against_case, load_spec
+    from ..report.publish import publish_tree
+    from .spec import METRICS, check_against_case, check_rows, load_spec
     from .variant import structural_variant
     from .worst import verify_worst, worst_indices
 
     _validate_args(args)
     spec = load_spec(args.spec)
+    if args.samples is not None:
+        check_rows(spec, args.samples, "--samples")
     if args.metric is not None and args.metric not in METRICS:
         raise ValidationError("--metric", f"expected one of {list(METRICS)}, got {args.metric!r}")
     case = _cases(args)[0]
@@ -87,14 +97,18 @@ def cmd_sweep(args) -> int:
             "required_gain_margin_db": spec.required_gain_margin_db,
             "required_phase_margin_deg": spec.required_phase_margin_deg, "parameters": [dataclasses.asdict(p) for p in params],
             "workers": run.n_workers, "scheduler": run.scheduler, "wall_s": run.wall_s}
-    out = Path(args.out)
-    pq_path, csv_path = report.write_table(run, out, meta)
-    html_path = report.write_html(out / "sweep.html", report.html_section(run, verdict, worst, verification, meta),
-                                  f"masv sweep: {case.name}")
     summary = {**meta, "verdict": verdict, "verdict_text": report.verdict_text(verdict),
                "worst": [{"sample": i, **{k: v for k, v in run.rows[i].items()}} for i in worst],
                "verification": {str(i): {k: v for k, v in r.items() if k != "figures"} for i, r in verification.items()}}
-    (out / "sweep.json").write_text(dumps(summary) + "\n", encoding="utf-8")
+
+    def build(d: Path) -> None:
+        report.write_table(run, d, meta)
+        report.write_html(d / "sweep.html", report.html_section(run, verdict, worst, verification, meta),
+                          f"masv sweep: {case.name}")
+        (d / "sweep.json").write_text(dumps(summary) + "\n", encoding="utf-8")
+
+    out = publish_tree(args.out, build, kind="sweep", force=args.force, progress=say)
+    pq_path, csv_path, html_path = out / "sweep.parquet", out / "sweep.csv", out / "sweep.html"
     n_err = sum(1 for r in run.rows if r["error"])
     n_unst = sum(1 for r in run.rows if not r["error"] and not r[report.STABLE])
     print(f"{case.name}: {len(run.rows)} samples in {run.wall_s:.1f} s on {run.n_workers} worker(s)"
@@ -115,13 +129,18 @@ def cmd_sweep(args) -> int:
 def add_parser(sub, case_args) -> None:
     """Register ``sweep`` on the ``masv`` subparsers (``case_args`` adds --case/--config/--quick)."""
     s = sub.add_parser("sweep", help="dispersion / design sweep of the MASV model on Dask; the worst samples verified")
-    case_args(s)
+    case_args(s)          # one case: a repeated --case is refused
     s.add_argument("--spec", required=True, help="sweep TOML: [sweep] and [[parameter]] tables")
     s.add_argument("--samples", type=int, default=None, help="continuous samples (overrides the spec's)")
     s.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786); "
                                                      "default: a LocalCluster on this machine")
     s.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (one thread each)")
-    s.add_argument("--out", default="masv-sweep", help="output directory (default ./masv-sweep)")
+    s.add_argument("--out", default="masv-sweep",
+                   help="output directory (default ./masv-sweep); like `masv verify --out`, a directory masv wrote "
+                        "is replaced once the new one is complete, any other non-empty one is refused before the work")
+    s.add_argument("--force", action="store_true",
+                   help="write into an --out directory masv did not write: its files are added, no other file is "
+                        "touched or replaced")
     s.add_argument("--verify-worst", type=int, default=None, help="K worst samples rebuilt and verified (spec's default)")
     s.add_argument("--metric", default=None, help="ranking of the worst samples (spec's default)")
     s.set_defaults(func=cmd_sweep)

@@ -235,6 +235,10 @@ def warm_up(client) -> None:
     client.run(importlib.import_module, "verification.sweep.engine")
 
 
+#: Seconds a client waits for a running scheduler (Dask's default is 30 s).
+CONNECT_TIMEOUT_S = 10
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int = 2):
     """A ``distributed.Client``: to the running scheduler at ``scheduler``, or to a new
@@ -243,8 +247,8 @@ def dask_client(scheduler: str | None = None, workers: int = 2):
     import dask
     from distributed import Client, LocalCluster
 
-    if scheduler:
-        with Client(scheduler) as c:
+    if scheduler:                   # checked to answer before the run (commands_common.check_scheduler)
+        with Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s") as c:
             yield c
         return
     with dask.config.set(LOCAL_WORKER_CONFIG), \

@@ -61,6 +61,13 @@ METRICS = ("least_phase_margin", "least_gain_margin", "least_damping_ratio", "lo
 METHODS = ("lhs", "sobol")
 DISTRIBUTIONS = ("uniform", "normal", "grid")
 
+#: Largest sweep accepted, in rows (continuous samples times grid points).  Every row is held in
+#: memory until the table is written: measured about 50 bytes per value, 0.9 kB per row on
+#: rs25-simplex (17 values) and about 4 kB on a core stage (8 actuators, some 75 values), so the
+#: limit is under 1 GB; and each row costs 0.035 s (rs25-simplex) to 0.2 s (core-stage-ambient
+#: --quick) of CPU, so 200,000 rows are 2 to 11 hours of CPU.
+MAX_SWEEP_ROWS = 200_000
+
 _NAME = re.compile(r"^(?P<base>actuator|thrust)(\[(?P<target>[^\]]+)\])?(\.(?P<field>\w+))?$")
 
 
@@ -238,8 +245,27 @@ def spec_from_dict(data: dict, source: str = "") -> SweepSpec:
             if not (v >= 0 and math.isfinite(v)):
                 raise ValidationError(f"sweep.{key}", f"expected a finite margin >= 0, got {sw[key]!r}")
             req[key] = v
-    return SweepSpec(params, _integer("sweep.samples", sw.get("samples", 64), 1), method, seed, metric,
+    spec = SweepSpec(params, _integer("sweep.samples", sw.get("samples", 64), 1), method, seed, metric,
                      _integer("sweep.verify_worst", sw.get("verify_worst", 2), 0), source, **req)
+    check_rows(spec, spec.samples, "sweep.samples")
+    return spec
+
+
+def n_rows(spec: SweepSpec, samples: int) -> int:
+    """The number of rows of ``spec`` with ``samples`` continuous samples (module docstring)."""
+    n = math.prod(len(p.values) for p in spec.grid)
+    return n * samples if spec.continuous else n
+
+
+def check_rows(spec: SweepSpec, samples: int, where: str) -> None:
+    """Refuse a sweep above :data:`MAX_SWEEP_ROWS` rows, before any sample is drawn."""
+    n = n_rows(spec, samples)
+    if n > MAX_SWEEP_ROWS:
+        grid = math.prod(len(p.values) for p in spec.grid)
+        what = f"{samples:,} samples" + (f" x {grid:,} grid points" if grid > 1 else "")
+        raise ValidationError(where, f"{what} are {n:,} rows; the limit is {MAX_SWEEP_ROWS:,} rows (each row is held "
+                                     "in memory, up to 4 kB, and costs 0.035 to 0.2 s of CPU, measured): expected at "
+                                     f"most {MAX_SWEEP_ROWS // grid:,} samples")
 
 
 def load_spec(path) -> SweepSpec:
