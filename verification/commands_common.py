@@ -318,12 +318,12 @@ def check_command(args, cases) -> None:
     inputs = _inputs(args)
     if cmd == "verify":
         from .report.publish import REPORT_FILES
-        check_out(args.out, args.json, args.force)
-        if args.out:
-            check_out_dir(args.out, args.force, REPORT_FILES)
         for opt in ("out", "json"):
             if getattr(args, opt):
                 check_not_an_input(getattr(args, opt), f"--{opt}", inputs)
+        check_out(args.out, args.json, args.force)
+        if args.out:
+            check_out_dir(args.out, args.force, REPORT_FILES)
     elif cmd == "convergence" and args.out:
         check_output_file(args.out, "--out", inputs, suffix=".png")
     elif cmd == "figures":

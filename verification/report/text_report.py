@@ -153,7 +153,9 @@ def format_summary(results: list[CaseResult], width: int = SUMMARY_WIDTH) -> str
         if n_info:
             out.append(f"  {n_info} info finding{'s' if n_info != 1 else ''} (listed in the report; --all prints them here)")
         out.append("")
-    out.extend(_wrapped(summary_line(summary(results)), "", width))
+    line = summary_line(summary(results))
+    counts, _, verdict_text = line.rpartition(" -> ")
+    out.extend([line] if len(line) <= width else _wrapped(counts, "", width) + [f"-> {verdict_text}"])
     return "\n".join(out) + "\n"
 
 
