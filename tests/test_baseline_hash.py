@@ -1,5 +1,6 @@
-"""V11 baselines keyed by content (issue 9): the key follows the physics and the settings that
-determine the baseline values, not the case name."""
+"""V11 baselines keyed by the input as written: the key follows what the user wrote (the case
+and hardware tables, the settings that determine the baseline values), not the case name and not
+values the code derives from it (a preset's parameters, a default)."""
 from __future__ import annotations
 
 import json
@@ -70,6 +71,11 @@ def test_swapping_two_actuators_names_changes_the_key():
     (("hardware", "structure", "material", "E"), 2.1e11), (E0 + ("nozzle", "sections"), 256),
     (A0 + ("engine_point",), [0.75, 0.0, -0.56]),
     (("analysis", "condensation"), "paper"), (("analysis", "damped_static_modes"), False),   # both move V11 (issue 10)
+    # a value written out equal to a default or a preset's is another input: it keeps its value
+    # when the default or the preset changes, the one left to the preset moves
+    (("analysis", "maxh"), 0.1),                      # the structure's own maxh, written as an override
+    (("analysis", "condensation"), "loaded"),         # the default's effective condensation, written out
+    (A0 + ("overrides",), {"K_ac": 1.2e8}),           # the preset's own value, written out
 ])
 def test_what_determines_the_values_changes_the_key(path, value):
     assert baseline_key(_case("single-engine", (path, value)), False) != baseline_key(load_case("single-engine"), False)
@@ -79,9 +85,6 @@ def test_what_determines_the_values_changes_the_key(path, value):
     (("analysis", "cb_modes"), 30), (("analysis", "static_modes"), "RBE3"), (("analysis", "step_h"), 1e-4),
     (("analysis", "band_hz"), [1.0, 20.0]), (("analysis", "n_freq"), 100), (("analysis", "cutoffs_hz"), [60.0, 100.0]),
     (("analysis", "eig_max_hz"), 30.0), (("analysis", "step_actuator"), "E1-yaw"),
-    (("analysis", "maxh"), 0.1),                      # the structure's own maxh, written as an override
-    (("analysis", "condensation"), "loaded"),         # the default's effective condensation, written out
-    (A0 + ("overrides",), {"K_ac": 1.2e8}),           # the preset's own value, written out
     (E0 + ("thrust",), 0),                            # 0 as a TOML integer
     (E0 + ("gimbal",), [-0.0, 0.0, 0.0]),             # -0.0
 ])
@@ -89,12 +92,86 @@ def test_what_does_not_determine_the_values_keeps_the_key(path, value):
     assert baseline_key(_case("single-engine", (path, value)), False) == baseline_key(load_case("single-engine"), False)
 
 
-def test_the_key_document_names_the_settings_it_includes():
+def test_the_key_document_is_the_input_as_written():
+    """single-engine --quick: the [analysis] keys V11 depends on with [quick]'s overrides, as
+    written (no defaults filled in), and the shipped hardware file's tables with the actuators'
+    preset by name, not its parameters."""
     doc = key_document(load_case("single-engine"), True)
-    assert doc["settings"] == {"maxh": 0.2, "fem_modes": 24.0, "cutoff_hz": 250.0, "residual": True,
-                               "damping": {"model": "stiffness", "zeta": 0.005, "f_ref_hz": "load_resonance"},
-                               "condensation": "loaded", "damped_static_modes": True}
+    assert doc["settings"] == "quick"
+    assert doc["analysis"] == {"fem_modes": 24.0, "cutoff_hz": 250.0, "maxh": 0.2}
     assert "name" not in doc["hardware"] and "description" not in doc["hardware"]
+    assert [a["preset"] for a in doc["hardware"]["actuators"]] == ["rs25", "rs25"]
+    assert not any("K_ac" in json.dumps(a) for a in doc["hardware"]["actuators"])
+    assert doc["hardware"]["engines"][0]["nozzle"] == {}
+
+
+def _stiffer_preset(monkeypatch, factor):
+    """The shared RS-25 actuator preset with K_ac times ``factor`` (a code change of the preset)."""
+    import dataclasses
+
+    from masv import params
+
+    base = params.PRESETS["rs25"]
+    monkeypatch.setitem(params.PRESETS, "rs25", lambda: dataclasses.replace(base(), K_ac=base().K_ac * factor))
+
+
+def test_a_changed_preset_keeps_the_key_so_the_shipped_baseline_is_found(monkeypatch):
+    before = {n: baseline_key(load_case(n), True) for n in ("single-engine", "rs25-simplex")}
+    _stiffer_preset(monkeypatch, 0.8)
+    assert load_case("single-engine").hardware.actuators[0].params.K_ac == pytest.approx(0.96e8)
+    for n, k in before.items():
+        assert baseline_key(load_case(n), True) == k
+        assert find_baseline(load_case(n), True) is not None
+
+
+def test_a_changed_preset_fails_v11_on_the_simplex_case(monkeypatch):
+    """rs25-simplex: K_ac x 0.8 moves the pendulum mode (Eq. 9, K_T the series spring of K_ac and
+    K_L: f_p from 7.82 to 7.34 Hz by hand) and not the load resonance (Eq. 10): V11's pendulum
+    check fails, the load-resonance check passes."""
+    from verification.suite.simplex import simplex_frequencies
+
+    _stiffer_preset(monkeypatch, 0.8)
+    case = load_case("rs25-simplex")
+    checks, missing = v11(case, False, simplex_frequencies(*case.simplex))
+    assert missing is None
+    by = {c.quantity: c for c in checks}
+    f_p = by["pendulum mode 1 frequency"]
+    K_T = 1 / (1 / 5.7e7 + 1 / 0.96e8)
+    assert f_p.value == pytest.approx((K_T * 0.75**2 / 9.0e3) ** 0.5 / (2 * 3.141592653589793), rel=1e-9)
+    assert not f_p.passed and by["load-resonance mode 1 frequency"].passed
+
+
+@pytest.mark.slow
+def test_a_changed_preset_fails_v11_on_single_engine(monkeypatch, capsys):
+    """The shared RS-25 preset with K_ac x 0.8 on the embedded single-engine case: `masv baseline
+    check` FAILS (exit 1) on the pendulum modes, where the derived key used to find no baseline
+    and switch V11 off."""
+    _stiffer_preset(monkeypatch, 0.8)
+    assert cli.main(["baseline", "check", "--case", "single-engine", "--quick"]) == 1
+    out = capsys.readouterr().out
+    assert "single-engine: FAIL" in out and "pendulum mode" in out and "load-resonance" not in out
+
+
+def test_an_embedded_case_without_its_baseline_fails_v11(monkeypatch, tmp_path):
+    from verification import baseline
+
+    monkeypatch.setattr(baseline, "BASELINE_DIR", tmp_path)          # the shipped files are gone
+    checks, missing = v11(load_case("rs25-simplex"), False, {"pendulum_hz": [7.8]})
+    assert missing is None and len(checks) == 1 and not checks[0].passed
+    assert checks[0].id == "V11" and "masv baseline update" in checks[0].note
+
+
+def test_update_records_the_reason_and_what_it_replaces(tmp_path, capsys):
+    store = tmp_path / "b"
+    assert cli.main(["baseline", "update", "--case", "rs25-simplex", "--into", str(store)]) == 2
+    assert "--reason" in capsys.readouterr().err and not store.exists()
+    assert cli.main(["baseline", "update", "--case", "rs25-simplex", "--into", str(store), "--reason", "first"]) == 0
+    assert cli.main(["baseline", "update", "--case", "rs25-simplex", "--into", str(store), "--reason", "again"]) == 0
+    files = list(store.glob("*.json"))
+    assert len(files) == 1
+    data = json.loads(files[0].read_text())
+    assert data["reason"] == "again" and data["previous"]["reason"] == "first"
+    assert data["previous"]["values"] == data["values"]
 
 
 def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
@@ -109,7 +186,7 @@ def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
     assert not [c for c in case["checks"] if c["id"] == "V11"]
     assert any("no baseline" in (f["text"] if isinstance(f, dict) else f) for f in case["findings"])
     store = tmp_path / "baselines"
-    assert cli.main(["baseline", "update", "--config", str(cfg), "--into", str(store)]) == 0
+    assert cli.main(["baseline", "update", "--config", str(cfg), "--into", str(store), "--reason", "edited K_L"]) == 0
     assert cli.main(["baseline", "check", "--config", str(cfg), "--into", str(store)]) == 0
     assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 9
     j2 = tmp_path / "r2.json"

@@ -57,7 +57,7 @@ def test_bad_files_are_named(tmp_path):
     p = store_baseline(case, False, {"pendulum_hz": [1.0]}, tmp_path)
     assert find_baseline(case, False, [tmp_path])[0]["values"]["pendulum_hz"] == [1.0]
     data = json.loads(p.read_text())
-    data["key_document"]["load"]["K_L"] *= 2                # edited by hand: the key no longer matches
+    data["key_document"]["simplex"]["load"]["K_L"] *= 2     # edited by hand: the key no longer matches
     p.write_text(json.dumps(data))
     with pytest.raises(ValidationError, match="key"):
         load_baseline_file(p)

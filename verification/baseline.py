@@ -1,37 +1,38 @@
 """V11: pendulum / load-resonance (and piston antiresonance) frequencies against stored baselines.
 
-A baseline is found by the **content** that determines its values, not by the case name
-(issue 9): an edited copy of a case that keeps its name has no baseline until one is stored
-for it, and an unchanged copy under another name finds the embedded one.
+A baseline is found by **what the user wrote**, not by the case name and not by values the code
+derives: the key is the SHA-256 of the canonical JSON (sorted keys, no blanks, every number
+written as a float with ``repr``, ``-0.0`` as ``0.0``) of :func:`key_document`:
 
-The key is the SHA-256 of the canonical JSON (sorted keys, no blanks, every number written as a
-float with ``repr``, ``-0.0`` as ``0.0``) of :func:`key_document`:
+- FEM cases: the hardware as written (the shipped configuration's TOML for ``hardware = "name"``,
+  the file's for ``{file = ...}``, the ``[hardware]`` table itself; an imported structure by the
+  content hash of its model instead of its path), without names and descriptions, and of the
+  ``[analysis]`` table (with ``[quick]``'s overrides for ``--quick``) the keys the V11 values depend
+  on, as written: ``maxh``, ``fem_modes``, ``cutoff_hz``, ``residual``, ``damping``,
+  ``condensation``, ``damped_static_modes`` (:data:`KEY_SETTINGS`); and the settings label.
+- Simplex cases: the ``[simplex]`` table as written; quick and default share one baseline.
 
-- FEM cases: the parsed hardware (:func:`canonical_hardware`: gravity, structure generator, patch
-  model, material and parameters; every engine's gimbal, axes, thrust, thrust direction, gimbal
-  stiffness and damping, nozzle geometry or mass properties; every actuator's name, engine,
-  attach points and parameters, in file order) and the analysis settings the V11 values depend
-  on: the effective mesh size ``maxh`` (the ``[analysis]``/``[quick]`` override, else the
-  structure's), ``fem_modes`` (which modes exist), ``cutoff_hz`` and ``residual`` (the MASV
-  partition that gives the pendulum and load-resonance frequencies) and ``damping`` (the
-  structural damping of SPEC 4.4, model, ratio and reference: it moves the piston antiresonance),
-  the effective static ``condensation`` (:func:`verification.cases.condensation_of`: ``"loaded"``
-  or ``"paper"``, so a case that leaves it to the default and one that names the same form share
-  a baseline) and ``damped_static_modes`` (the Kelvin-Voigt static modes, ``masv.model``); both
-  move the V11 values (issue 10).  Left out: the case and hardware names and descriptions (no
-  physics), the Exudyn settings ``cb_modes``/``static_modes`` and the V8-V10 settings (V11
-  compares MASV only), and the preset name of an actuator (its parameters are hashed).
-- Simplex cases: the actuator parameters and the rigid load (``J_n``, ``R``, ``K_L``, ``K_n``,
-  ``D_n``); ``--quick`` changes nothing there, so quick and default share one baseline.
+So ``preset = "rs25"`` is keyed as the text it is, not as the preset's parameters: a change of a
+preset, a default or a code path that moves the values of a shipped case finds the same
+baseline and FAILS V11, until ``masv baseline update --reason TEXT`` stores the new values with
+the reason (and the values they replace).  Writing out a value equal to a default or a preset's
+(``K_ac = 1.2e8`` as an override) is a different input, with a key of its own: it keeps its value
+when the preset changes.  Left out, as they do not enter V11: the case and hardware names and
+descriptions, the Exudyn settings ``cb_modes``/``static_modes`` and the V8-V10 settings.
 
-Files (format ``masv-baseline`` version 2) live in ``verification/baselines/`` (the embedded
+An embedded case (a file of ``verification/cases``) without its stored baseline is a failing V11
+check, never a finding; any other case without one gets a finding saying how to store one.
+
+Files (format ``masv-baseline`` version 3) live in ``verification/baselines/`` (the embedded
 cases) or in a directory given with ``masv baseline update --into DIR`` and
-``masv verify --baselines DIR``; each holds one entry, its full key and the key document, so a
-reviewer sees what it is for and a hand-edited file whose content no longer matches its key is
-refused.  A case without a stored baseline gets no V11 checks and a finding saying so.
+``masv verify --baselines DIR``; each holds one entry, its full key, the key document, the reason
+it was stored and what it replaced, so a reviewer sees what it is for; a hand-edited file whose
+content no longer matches its key is refused.  ``masv baseline rekey`` rewrites stored files under
+the current key definition with their values unchanged.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
 import hashlib
@@ -46,17 +47,17 @@ from masv.files import atomic_write_text
 from masv.validation import ValidationError
 
 from . import tolerances as tol
-from .checks import relative_check
+from .checks import flag_check, relative_check
 
 BASELINE_DIR = Path(__file__).resolve().parent / "baselines"
 FORMAT = "masv-baseline"
-VERSION = 2
+VERSION = 3
+#: Earlier file versions ``rekey`` reads (version 2: keyed by the parsed hardware, presets expanded).
+REKEY_VERSIONS = (1, 2, 3)
 QUANTITIES = {"pendulum_hz": "pendulum mode", "load_resonance_hz": "load-resonance mode",
               "antiresonance_hz": "piston antiresonance"}
 #: The analysis settings that determine the V11 values of a FEM case (module docstring).
 KEY_SETTINGS = ("maxh", "fem_modes", "cutoff_hz", "residual", "damping", "condensation", "damped_static_modes")
-_ENGINE_FIELDS = ("name", "gimbal", "pitch_axis", "yaw_axis", "thrust", "thrust_direction", "K_n", "D_n")
-_ACTUATOR_FIELDS = ("name", "engine", "structure_point", "engine_point")
 
 
 # -- the key ---------------------------------------------------------------------------------
@@ -79,48 +80,47 @@ def _canon(v):
     raise TypeError(f"cannot canonicalise {type(v).__name__}")
 
 
-def canonical_hardware(hw) -> dict:
-    """The physics of a parsed ``Hardware`` as plain JSON values (names and descriptions of the
-    hardware left out; engine and actuator names kept: the baseline values are per actuator)."""
-    engines = []
-    for e in hw.engines:
-        d = {k: _canon(getattr(e, k)) for k in _ENGINE_FIELDS}
-        # an engine given by its nozzle is determined by the nozzle (its mass properties follow)
-        if e.nozzle is not None:
-            d["nozzle"] = _canon(e.nozzle)
-        else:
-            d["mass_properties"] = _canon(e.mass_properties)
-        engines.append(d)
-    actuators = [dict({k: _canon(getattr(a, k)) for k in _ACTUATOR_FIELDS}, params=_canon(a.params))
-                 for a in hw.actuators]
-    s = hw.structure
+def _written_hardware(case) -> dict:
+    """The hardware of a FEM case as written (module docstring)."""
+    from fem_models.configs import config_path
+    from masv.files import read_toml
+
+    value = case.written.get("hardware")
+    if isinstance(value, str):
+        hw = read_toml(config_path(value))
+    elif isinstance(value, dict) and set(value) == {"file"}:
+        f = Path(value["file"])
+        base = Path(case.source).parent if case.source else Path.cwd()
+        hw = read_toml(f if f.is_absolute() else base / f)
+    else:
+        hw = dict(value or {})
+    hw = {k: v for k, v in hw.items() if k not in ("name", "description")}
+    s = case.hardware.structure
     if s is not None and s.imported:                  # the model's content, wherever the file lies
         from fem_models.io.assemble import imported_content_sha256
-        structure = {"imported_sha256": imported_content_sha256(s.file), "patch_model": s.patch_model}
-    else:
-        structure = None if s is None else {"generator": s.generator, "maxh": _canon(s.maxh), "patch_model": s.patch_model,
-                                            "material": _canon(s.material), "params": _canon(dict(s.params))}
-    if s is not None and s.boundary != "clamped":     # only when not the default: clamped keys unchanged
-        structure["boundary"] = s.boundary
-        structure["payload"] = None if s.payload is None else _canon(s.payload)
-    return {"gravity": _canon(hw.gravity), "structure": structure, "engines": engines, "actuators": actuators}
+        hw["structure"] = dict({k: v for k, v in hw.get("structure", {}).items() if k != "file"},
+                               imported_sha256=imported_content_sha256(s.file))
+    return hw
 
 
 def key_document(case, quick: bool) -> dict:
-    """What the baseline of ``case`` with these settings depends on (module docstring)."""
+    """What the baseline of ``case`` with these settings is keyed by: the input as written
+    (module docstring)."""
+    if not case.written:
+        raise ValueError(f"case {case.name!r} carries no written input (build it with case_from_dict)")
     if case.kind == "simplex":
-        act, load = case.simplex
-        return {"kind": "simplex", "actuator": _canon(act), "load": _canon(load)}
-    st = case.settings(quick)
-    hw = canonical_hardware(case.hardware)
-    maxh = st.maxh if st.maxh is not None else case.hardware.structure.maxh
-    hw["structure"].pop("maxh", None)       # the effective mesh size is in the settings
-    from .cases import condensation_of
+        return {"kind": "simplex", "simplex": _canon(case.written.get("simplex", {}))}
+    analysis = {k: v for k, v in case.written.get("analysis", {}).items() if k in KEY_SETTINGS}
+    if quick:
+        analysis.update({k: v for k, v in case.written.get("quick", {}).items() if k in KEY_SETTINGS})
+    return {"kind": "fem", "settings": _label(case, quick), "hardware": _canon(_written_hardware(case)),
+            "analysis": _canon(analysis)}
 
-    settings = {k: _canon(getattr(st, k)) for k in KEY_SETTINGS if k not in ("maxh", "condensation")}
-    settings["maxh"] = _canon(maxh)
-    settings["condensation"] = condensation_of(st, case.hardware)
-    return {"kind": "fem", "hardware": hw, "settings": settings}
+
+def is_embedded(case) -> bool:
+    """Whether ``case`` was read from a file of the package's ``verification/cases``."""
+    from .cases import CASE_DIR
+    return bool(case.source) and Path(case.source).resolve().parent == CASE_DIR
 
 
 def canonical_json(doc) -> str:
@@ -230,29 +230,47 @@ def _by_actuator(label: str, entry: dict, values: dict, created: str) -> list:
 
 
 def v11(case, quick: bool, values: dict, directories=()) -> tuple[list, str | None]:
-    """(V11 checks, None) when a baseline is stored for this content, else ([], finding text)."""
+    """(V11 checks, None) when a baseline is stored for this input; for an embedded case without
+    one a failing check, for any other case ([], finding text)."""
     found = find_baseline(case, quick, directories)
     if found is None:
         where = ", ".join(str(d) for d in _directories(directories))
+        key = baseline_key(case, quick)[:16]
+        if is_embedded(case):
+            return [flag_check("V11", f"stored baseline of the embedded case ({_label(case, quick)} settings)", False,
+                               "verification/baselines", "this run",
+                               note=f"no stored baseline has key {key} (searched {where}): the case file changed "
+                                    "without `masv baseline update --case NAME --reason TEXT`")], None
         return [], (f"no baseline for case {case.name!r} ({_label(case, quick)} settings): no stored baseline has this "
-                    f"hardware and these settings (key {baseline_key(case, quick)[:16]}, searched {where}); V11 not "
-                    "checked; `masv baseline update --config FILE --into DIR` stores one")
+                    f"input as written and these settings (key {key}, searched {where}); V11 not "
+                    "checked; `masv baseline update --config FILE --into DIR --reason TEXT` stores one")
     data, p = found
     return baseline_checks(data["values"], values, data.get("created", "?")), None
 
 
-def store_baseline(case, quick: bool, values: dict, directory=None, *, created: str | None = None) -> Path:
-    """Store ``values`` as the baseline of this content (atomic write) in ``directory``
-    (default: the package's ``baselines/``); an older file with the same key is replaced."""
+def store_baseline(case, quick: bool, values: dict, directory=None, *, created: str | None = None,
+                   reason: str = "", previous: dict | None = None) -> Path:
+    """Store ``values`` as the baseline of this input (atomic write) in ``directory`` (default:
+    the package's ``baselines/``) with the ``reason``; an older file with the same key is replaced
+    and its values, date and reason are kept in the new file's ``previous`` (unless given)."""
     d = Path(directory) if directory is not None else BASELINE_DIR
     d.mkdir(parents=True, exist_ok=True)
     doc = key_document(case, quick)
     key = hashlib.sha256(canonical_json(doc).encode("ascii")).hexdigest()
+    olds = sorted(d.glob(f"*--{key[:16]}.json"))
+    if previous is None:
+        for old in olds:
+            with contextlib.suppress(ValidationError):
+                o = load_baseline_file(old)
+                if o["key"] == key:
+                    previous = {k: o.get(k) for k in ("values", "created", "reason")}
     data = {"format": FORMAT, "version": VERSION, "key": key, "case": case.name, "settings": _label(case, quick),
             "created": created or _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "values": dict(values), "key_document": doc}
+            "reason": str(reason), "values": dict(values), "key_document": doc}
+    if previous:
+        data["previous"] = previous
     p = d / baseline_filename(case, quick, key)
-    for old in d.glob(f"*--{key[:16]}.json"):
+    for old in olds:
         if old != p:
             old.unlink()
     atomic_write_text(p, json.dumps(data, indent=2) + "\n")
@@ -277,15 +295,18 @@ def rekey(cases, directory=None) -> list[Path]:
                 if data.get("version") == 1 and label in data.get("entries", {}):
                     entry = dict(data["entries"][label])
                     created = entry.pop("created", None)
+            reason, previous = "", None
             for p in sorted(d.glob("*--*--*.json")):
                 data = json.loads(p.read_text(encoding="utf-8"))
-                if data.get("case") == case.name and data.get("settings") == label:
+                if (data.get("case") == case.name and data.get("settings") == label
+                        and data.get("version") in REKEY_VERSIONS):
                     entry, created = data["values"], data.get("created")
+                    reason, previous = data.get("reason", ""), data.get("previous")
                     old_files.append(p)
             if entry is None:
                 continue
             q = label == "quick"
-            new = store_baseline(case, q, entry, d, created=created)
+            new = store_baseline(case, q, entry, d, created=created, reason=reason, previous=previous or {})
             for p in old_files:
                 if p != new and p.exists():
                     p.unlink()

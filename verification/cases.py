@@ -39,6 +39,7 @@ Errors name the field in the file where it is written (``core-stage-ambient.toml
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -173,6 +174,9 @@ class Case:
     hardware: Hardware | None = None
     simplex: tuple | None = None            # (ActuatorParams, RigidLoad)
     source: str = ""
+    #: The case table as the user wrote it (parsed TOML, before defaults and presets are applied):
+    #: what the V11 baseline key is made of (verification.baseline).
+    written: dict = field(default_factory=dict, compare=False, repr=False)
 
     def settings(self, quick: bool) -> Analysis:
         """The analysis settings, with the [quick] overrides applied when ``quick``."""
@@ -235,7 +239,7 @@ def case_from_dict(data: dict, source: str = "") -> Case:
     else:
         simplex = simplex_from_dict(data.get("simplex", {}), where="simplex")
     return Case(data["name"], data.get("description", ""), kind, analysis, dict(quick), hardware,
-                simplex, source)
+                simplex, source, copy.deepcopy(data))
 
 
 def case_hardware(value, base_dir: Path) -> Hardware:

@@ -340,7 +340,7 @@ def cmd_baseline(args) -> int:
         else:
             vals = fem_frequencies(_formulations(case, args.quick, say).masv)
         if args.action == "update":
-            p = store_baseline(case, args.quick, vals, args.into)
+            p = store_baseline(case, args.quick, vals, args.into, reason=args.reason)
             report[n] = {"written": str(p), "values": vals}
             if not args.json:
                 print(f"{n}: baseline written to {p}")
@@ -482,7 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
                                               "when masv wrote it, else the run is refused before the work)")
     s.set_defaults(func=cmd_figures)
 
-    s = sub.add_parser("baseline", help="check or update the stored V11 baselines (found by content, not by name)")
+    s = sub.add_parser("baseline", help="check or update the stored V11 baselines (found by the input as written, "
+                                        "not by name)")
     s.add_argument("action", choices=["check", "update", "rekey"],
                    help="check: compare with the stored baseline; update: store one; rekey: rewrite the stored "
                         "baselines of the cases under the current key definition, values unchanged")
@@ -492,6 +493,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--into", metavar="DIR",
                    help="directory of the baselines (default: the package's verification/baselines); "
                         "check looks there first, then in the package")
+    s.add_argument("--reason", metavar="TEXT",
+                   help="update: why the baseline changes (required; stored in the baseline file with the values "
+                        "it replaces)")
     s.add_argument("--quick", action="store_true")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_baseline)

@@ -344,21 +344,27 @@ def check_command(args, cases) -> None:
 
 def check_baseline_into(args) -> None:
     """``baseline check --into DIR`` reads DIR (it must exist: checking against the embedded
-    baselines instead would say PASS on the wrong ones); ``update``/``rekey`` write there."""
-    if not args.into:
-        return
-    d = Path(args.into)
-    if args.action == "check":
-        if not d.is_dir():
-            raise ValidationError("--into", f"{args.into} is not a directory of stored baselines (`masv baseline "
-                                            "update --into DIR` writes one); without --into the embedded ones are used")
-    elif os.path.lexists(d) and not d.is_dir():
-        raise ValidationError("--into", f"{args.into} exists and is not a directory")
-    elif d.is_dir():
-        if not os.access(d, os.W_OK | os.X_OK):
-            raise ValidationError("--into", f"cannot write into {args.into}: the folder is not writable")
-    else:
-        check_creatable(d.absolute(), "--into")
+    baselines instead would say PASS on the wrong ones); ``update``/``rekey`` write there;
+    ``update`` needs ``--reason``."""
+    if args.into:
+        d = Path(args.into)
+        if args.action == "check":
+            if not d.is_dir():
+                raise ValidationError("--into", f"{args.into} is not a directory of stored baselines (`masv baseline "
+                                                "update --into DIR` writes one); without --into the embedded ones are used")
+        elif os.path.lexists(d) and not d.is_dir():
+            raise ValidationError("--into", f"{args.into} exists and is not a directory")
+        elif d.is_dir():
+            if not os.access(d, os.W_OK | os.X_OK):
+                raise ValidationError("--into", f"cannot write into {args.into}: the folder is not writable")
+        else:
+            check_creatable(d.absolute(), "--into")
+    reason = getattr(args, "reason", None)
+    if args.action == "update" and not (reason and reason.strip()):
+        raise ValidationError("--reason", "expected the reason the baseline changes (e.g. --reason \"preset K_ac "
+                                          "re-measured\"); it is stored in the baseline file")
+    if args.action != "update" and reason:
+        raise ValidationError("--reason", f"only `masv baseline update` records a reason, not {args.action!r}")
 
 
 def check_export(args, case) -> None:
