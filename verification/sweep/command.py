@@ -8,10 +8,13 @@ Every input is validated before the FEM is built (exit 2 naming the field).  Wri
 worst samples and their verification) into ``--out``.  Exit 0 when the worst samples' cross-checks
 pass, 1 when one fails (unstable samples or margins below the requirement are results, shown in
 the verdict).
-Progress (a bar) goes to stderr.
+Progress (a bar) goes to stderr.  An interrupted sweep (Ctrl-C, a kill, a lost scheduler) keeps its
+completed samples (:mod:`verification.sweep.checkpoint`): the same command resumes it and writes
+the table an uninterrupted run writes.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
 import time
@@ -54,6 +57,32 @@ def _validate_args(args) -> None:
         check_scheduler(args.scheduler)
 
 
+def _checkpoint(case, quick, params, values, variant, say):
+    """The sweep's store of completed samples (:mod:`verification.sweep.checkpoint`), announced
+    when an interrupted run left samples in it."""
+    from .checkpoint import Checkpoint, sweep_key
+    from .engine import output_columns
+
+    cols = output_columns(variant.actuators, variant.modal.n_gimbal_modes)
+    saved = Checkpoint(sweep_key(case, quick, params, values, cols))
+    kept = sum(len(p[0]) for p in saved.load(len(values), len(cols)))
+    if kept:
+        say(f"resuming: {kept} of {len(values)} samples were completed by an interrupted run of this sweep "
+            f"(kept in {saved.dir}); evaluating the other {len(values) - kept}")
+    return saved
+
+
+@contextlib.contextmanager
+def _kept_on_interrupt(saved, say):
+    try:
+        yield
+    except BaseException as exc:         # Ctrl-C, SIGTERM, a lost scheduler: the samples stay
+        if saved.dir.is_dir():
+            say(f"\nthe completed samples are kept in {saved.dir}: the same command resumes the sweep "
+                f"({type(exc).__name__})")
+        raise
+
+
 def cmd_sweep(args) -> int:
     from ..cli import _cases, dumps
     from . import report
@@ -81,9 +110,10 @@ def cmd_sweep(args) -> int:
         f"{len(params)} parameters ({spec.method}, seed {spec.seed})")
     say("structural variant: FEM and modal data, once" if case.kind == "fem" else "structural variant: simplex modal data")
     variant = structural_variant(case, settings, progress=say)
-    with dask_client(args.scheduler, args.workers) as client:
+    saved = _checkpoint(case, args.quick, params, values, variant, say)
+    with dask_client(args.scheduler, args.workers) as client, _kept_on_interrupt(saved, say):
         say(f"Dask: {len(client.scheduler_info()['workers'])} worker(s) at {client.scheduler.address}")
-        run = run_dask(variant, params, values, client=client, progress=ProgressBar())
+        run = run_dask(variant, params, values, client=client, progress=ProgressBar(), checkpoint=saved)
         worst = worst_indices(run.rows, metric, k_worst)
         verification = {}
         if worst:
@@ -108,6 +138,7 @@ def cmd_sweep(args) -> int:
         (d / "sweep.json").write_text(dumps(summary) + "\n", encoding="utf-8")
 
     out = publish_tree(args.out, build, kind="sweep", force=args.force, progress=say)
+    saved.remove()                               # published: nothing left to resume
     pq_path, csv_path, html_path = out / "sweep.parquet", out / "sweep.csv", out / "sweep.html"
     n_err = sum(1 for r in run.rows if r["error"])
     n_unst = sum(1 for r in run.rows if not r["error"] and not r[report.STABLE])

@@ -160,7 +160,7 @@ def run_serial(variant: Variant, params, values: np.ndarray) -> SweepRun:
 
 
 def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, scheduler: str | None = None,
-             workers: int = 2, batch_size: int | None = None, progress=None) -> SweepRun:
+             workers: int = 2, batch_size: int | None = None, progress=None, checkpoint=None) -> SweepRun:
     """Evaluate every sample on Dask.
 
     The variant is scattered to every worker once (``broadcast=True``) and each task gets its
@@ -178,12 +178,16 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
         do not depend on it, nor on the number of workers.
     progress : callable(done, total), optional
         Called as batches complete (``distributed.as_completed``).
+    checkpoint : verification.sweep.checkpoint.Checkpoint, optional
+        Samples it holds are taken from it, not evaluated again; each batch that completes is
+        added to it.
     """
     from distributed import as_completed
 
     if client is None:
         with dask_client(scheduler, workers) as c:
-            return run_dask(variant, params, values, client=c, batch_size=batch_size, progress=progress)
+            return run_dask(variant, params, values, client=c, batch_size=batch_size, progress=progress,
+                            checkpoint=checkpoint)
     info = client.scheduler_info()["workers"]
     n_w = max(len(info), 1)
     threads = sum(w.get("nthreads", 1) for w in info.values()) or 1
@@ -191,12 +195,24 @@ def run_dask(variant: Variant, params, values: np.ndarray, *, client=None, sched
     n = len(values)
     out_cols = output_columns(variant.actuators, variant.modal.n_gimbal_modes)
     t0 = time.perf_counter()
-    shared = client.scatter(variant, broadcast=True, hash=False)
-    work = [(np.arange(a, b), values[a:b]) for a, b in batch_bounds(n, threads, batch_size)]
-    futures = client.map(evaluate_batch, work, variant=shared, params=tuple(params), out_cols=out_cols, pure=False)
-    results, done = [], 0
+    results = checkpoint.load(n, len(out_cols)) if checkpoint is not None else []
+    kept = np.zeros(n, dtype=bool)
+    for part in results:
+        kept[part[0]] = True
+    todo = np.flatnonzero(~kept)
+    done = n - todo.size
+    if progress and done:
+        progress(done, n)
+    work = [(todo[a:b], values[todo[a:b]]) for a, b in batch_bounds(todo.size, threads, batch_size)]
+    futures = []
+    if work:
+        shared = client.scatter(variant, broadcast=True, hash=False)
+        futures = client.map(evaluate_batch, work, variant=shared, params=tuple(params), out_cols=out_cols,
+                             pure=False)
     for fut in as_completed(futures):
         part = fut.result()
+        if checkpoint is not None:
+            checkpoint.add(part)
         results.append(part)
         done += len(part[0])
         if progress:
