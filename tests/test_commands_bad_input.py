@@ -129,6 +129,9 @@ ROWS = [
     ("sweep-spec-a-folder", ["sweep", *RS, "--spec", "study"], 2, "is a directory"),
     ("sweep-workers-zero", [*SWEEP, "--workers", "0"], 2, "--workers"),
     ("sweep-negative-samples", [*SWEEP, "--samples", "-4"], 2, "--samples"),
+    ("sweep-workers-beyond-memory", [*SWEEP, "--workers", "1000"], 2, "--workers: expected 1 to"),
+    ("sweep-workers-with-scheduler", [*SWEEP, "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], 2,
+     "with --scheduler the running cluster's own workers"),
     # -- export ------------------------------------------------------------------------------------
     ("export-two-cases", ["export", "nastran", *SE, *RS, "-o", "new"], 2, "--case: given more than once"),
     ("export-maxh-tiny", ["export", "nastran", *SE, "-o", "new", "--maxh", "0.002"], 2,
@@ -158,6 +161,8 @@ ROWS = [
      "--into: missing-dir is not a directory of stored baselines"),
     ("baseline-update-into-a-file", ["baseline", "update", *RS, "--into", "notes.txt"], 2, "--into"),
     ("baseline-update-under-a-file", ["baseline", "update", *RS, "--into", "notes.txt/b"], 2, "--into"),
+    ("baseline-update-without-reason", ["baseline", "update", *RS, "--into", "b"], 2, "--reason: expected the reason"),
+    ("baseline-check-with-reason", ["baseline", "check", *RS, "--reason", "x"], 2, "--reason: only"),
     ("baseline-two-configs", ["baseline", "check", "--config", "case.toml", "--config", "case.toml"], 2,
      "given more than once"),
     # -- greenrun (its command-line inputs) --------------------------------------------------------

@@ -16,11 +16,16 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 import sys
 import time
 from pathlib import Path
 
 from masv.validation import ValidationError
+
+#: Worker processes of the local cluster by default, and at most per core of the machine.
+DEFAULT_WORKERS = 2
+MAX_WORKERS_PER_CORE = 4
 
 
 class ProgressBar:
@@ -47,8 +52,15 @@ def _validate_args(args) -> None:
     single_case(args)
     if args.samples is not None and args.samples < 1:
         raise ValidationError("--samples", f"expected a positive number of samples, got {args.samples}")
-    if args.workers < 1:
-        raise ValidationError("--workers", f"expected at least one worker, got {args.workers}")
+    if args.workers is not None and args.scheduler is not None:
+        raise ValidationError("--workers", "sets the worker processes of the local cluster; with --scheduler the "
+                                           "running cluster's own workers evaluate the sweep: leave one of them out")
+    args.workers = DEFAULT_WORKERS if args.workers is None else args.workers
+    if not 1 <= args.workers <= MAX_WORKERS_PER_CORE * (os.cpu_count() or 1):
+        raise ValidationError("--workers", f"expected 1 to {MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)} worker "
+                                           f"processes ({MAX_WORKERS_PER_CORE} per core of this machine's "
+                                           f"{os.cpu_count() or 1}: each is a Python process with numpy, scipy and "
+                                           f"MASV loaded), got {args.workers}")
     if args.verify_worst is not None and args.verify_worst < 0:
         raise ValidationError("--verify-worst", f"expected a number >= 0, got {args.verify_worst}")
     check_input_file(args.spec, "--spec")
@@ -111,6 +123,9 @@ def cmd_sweep(args) -> int:
     say("structural variant: FEM and modal data, once" if case.kind == "fem" else "structural variant: simplex modal data")
     variant = structural_variant(case, settings, progress=say)
     saved = _checkpoint(case, args.quick, params, values, variant, say)
+    if args.scheduler is None and args.workers > (os.cpu_count() or 1):
+        say(f"warning: --workers {args.workers} on a machine of {os.cpu_count()} cores: the workers share the "
+            "cores (no faster than one per core, and each holds its own memory)")
     with dask_client(args.scheduler, args.workers) as client, _kept_on_interrupt(saved, say):
         say(f"Dask: {len(client.scheduler_info()['workers'])} worker(s) at {client.scheduler.address}")
         run = run_dask(variant, params, values, client=client, progress=ProgressBar(), checkpoint=saved)
@@ -165,7 +180,9 @@ def add_parser(sub, case_args) -> None:
     s.add_argument("--samples", type=int, default=None, help="continuous samples (overrides the spec's)")
     s.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786); "
                                                      "default: a LocalCluster on this machine")
-    s.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (one thread each)")
+    s.add_argument("--workers", type=int, default=None,
+                   help=f"LocalCluster worker processes, one thread each (default {DEFAULT_WORKERS}; more than the "
+                        "machine's cores is allowed with a warning: they compete for the cores); not with --scheduler")
     s.add_argument("--out", default="masv-sweep",
                    help="output directory (default ./masv-sweep); like `masv verify --out`, a directory masv wrote "
                         "is replaced once the new one is complete, any other non-empty one is refused before the work")
