@@ -77,6 +77,8 @@ def _canon(v):
         return {str(k): _canon(x) for k, x in v.items()}
     if dataclasses.is_dataclass(v):
         return {f.name: _canon(getattr(v, f.name)) for f in dataclasses.fields(v)}
+    if isinstance(v, (_dt.date, _dt.time)):          # a TOML date or time, as written
+        return v.isoformat()
     raise TypeError(f"cannot canonicalise {type(v).__name__}")
 
 

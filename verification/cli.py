@@ -3,10 +3,13 @@
 Exit codes: 0 success (every check passes), 1 a check failed, a case could not run or the model is
 unstable, 2 bad input (unknown case, malformed configuration, wrong arguments).
 
-    masv verify [--case NAME ... | --config FILE] [--out DIR] [--json FILE] [--quick] [--force]
+    masv verify [--case NAME ... | --config FILE ...] [--out DIR] [--json FILE] [--quick] [--force] [--all]
     masv diff A/results.json B/results.json [--json] [--rel-tol FRACTION]
     masv cases | modes | frf | margins | convergence | geometry | simplex  [--json]
-    masv baseline check|update [--case NAME ...] [--quick]
+    masv baseline check|update|rekey [--case NAME ... | --config FILE] [--quick] [--into DIR] [--reason TEXT]
+
+Every command reads its command line with :func:`verification.commands_common.parse` and checks
+its paths, sizes and addresses in one pass before any work (``_preflight``).
 """
 from __future__ import annotations
 
@@ -350,7 +353,7 @@ def cmd_baseline(args) -> int:
                 report[n] = {"status": "missing"}
                 failed = True
                 if not args.json:
-                    print(f"{n}: no stored baseline for this hardware and these settings "
+                    print(f"{n}: no stored baseline for this input as written and these settings "
                           f"({'quick' if args.quick else 'default'})")
                 continue
             data, path = found

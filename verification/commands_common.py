@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import glob
 import os
 import re
 import socket
@@ -111,8 +112,8 @@ def parse(parser: argparse.ArgumentParser, argv) -> argparse.Namespace:
     argv = list(sys.argv[1:] if argv is None else argv)
     argv = join_negative_values(argv, _value_options(parser))
     subs = subparsers(parser)
-    first = next((a for a in argv if not a.startswith("-")), None)
-    if first is not None and first not in subs and not any(a in ("-h", "--help") for a in argv[:argv.index(first)]):
+    first = next((a for a in argv if not a.startswith("-")), None)     # the top level has no value options
+    if first is not None and first not in subs:
         parser.error(f"unknown command {first!r}{did_you_mean(first, subs)} (commands: {', '.join(subs)})")
     args, extra = parser.parse_known_args(argv)
     if extra:
@@ -224,17 +225,12 @@ def check_output_pngs(out_dir, prefix: str, option: str = "--out") -> None:
     if d.is_dir():
         if not os.access(d, os.W_OK | os.X_OK):
             raise ValidationError(option, f"cannot write into {out_dir}: the folder is not writable")
-        for f in sorted(d.glob(f"{glob_escape(prefix)}*.png")):
+        for f in sorted(d.glob(f"{glob.escape(prefix)}*.png")):
             if not png_is_ours(f):
                 raise ValidationError(option, f"{f} exists and was not written by masv; refusing to replace it "
                                               "(move it away or choose another --out)")
     else:
         check_creatable(d.absolute(), option)
-
-
-def glob_escape(s: str) -> str:
-    import glob
-    return glob.escape(s)
 
 
 # -- Dask scheduler ------------------------------------------------------------------------------

@@ -177,9 +177,11 @@ def add_parser(sub, case_args) -> None:
     s = sub.add_parser("sweep", help="dispersion / design sweep of the MASV model on Dask; the worst samples verified")
     case_args(s)          # one case: a repeated --case is refused
     s.add_argument("--spec", required=True, help="sweep TOML: [sweep] and [[parameter]] tables")
-    s.add_argument("--samples", type=int, default=None, help="continuous samples (overrides the spec's)")
-    s.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786); "
-                                                     "default: a LocalCluster on this machine")
+    s.add_argument("--samples", type=int, default=None,
+                   help="continuous samples (overrides the spec's); with the grid at most 200,000 rows")
+    s.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786), "
+                                                     "which must accept a connection within 3 s; default: a "
+                                                     "LocalCluster on this machine")
     s.add_argument("--workers", type=int, default=None,
                    help=f"LocalCluster worker processes, one thread each (default {DEFAULT_WORKERS}; more than the "
                         "machine's cores is allowed with a warning: they compete for the cores); not with --scheduler")

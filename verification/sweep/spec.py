@@ -262,6 +262,10 @@ def check_rows(spec: SweepSpec, samples: int, where: str) -> None:
     n = n_rows(spec, samples)
     if n > MAX_SWEEP_ROWS:
         grid = math.prod(len(p.values) for p in spec.grid)
+        if not spec.continuous:                   # the grid alone: its values set the size
+            raise ValidationError("parameter", f"the grid's {grid:,} points are more rows than the limit of "
+                                               f"{MAX_SWEEP_ROWS:,} (each row is held in memory, up to 4 kB, and "
+                                               "costs 0.035 to 0.2 s of CPU, measured): expected fewer grid values")
         what = f"{samples:,} samples" + (f" x {grid:,} grid points" if grid > 1 else "")
         raise ValidationError(where, f"{what} are {n:,} rows; the limit is {MAX_SWEEP_ROWS:,} rows (each row is held "
                                      "in memory, up to 4 kB, and costs 0.035 to 0.2 s of CPU, measured): expected at "
