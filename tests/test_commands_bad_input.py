@@ -353,3 +353,13 @@ def test_the_summary_fits_100_columns_failures_first_then_one_line_per_id():
     assert lines[-1].endswith("NOT ALL PASSED, 2 CRITICAL FINDINGS")
     assert "1 info finding" in text
     assert len(format_table(res).splitlines()) > 2 * 133          # --all: every row
+
+
+def test_a_case_that_could_not_run_shows_its_error_within_100_columns():
+    from verification.checks import CaseResult
+    from verification.report import format_summary
+
+    broken = CaseResult("single-engine", error="RuntimeError: " + "the eigensolver did not converge " * 8)
+    lines = format_summary([broken]).splitlines()
+    assert lines[1].startswith("  ERROR: RuntimeError: the eigensolver") and max(map(len, lines)) <= 100
+    assert lines[-1].endswith("NOT ALL PASSED")
