@@ -39,6 +39,7 @@ Errors name the field in the file where it is written (``core-stage-ambient.toml
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -177,6 +178,9 @@ class Case:
     hardware: Hardware | None = None
     simplex: tuple | None = None            # (ActuatorParams, RigidLoad)
     source: str = ""
+    #: The case table as the user wrote it (parsed TOML, before defaults and presets are applied):
+    #: what the V11 baseline key is made of (verification.baseline).
+    written: dict = field(default_factory=dict, compare=False, repr=False)
 
     def settings(self, quick: bool) -> Analysis:
         """The analysis settings, with the [quick] overrides applied when ``quick``."""
@@ -239,7 +243,7 @@ def case_from_dict(data: dict, source: str = "") -> Case:
     else:
         simplex = simplex_from_dict(data.get("simplex", {}), where="simplex")
     return Case(data["name"], data.get("description", ""), kind, analysis, dict(quick), hardware,
-                simplex, source)
+                simplex, source, copy.deepcopy(data))
 
 
 def case_hardware(value, base_dir: Path) -> Hardware:
@@ -280,7 +284,9 @@ def case_names() -> list[str]:
 def case_path(name: str) -> Path:
     p = CASE_DIR / f"{name}.toml"
     if not p.is_file():
-        raise ValidationError("case", f"unknown case {name!r}; known: {case_names()}")
+        from .commands_common import did_you_mean
+        hint = did_you_mean(name, case_names())
+        raise ValidationError("case", f"unknown case {name!r}{hint}{' ' if hint else '; '}known: {case_names()}")
     return p
 
 

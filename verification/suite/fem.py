@@ -169,7 +169,7 @@ def v4(hw, res: CaseResult, system=None):
     C_all = g.T @ (g / w2[nr:, None])
     C = md.R_res + md.gamma[nr:].T @ (md.gamma[nr:] / md.omega[nr:, None] ** 2)
     err = float(np.abs(C - C_all).max() / np.abs(C_all).max())
-    res.checks.append(bound_check("V4", f"stroke compliance R_res + {md.n_modes - nr} modes vs all {w2.size - nr} modes "
+    res.checks.append(bound_check("V4", f"stroke compliance R_res + {md.n_eigenmodes - nr} modes + {md.n_residual_vectors} residual vectors vs all {w2.size - nr} modes "
                                   f"({hw.name}, {system.M.shape[0]} DoF)", "1", err, "relative", tol.V4_REL,
                                   "dense sum over all elastic modes", "one-factorisation residual (SPEC 6.4)",
                                   note=f"max entry error / max entry; model: {why}"))
