@@ -1,12 +1,16 @@
-"""Correlation with measured transfer functions: read, overlay, fit chosen parameters (issue 14 item 4).
+"""Correlation with measured transfer functions: read, overlay, fit chosen parameters.
 
-Measured data: the piston transfer ``x_a / i_c`` (m/A) of one actuator, from
+Measured data: the piston transfer ``x_a / i_c`` of one actuator, read with its stated units by
+:mod:`verification.measured` (CSV with ``freq_hz`` and ``magnitude`` (m/A, or a stated unit),
+``magnitude_db`` or ``real``/``imag``, and ``phase_deg``/``phase_rad``; UFF type 58 with its unit
+labels).
 
-* CSV with a header row naming the columns: ``freq_hz`` and either ``magnitude`` (linear, m/A)
-  and ``phase_deg``, or ``real`` and ``imag``;
-* UFF (universal file) dataset type 58 through ``pyuff`` (the first type-58 set; abscissa Hz).
+Simplex cases (``kind = "simplex"``, paper Section 2): the model is the closed-form state space of
+:func:`masv.simplex.simplex_matrices` with the fitted load parameters (:data:`SIMPLEX_PARAMETERS`):
+``K_L`` (N/m) or ``K_L_scale`` (the case's ``K_L`` times the factor), ``J_n`` (kg m^2) and
+``gimbal_damping``, added to the load's ``D_n`` (N m s/rad).
 
-Model: MASV of the case with the fitted parameters applied (:func:`apply`):
+FEM cases: MASV of the case with the fitted parameters applied (:func:`apply`):
 
 * ``K_L_scale``: the structure's stiffness times the factor, so its load stiffness ``K_L`` too:
   with the mass unchanged the mass-normalised modes are unchanged, the elastic frequencies scale
@@ -46,10 +50,9 @@ mapped back), valid for independent residuals of equal variance near a well-pose
 """
 from __future__ import annotations
 
-import csv
 import dataclasses
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import stats
@@ -61,94 +64,93 @@ from masv.validation import ValidationError
 
 from .formulations import build_masv_model
 
-PARAMETERS = {"K_L_scale": 1.0, "bearing_stiffness": 1e9, "gimbal_damping": 1e3}   # name -> initial guess
-#: Search range of each parameter (the fit is bounded to it; the start is the best point of a
-#: coarse log grid, one parameter at a time: the notch makes the residual multimodal).
-RANGES = {"K_L_scale": (0.2, 5.0), "bearing_stiffness": (1e5, 1e11), "gimbal_damping": (1e-1, 1e7)}
+from .measured import Measured, read_csv, read_measured, read_uff, write_uff  # noqa: F401 (the readers)
 
 
 @dataclass(frozen=True)
-class Measured:
-    freq_hz: np.ndarray
-    H: np.ndarray
-    source: str = ""
+class Parameter:
+    """A fitted parameter: its unit, the start of the fit and the search range ``low .. high``
+    (the fit is bounded to it, in log space: every parameter is positive)."""
+
+    name: str
+    unit: str
+    start: float
+    low: float
+    high: float
+    meaning: str
 
 
-def read_csv(path) -> Measured:
-    """CSV with ``freq_hz`` and ``magnitude`` + ``phase_deg`` or ``real`` + ``imag`` (module docstring)."""
-    path = Path(path)
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    if not rows:
-        raise ValidationError(f"{path}", "expected a header row and at least 3 data rows")
-    cols = set(rows[0])
-    if "freq_hz" not in cols:
-        raise ValidationError(f"{path}:freq_hz", f"missing column; have {sorted(cols)}")
-
-    def col(name):
-        try:
-            return np.array([float(r[name]) for r in rows])
-        except (TypeError, ValueError) as exc:
-            raise ValidationError(f"{path}:{name}", f"expected numbers in every row ({exc})") from exc
-
-    f = col("freq_hz")
-    if {"magnitude", "phase_deg"} <= cols:
-        H = col("magnitude") * np.exp(1j * np.radians(col("phase_deg")))
-    elif {"real", "imag"} <= cols:
-        H = col("real") + 1j * col("imag")
-    else:
-        raise ValidationError(f"{path}:columns", "expected magnitude + phase_deg or real + imag columns")
-    return _checked(Measured(f, H, str(path)))
+#: FEM cases: ``K_L_scale``, ``bearing_stiffness``, ``gimbal_damping`` (module docstring).
+FEM_PARAMETERS = {p.name: p for p in (
+    Parameter("K_L_scale", "1", 1.0, 0.2, 5.0, "the structure's stiffness (and so K_L) times this factor"),
+    Parameter("bearing_stiffness", "N m/rad", 1e9, 1e5, 1e11, "gimbal-bearing spring K_b"),
+    Parameter("gimbal_damping", "N m s/rad", 1e3, 1e-1, 1e7, "equivalent viscous damper on both gimbal axes"))}
+PARAMETERS = {n: p.start for n, p in FEM_PARAMETERS.items()}          # name -> initial guess
+#: Search range of each parameter (the fit is bounded to it; the start is the best point of a
+#: coarse log grid, one parameter at a time: the notch makes the residual multimodal).
+RANGES = {n: (p.low, p.high) for n, p in FEM_PARAMETERS.items()}
 
 
-def read_uff(path) -> Measured:
-    """The first type-58 dataset of a universal file (``pyuff``)."""
-    import pyuff
-
-    path = Path(path)
-    try:
-        sets = pyuff.UFF(str(path)).read_sets()
-    except Exception as exc:  # pyuff raises bare exceptions on malformed files
-        raise ValidationError(f"{path}", f"not a readable universal file ({exc})") from exc
-    sets = sets if isinstance(sets, list) else [sets]
-    for s in sets:
-        if s.get("type") == 58:
-            return _checked(Measured(np.asarray(s["x"], float), np.asarray(s["data"], complex), str(path)))
-    raise ValidationError(f"{path}", "no type-58 dataset")
+def simplex_parameters(load) -> dict:
+    """The parameters a simplex case can fit (module docstring), ranges around the case's values."""
+    c = max(load.D_n, 1e3)
+    return {p.name: p for p in (
+        Parameter("K_L", "N/m", load.K_L, 0.2 * load.K_L, 5.0 * load.K_L, "load spring K_L (Eq. 1)"),
+        Parameter("K_L_scale", "1", 1.0, 0.2, 5.0, "the case's K_L times this factor"),
+        Parameter("J_n", "kg m^2", load.J_n, 0.2 * load.J_n, 5.0 * load.J_n, "engine inertia about the gimbal"),
+        Parameter("gimbal_damping", "N m s/rad", c, 1e-1, 1e7, "viscous gimbal damper added to D_n (Eq. 8)"))}
 
 
-def write_uff(path, m: Measured) -> None:
-    """Write ``m`` as one UFF type-58 frequency-response set (complex, abscissa Hz)."""
-    import pyuff
-
-    ds = pyuff.prepare_58(binary=0, func_type=4, rsp_node=1, rsp_dir=1, ref_node=1, ref_dir=1, data=np.asarray(m.H, complex),
-                          x=np.asarray(m.freq_hz, float), id1="x_a / i_c", abscissa_spec_data_type=18,
-                          ordinate_spec_data_type=8, orddenom_spec_data_type=0, ord_data_type=6, abscissa_spacing=0,
-                          abscissa_axis_units_lab="Hz", ordinate_axis_units_lab="m", orddenom_axis_units_lab="A")
-    pyuff.UFF(str(path)).write_sets([ds], mode="overwrite")
-
-
-def read_measured(path) -> Measured:
-    p = Path(path)
-    if not p.is_file():
-        raise ValidationError("measured", f"no such file {p}")
-    return read_uff(p) if p.suffix.lower() in (".uff", ".unv") else read_csv(p)
-
-
-def _checked(m: Measured) -> Measured:
-    if m.freq_hz.size < 3 or np.any(~np.isfinite(m.freq_hz)) or np.any(m.freq_hz <= 0) or np.any(np.diff(m.freq_hz) <= 0):
-        raise ValidationError(f"{m.source}:freq_hz", "expected >= 3 positive, increasing frequencies")
-    if np.any(~np.isfinite(m.H)) or np.any(m.H == 0):
-        raise ValidationError(f"{m.source}:H", "expected finite, non-zero transfer values")
-    return m
-
-
-def parse_fit(text: str) -> tuple:
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    bad = [n for n in names if n not in PARAMETERS]
+def parse_fit(text: str, parameters: dict | None = None) -> tuple:
+    """The comma-separated ``--fit`` names, each one of ``parameters`` (default: the FEM ones)."""
+    parameters = FEM_PARAMETERS if parameters is None else parameters
+    names = tuple(n.strip() for n in str(text).split(",") if n.strip())
+    bad = [n for n in names if n not in parameters]
     if not names or bad or len(set(names)) != len(names):
-        raise ValidationError("fit", f"expected a comma-separated subset of {sorted(PARAMETERS)}, got {text!r}")
+        why = f"unknown {', '.join(map(repr, bad))}; " if bad else ("repeated names; " if names else "")
+        raise ValidationError("--fit", f"{why}expected a comma-separated subset of {sorted(parameters)}, got {text!r}")
+    if {"K_L", "K_L_scale"} <= set(names):
+        raise ValidationError("--fit", "K_L and K_L_scale are the same parameter; fit one of them")
     return names
+
+
+@dataclass(frozen=True)
+class Target:
+    """What is fitted: the model's ``x_a / i_c`` (m/A) of one actuator at frequencies (Hz) as a
+    function of the parameter values, and the parameters it accepts."""
+
+    kind: str
+    actuator: str
+    parameters: dict
+    response: Callable = field(repr=False)
+    bearing_model: Callable = field(repr=False, default=lambda values: None)
+
+
+def fem_target(modal, hardware, settings, actuator: str) -> Target:
+    return Target("fem", actuator, FEM_PARAMETERS,
+                  lambda f, v: model_response(modal, hardware, settings, actuator, f, v),
+                  lambda v: bearing_model(modal, hardware, settings, v))
+
+
+def simplex_target(actuator_params, load) -> Target:
+    return Target("simplex", "A1", simplex_parameters(load), lambda f, v: simplex_response(actuator_params, load, f, v))
+
+
+def simplex_load(load, values: dict):
+    """``load`` with the simplex ``values`` (module docstring) applied."""
+    K_L = values.get("K_L", load.K_L * values.get("K_L_scale", 1.0))
+    return dataclasses.replace(load, K_L=float(K_L), J_n=float(values.get("J_n", load.J_n)),
+                               D_n=float(load.D_n + values.get("gimbal_damping", 0.0)))
+
+
+def simplex_response(actuator_params, load, freq_hz, values: dict) -> np.ndarray:
+    """``x_a / i_c`` (m/A) of the simplex model (paper Eqs. 21-23) with ``values`` applied."""
+    from masv.simplex import simplex_matrices
+
+    A, b, C = simplex_matrices(actuator_params, simplex_load(load, values))
+    s = 2j * np.pi * np.asarray(freq_hz, float)
+    X = np.linalg.solve(s[:, None, None] * np.eye(A.shape[0]) - A, np.broadcast_to(b, (s.size, *b.shape)))
+    return (C[1] @ X)[:, 0]
 
 
 #: Block frequency (Hz) of the default gimbal block when the hardware has no ``[nonlinear.bearing]``:
@@ -229,48 +231,113 @@ def model_response(modal, hardware, settings, actuator: str, freq_hz, values: di
 
 @dataclass(frozen=True)
 class Fit:
+    """A least-squares fit (:func:`fit_target`).
+
+    ``ci95``: name -> (low, high), ``(nan, nan)`` for a parameter in ``undetermined`` (the data do
+    not constrain it: its Jacobian column vanishes, or the columns are dependent).
+    ``rms_residual``: the RMS of the real and imaginary parts of the relative complex error at the
+    solution, ``sqrt(|r|^2 / (2 n - p))``; ``rms_nominal`` the same of the model before the fit
+    (``/ 2 n``); ``noise_rms`` the noise of the data estimated from the residual's second
+    differences over frequency (:func:`noise_estimate`).  ``n``: the number of frequencies.
+    ``at_bound``: name -> "lower"/"upper" for a value at the edge of its search range."""
+
     names: tuple
     values: dict
-    ci95: dict           # name -> (low, high)
-    rms_residual: float  # of the relative complex error
+    ci95: dict
+    rms_residual: float
     n: int
     H_model: np.ndarray
     bearing_model: str | None = None    # NODE, QUASI_STATIC or None (:func:`bearing_model`)
+    units: dict = field(default_factory=dict)
+    at_bound: dict = field(default_factory=dict)
+    undetermined: tuple = ()
+    rms_nominal: float = float("nan")
+    noise_rms: float = float("nan")
+    cost_nominal: float = float("nan")
+    cost: float = float("nan")
+
+
+def relative_residual(H, meas: Measured) -> np.ndarray:
+    """The relative complex error ``(H - H_meas) / |H_meas|`` as ``[real parts, imaginary parts]``
+    (smooth through the notch, where a log-phase residual jumps by 2 pi)."""
+    r = (np.asarray(H) - meas.H) / np.abs(meas.H)
+    return np.concatenate([r.real, r.imag])
+
+
+def noise_estimate(r: np.ndarray) -> float:
+    """The standard deviation of white noise in a residual ``[real, imag]`` (:func:`relative_residual`)
+    from its second differences ``d_k = r_k - (r_{k-1} + r_{k+1}) / 2`` (variance ``1.5 s^2`` for
+    independent errors of variance ``s^2``; a smooth model error mostly cancels).  NaN below 5
+    frequencies."""
+    n = r.size // 2
+    if n < 5:
+        return float("nan")
+    d = np.concatenate([x[1:-1] - 0.5 * (x[:-2] + x[2:]) for x in (r[:n], r[n:])])
+    return float(np.sqrt(np.mean(d * d) / 1.5))
 
 
 def fit(modal, hardware, settings, actuator: str, meas: Measured, names, x0: dict | None = None) -> Fit:
-    """Least-squares fit of ``names`` (module docstring) to ``meas``, with 95 % intervals."""
+    """Least-squares fit of ``names`` (module docstring) of a FEM case to ``meas``, with 95 % intervals."""
+    return fit_target(fem_target(modal, hardware, settings, actuator), meas, names, x0)
+
+
+def _start(resid, p0, lo, hi, names):
+    """The best point of a coarse log grid (and the start itself), one parameter at a time."""
+    p0 = p0.copy()
+    best = float(np.sum(resid(p0) ** 2))
+    for k in range(len(names)):
+        for g in np.linspace(lo[k], hi[k], 13):
+            p = p0.copy()
+            p[k] = g
+            c = float(np.sum(resid(p) ** 2))
+            if c < best:
+                best, p0 = c, p
+    return p0
+
+
+def fit_target(target: Target, meas: Measured, names, x0: dict | None = None) -> Fit:
+    """Least-squares fit of ``names`` of ``target`` to ``meas`` (module docstring), with 95 %
+    intervals, the parameters the data leave undetermined and those at a bound of their range."""
     names = tuple(names)
-    start = {**PARAMETERS, **(x0 or {})}
-    p0 = np.log([start[n] for n in names])
+    par = [target.parameters[n] for n in names]
+    start = {**{p.name: p.start for p in par}, **(x0 or {})}
+    lo, hi = np.log([p.low for p in par]), np.log([p.high for p in par])
+    p0 = np.clip(np.log([start[n] for n in names]), lo, hi)
 
     def resid(p):
-        H = model_response(modal, hardware, settings, actuator, meas.freq_hz, dict(zip(names, np.exp(p))))
-        r = (H - meas.H) / np.abs(meas.H)     # relative complex error: smooth through the notch
-        return np.concatenate([r.real, r.imag])
+        return relative_residual(target.response(meas.freq_hz, dict(zip(names, np.exp(p)))), meas)
 
-    lo = np.log([RANGES[n][0] for n in names])
-    hi = np.log([RANGES[n][1] for n in names])
-    if x0 is None or not set(names) <= set(x0 or {}):
-        for k_ in range(len(names)):                 # coarse grid start, one parameter at a time
-            grid = np.linspace(lo[k_], hi[k_], 13)
-            cost = []
-            for g in grid:
-                p = p0.copy()
-                p[k_] = g
-                cost.append(float(np.sum(resid(p) ** 2)))
-            p0[k_] = grid[int(np.argmin(cost))]
+    if x0 is None or not set(names) <= set(x0):
+        p0 = _start(resid, p0, lo, hi, names)
     sol = least_squares(resid, np.clip(p0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale=1.0, diff_step=1e-6)
-    n, k = sol.fun.size, len(names)
-    dof = max(n - k, 1)
-    s2 = float(sol.fun @ sol.fun) / dof
-    cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
-    half = stats.t.ppf(0.975, dof) * np.sqrt(np.diag(cov))
-    vals = dict(zip(names, np.exp(sol.x)))
-    ci = {nm: (float(np.exp(x - h)), float(np.exp(x + h))) for nm, x, h in zip(names, sol.x, half)}
-    H = model_response(modal, hardware, settings, actuator, meas.freq_hz, vals)
-    return Fit(names, {k_: float(v) for k_, v in vals.items()}, ci, float(np.sqrt(s2)), n, H,
-               bearing_model(modal, hardware, settings, vals))
+    n2, k = sol.fun.size, len(names)
+    dof = max(n2 - k, 1)
+    cost = float(sol.fun @ sol.fun)
+    s2 = cost / dof
+    J = np.asarray(sol.jac, float)
+    norms = np.linalg.norm(J, axis=0)
+    undetermined = [nm for nm, c in zip(names, norms) if not c > 1e-9 * max(1.0, float(norms.max()))]
+    det = [i for i, nm in enumerate(names) if nm not in undetermined]
+    var = np.full(k, np.nan)
+    if det:
+        Jd = J[:, det]
+        sv = np.linalg.svd(Jd, compute_uv=False)
+        if sv[-1] > 1e-10 * sv[0]:
+            var[det] = s2 * np.diag(np.linalg.inv(Jd.T @ Jd))
+        else:
+            undetermined = list(names)
+    half = stats.t.ppf(0.975, dof) * np.sqrt(var)
+    vals = {nm: float(np.exp(x)) for nm, x in zip(names, sol.x)}
+    ci = {nm: (float(np.exp(x - h)), float(np.exp(x + h))) if np.isfinite(h) else (float("nan"), float("nan"))
+          for nm, x, h in zip(names, sol.x, half)}
+    at_bound = {nm: ("lower" if x - a < 1e-4 else "upper") for nm, x, a, b in zip(names, sol.x, lo, hi)
+                if x - a < 1e-4 or b - x < 1e-4}
+    H = target.response(meas.freq_hz, vals)
+    r_nom = relative_residual(target.response(meas.freq_hz, {}), meas)
+    c_nom = float(r_nom @ r_nom)
+    return Fit(names, vals, ci, float(np.sqrt(s2)), meas.freq_hz.size, H, target.bearing_model(vals),
+               {p.name: p.unit for p in par}, at_bound, tuple(undetermined), float(np.sqrt(c_nom / n2)),
+               noise_estimate(sol.fun), c_nom, cost)
 
 
 def figure(meas: Measured, H_nominal: np.ndarray, result: Fit, title: str = ""):

@@ -108,13 +108,15 @@ def _case_view(index: int, case: CaseResult, figs: list[RenderedFigure]) -> dict
     }
 
 
-def render_html(results: list[CaseResult], doc: dict, figures: list[list[RenderedFigure]] | None = None) -> str:
+def render_html(results: list[CaseResult], doc: dict, figures: list[list[RenderedFigure]] | None = None,
+                page: dict | None = None) -> str:
     """The page for ``results`` (``doc`` is their results.json document; ``figures`` the output
-    of ``render_figures``, rendered here when not given)."""
+    of ``render_figures``, rendered here when not given; ``page`` a command's own title and
+    verdict, ``publish.write_report``)."""
     if figures is None:
         figures = render_figures(results)
     s = doc["summary"]
-    vclass, vtext = verdict(s)
+    vclass, vtext = (page["verdict_class"], page["verdict_text"]) if page else verdict(s)
     cases = [_case_view(i, c, f) for i, (c, f) in enumerate(zip(results, figures))]
     critical = [{"case": c["name"], "case_index": c["index"], "text": f.text, "check_id": f.check_id}
                 for c in cases for f in c["findings"] if f.severity == "critical"]
@@ -125,7 +127,8 @@ def render_html(results: list[CaseResult], doc: dict, figures: list[list[Rendere
     prov = dict(doc.get("provenance") or {})
     packages = prov.pop("packages", {})
     return _ENV.get_template("report.html.j2").render(
-        doc=doc, s=s, verdict_class=vclass, verdict_text=vtext, summary_line=summary_line(s),
+        doc=doc, s=s, verdict_class=vclass, verdict_text=vtext, page=page,
+        summary_line=page["summary_line"] if page else summary_line(s),
         critical=critical, failing=failing, errors=errors, cases=cases, columns=CHECK_COLUMNS,
         run_settings=_kv_rows(doc.get("settings") or {}), run_provenance=_kv_rows(prov),
         packages=_kv_rows(packages), css=_ENV.loader.get_source(_ENV, "report.css")[0])

@@ -79,8 +79,12 @@ def format_table(results: list[CaseResult], include_tables: bool = False) -> str
     return "\n".join(out) + "\n"
 
 
-def text_report(results: list[CaseResult], doc: dict) -> str:
-    """``report.txt``: a header (schema, created, command) and the table with the case tables."""
-    return (f"masv-verify report (schema {doc['schema']} v{doc['version']})\n"
-            f"created: {doc['created']}\ncommand: {doc['command']}\n\n"
-            + format_table(results, include_tables=True))
+def text_report(results: list[CaseResult], doc: dict, page: dict | None = None) -> str:
+    """``report.txt``: a header (schema, created, command) and the table with the case tables;
+    with ``page`` (a command's own title and verdict) its title, and its verdict last."""
+    body = format_table(results, include_tables=True)
+    if page:
+        body = body.rstrip("\n").rsplit("\n", 1)[0] + f"\n{page['verdict_text']}: {page['summary_line']}\n"
+    title = page["title"] if page else "masv-verify report"
+    return (f"{title} (schema {doc['schema']} v{doc['version']})\n"
+            f"created: {doc['created']}\ncommand: {doc['command']}\n\n" + body)
