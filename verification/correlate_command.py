@@ -190,7 +190,7 @@ def _nominal(target, name: str):
         return target.parameters[name].start
     if name == "gimbal_damping":
         return 0.0                      # the fitted damper is added to the case's own
-    return "none"
+    return "rigid (none)"
 
 
 def _print(res, target, verdict, findings, bearing: bool) -> None:

@@ -280,7 +280,8 @@ def parse_csv_text(text: str, source: str = "measured") -> Measured:
         raise ValidationError(f"{source}:{col}", "frequency without a unit; name the column freq_hz or state it, "
                                                  "'frequency [Hz]' (or [rad/s])")
     raw = {col: _numbers(rows, j, col, source, lines)}
-    f = raw[col] * _freq_factor(unit, f"{source}:{col}")
+    with np.errstate(over="ignore"):
+        f = raw[col] * _freq_factor(unit, f"{source}:{col}")
     polar = [r for r in ("mag", "mag_db") if r in roles]
     cart = [r for r in ("real", "imag") if r in roles]
     if len(polar) > 1 or (polar and cart):
@@ -359,7 +360,8 @@ def checked(m: Measured) -> Measured:
     if f.size < 3:
         raise ValidationError(m.source, f"{f.size} data rows; expected at least 3")
     if np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise ValidationError(f"{m.source}:{col}", f"expected positive frequencies, got {float(np.min(f)):.4g} Hz")
+        raise ValidationError(f"{m.source}:{col}", f"expected finite positive frequencies, got {float(np.min(f)):.4g} .. "
+                                                   f"{float(np.max(f)):.4g} Hz")
     d = np.diff(f)
     if np.any(d <= 0):
         k = int(np.flatnonzero(d <= 0)[0])
