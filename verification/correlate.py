@@ -6,7 +6,7 @@ Measured data: the piston transfer ``x_a / i_c`` of one actuator, read with its 
 labels).
 
 Simplex cases (``kind = "simplex"``, paper Section 2): the model is the closed-form state space of
-:func:`masv.simplex.simplex_matrices` with the fitted load parameters (:data:`SIMPLEX_PARAMETERS`):
+:func:`masv.simplex.simplex_matrices` with the fitted load parameters (:func:`simplex_parameters`):
 ``K_L`` (N/m) or ``K_L_scale`` (the case's ``K_L`` times the factor), ``J_n`` (kg m^2) and
 ``gimbal_damping``, added to the load's ``D_n`` (N m s/rad).
 
@@ -43,10 +43,14 @@ equivalent at it is what ``gimbal_damping`` fits.
 
 Fit: ``scipy.optimize.least_squares`` on the relative complex error ``(H_model - H_meas) / |H_meas|``
 (real and imaginary parts; smooth through the notch, where a log-phase residual jumps by 2 pi), in
-log-parameters within :data:`RANGES` (positive by construction).
+log-parameters within each :class:`Parameter`'s search range (positive by construction), from
+the best point of a coarse grid that includes the nominal start.
 Confidence intervals from the Jacobian at the solution: ``cov = s^2 (J^T J)^-1`` with
-``s^2 = |r|^2 / (n - p)``, 95 % intervals ``x +- t_{0.975, n-p} sqrt(diag cov)`` (in log space,
-mapped back), valid for independent residuals of equal variance near a well-posed minimum.
+``s^2 = |r|^2 / (m - p)`` (``m = 2 n`` residuals of ``n`` frequencies), 95 % intervals
+``x +- t_{0.975, m-p} sqrt(diag cov)`` (in log space, mapped back), valid for independent
+residuals of equal variance near a well-posed minimum.  A parameter whose Jacobian column vanishes
+(or all of them, when the columns are dependent) is undetermined: its interval is NaN, never the
+zero width the pseudo-inverse would give.  :mod:`verification.correlate_quality` judges the fit.
 """
 from __future__ import annotations
 

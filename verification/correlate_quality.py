@@ -12,7 +12,10 @@ Before the fit (:func:`check_units`, :func:`unit_findings`), against the nominal
 After the fit (:func:`assess`): the verdict is the fit's quality, judged by
 
 * the RMS residual against the noise of the data (:func:`verification.correlate.noise_estimate`):
-  a ratio above :data:`RATIO_OK` is a systematic misfit, the model does not describe the data;
+  a ratio above :data:`RATIO_OK` is a systematic misfit, the model does not describe the data.
+  The estimate assumes errors independent from one frequency to the next (H1 estimates at
+  separate bins); data smoothed or interpolated over frequency understate the noise, and the
+  ratio then overstates the misfit;
 * every parameter determined by the data and inside its search range (a value at a bound means
   the data ask for one outside it);
 * the fit not worse than the nominal model;
@@ -29,7 +32,6 @@ import numpy as np
 from masv.validation import ValidationError
 
 from .checks import Finding, bound_check, flag_check
-from .correlate import relative_residual
 
 #: Largest accepted ratio of the RMS residual to the estimated noise.  For white noise the ratio
 #: is 1 within about ``1 / sqrt(n)`` (n frequencies); a smooth model error makes it grow.

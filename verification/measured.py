@@ -40,7 +40,6 @@ the file and the column (``m.csv:magnitude``) and what was expected; nothing els
 from __future__ import annotations
 
 import csv
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,14 +48,12 @@ import numpy as np
 
 from masv.validation import ValidationError
 
+from .measured_units import SI_UNIT, db_reference, freq_factor, phase_factor, transfer_factor
+
 #: Largest measured file read (bytes): a transfer function of a million lines is about 60 MB.
 MAX_FILE_BYTES = 100_000_000
 #: dB values beyond this magnitude are refused (10**(400/20) overflows nothing, but is no transfer).
 MAX_ABS_DB = 400.0
-SI_UNIT = "m/A"
-
-_FREQ_UNITS = {"hz": 1.0, "khz": 1e3, "1/s": 1.0, "s^-1": 1.0, "rad/s": 1.0 / (2 * math.pi)}
-_DEG, _RAD = ("deg", "degree", "degrees", "°"), ("rad", "radian", "radians")
 _ALIASES = {
     "freq_hz": ("freq", "Hz"), "frequency_hz": ("freq", "Hz"), "f_hz": ("freq", "Hz"),
     "freq": ("freq", None), "frequency": ("freq", None), "f": ("freq", None),
@@ -125,77 +122,6 @@ def _name_and_unit(cell: str) -> tuple[str, str | None]:
     return name, (unit or None)
 
 
-def transfer_factor(unit: str, where: str) -> float:
-    """The factor from ``unit`` (a displacement per current, ``in/mA``) to m/A, with ``pint``."""
-    import pint
-
-    if len(unit) > 60 or not _UNIT_TEXT.fullmatch(unit) or _bad_power(unit):
-        raise ValidationError(where, f"unit {unit[:60]!r} is not a unit: expected e.g. m/A, mm/A, um/mA or in/mA "
-                                     "(letters, /, * and single-digit powers)")
-    try:
-        q = _registry().Quantity(1.0, unit)
-        factor = float(q.to(SI_UNIT).magnitude)
-    except pint.DimensionalityError:
-        raise ValidationError(where, f"unit {unit!r} is not a displacement per current; expected e.g. m/A, mm/A, "
-                                     "um/mA or in/mA for x_a / i_c") from None
-    except Exception as exc:    # noqa: BLE001 - pint's parser raises many types on a bad string
-        raise ValidationError(where, f"unknown unit {unit!r} ({type(exc).__name__}); expected e.g. m/A, mm/A or in/mA") from None
-    if not (math.isfinite(factor) and factor > 0):
-        raise ValidationError(where, f"unit {unit!r} gives the factor {factor!r} to m/A; expected a positive one")
-    return factor
-
-
-_UNIT_TEXT = re.compile(r"[A-Za-zµμ°Ω/*^().\s\-+0-9]+")
-_POWER = re.compile(r"\*\*|\^")
-
-
-def _bad_power(unit: str) -> bool:
-    """A power that is not one digit (``m**99``, ``9**9**9``: pint would compute it for ever)."""
-    for m in _POWER.finditer(unit):
-        rest = unit[m.end():]
-        e = re.match(r"\s*[-+]?\d(?![\d.])", rest)
-        if e is None or _POWER.match(rest[e.end():].lstrip()):
-            return True
-    return False
-
-
-_REGISTRY = []
-
-
-def _registry():
-    """One ``pint`` registry for the process (building one takes half a second)."""
-    if not _REGISTRY:
-        import pint
-        _REGISTRY.append(pint.UnitRegistry())
-    return _REGISTRY[0]
-
-
-def _freq_factor(unit: str, where: str) -> float:
-    f = _FREQ_UNITS.get(unit.strip().lower().replace(" ", ""))
-    if f is None:
-        raise ValidationError(where, f"frequency unit {unit!r}: expected Hz, kHz, 1/s or rad/s")
-    return f
-
-
-def _phase_factor(unit: str, where: str) -> float:
-    u = unit.strip().lower()
-    if u in _DEG:
-        return math.pi / 180
-    if u in _RAD:
-        return 1.0
-    raise ValidationError(where, f"phase unit {unit!r}: expected deg or rad")
-
-
-def _db_reference(unit: str | None) -> tuple[bool, str | None]:
-    """``"dB re 1 in/mA"`` -> ``(True, "in/mA")``; ``"in/mA"`` -> ``(False, "in/mA")``."""
-    if unit is None:
-        return False, None
-    m = re.fullmatch(r"(?i)db(?:\s*(?:re\.?)?\s*(?:1\s*)?(.+))?", unit.strip())
-    if m is None:
-        return False, unit
-    return True, (m.group(1).strip() if m.group(1) else None)
-
-
 def _roles(header: list[str], source: str):
     """Map each recognised header cell to (role, column index, name as written, unit)."""
     roles = {}
@@ -205,10 +131,10 @@ def _roles(header: list[str], source: str):
             continue
         role, implied = _ALIASES[name]
         if role == "mag":
-            is_db, ref = _db_reference(unit)
+            is_db, ref = db_reference(unit)
             role, unit = ("mag_db", ref) if is_db else ("mag", unit)
         elif role == "mag_db":
-            unit = _db_reference(unit)[1]
+            unit = db_reference(unit)[1]
         if role in roles:
             raise ValidationError(f"{source}:{cell.strip()}", f"a second {role} column (the first is "
                                                               f"{roles[role][1]!r}); expected one")
@@ -281,7 +207,7 @@ def parse_csv_text(text: str, source: str = "measured") -> Measured:
                                                  "'frequency [Hz]' (or [rad/s])")
     raw = {col: _numbers(rows, j, col, source, lines)}
     with np.errstate(over="ignore"):
-        f = raw[col] * _freq_factor(unit, f"{source}:{col}")
+        f = raw[col] * freq_factor(unit, f"{source}:{col}")
     polar = [r for r in ("mag", "mag_db") if r in roles]
     cart = [r for r in ("real", "imag") if r in roles]
     if len(polar) > 1 or (polar and cart):
@@ -336,7 +262,7 @@ def _polar(roles, which, rows, lines, raw, file_unit, source, notes):
     p = _numbers(rows, jp, pcol, source, lines)
     raw[pcol] = p
     with np.errstate(over="ignore", invalid="ignore"):
-        H = mag * np.exp(1j * (p * _phase_factor(punit, f"{source}:{pcol}")))
+        H = mag * np.exp(1j * (p * phase_factor(punit, f"{source}:{pcol}")))
     return H, "magnitude" if which == "mag" else "magnitude_db"
 
 
@@ -424,7 +350,7 @@ def read_uff(path) -> Measured:
     else:
         factor = transfer_factor(f"({num or 'm'})/({den or 'A'})", f"{src}:ordinate_axis_units_lab")
     xunit = _label(s, "abscissa_axis_units_lab") or "Hz"
-    x = np.asarray(s.get("x", []), float) * _freq_factor(xunit, f"{src}:abscissa_axis_units_lab")
+    x = np.asarray(s.get("x", []), float) * freq_factor(xunit, f"{src}:abscissa_axis_units_lab")
     with np.errstate(over="ignore", invalid="ignore"):
         H = data.astype(complex) * factor
     m = Measured(x, H, src, "uff", {"x": x, "data": data}, tuple(notes),
