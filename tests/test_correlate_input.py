@@ -101,6 +101,8 @@ um_db = csv_text(FREQ, H, "magnitude_db", "freq_hz,magnitude [um/A],phase_deg", 
     # data: units and physically impossible values
     (BASE, csv_text(FREQ, H, "magnitude_db").replace("magnitude_db", "magnitude"), "magnitude_db"),
     (BASE, um_db, "look like dB"),
+    (BASE, csv_text(FREQ, H, scale=1e12), "not the transfer x_a / i_c"),
+    (BASE, csv_text(FREQ, H, "real/imag", scale=1e-15), "not the transfer x_a / i_c"),
     (BASE, GOOD.replace("magnitude", "magnitude [m/s]"), "not a displacement per current"),
     (BASE, GOOD.replace("magnitude", "magnitude [xyz/A]"), "unknown unit"),
     (BASE, GOOD.replace("magnitude", "magnitude [m**99/A]"), "not a unit"),

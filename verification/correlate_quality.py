@@ -3,7 +3,8 @@
 Before the fit (:func:`check_units`, :func:`unit_findings`), against the nominal model:
 
 * a linear ``magnitude`` column that is dB (its values read as dB lie within
-  :data:`DB_MATCH_DB` of the model, read as linear more than :data:`DB_REFUSE_DB` away) is refused;
+  :data:`DB_MATCH_DB` of the model, read as linear more than :data:`DB_REFUSE_DB` away) is refused,
+  and so are data more than :data:`IMPOSSIBLE_DB` from the model (not the same quantity);
 * a magnitude more than :data:`RANGE_WARN_DB` from the model (median over the band) is warned: a
   unit (mm/A for m/A), the actuator or the gain is wrong;
 * a ``phase_deg`` column whose values all lie within +-pi and that fits the model far better read
@@ -44,6 +45,9 @@ WIDE_FACTOR = 10.0
 RANGE_WARN_DB = 20.0
 #: A phase column is suspected of the wrong unit only when its median error exceeds this (deg).
 PHASE_WARN_DEG = 10.0
+#: Data this far (dB, median) from the model are refused: no unit mistake (um for m is 120 dB)
+#: goes so far, and the relative residual would overflow.
+IMPOSSIBLE_DB = 200.0
 #: A linear magnitude this far from the model (dB) whose values read as dB lie within
 #: ``DB_MATCH_DB`` of it is refused as dB.
 DB_REFUSE_DB, DB_MATCH_DB = 40.0, 10.0
@@ -70,13 +74,18 @@ def _median_db(H, H_ref) -> float:
 
 
 def check_units(meas, H_nominal) -> None:
-    """Refuse a linear magnitude column that holds dB (module docstring)."""
+    """Refuse a linear magnitude column that holds dB, and data so far from the model
+    (:data:`IMPOSSIBLE_DB`) that they cannot be the same transfer (module docstring)."""
+    off = _median_db(meas.H, H_nominal)
+    if not abs(off) <= IMPOSSIBLE_DB:
+        raise ValidationError(f"{meas.source}:H", f"the measured magnitude lies {off:+.0f} dB from the nominal model "
+                              f"(median over the band; more than {IMPOSSIBLE_DB:g} dB): not the transfer x_a / i_c "
+                              "in the stated unit (m/A unless stated); check the unit and the quantity")
     if meas.form != "magnitude":
         return
     name = meas.columns["mag"][0]
     raw = meas.raw[name]
     factor = float(np.median(np.abs(meas.H) / raw))
-    off = _median_db(meas.H, H_nominal)
     if abs(off) <= DB_REFUSE_DB or np.any(np.abs(raw) > 400):
         return
     as_db = _median_db(10.0 ** (raw / 20) * factor, H_nominal)
