@@ -209,3 +209,31 @@ def test_fem_K_L_scale_recovered_in_every_form_and_unit(fem, tmp_path):
     assert ref.rms_residual == pytest.approx(0.02, rel=0.25)
     for k, r in fits.items():
         assert r.values["K_L_scale"] == pytest.approx(ref.values["K_L_scale"], rel=1e-8), k
+
+
+@pytest.mark.slow
+def test_command_on_a_fem_case_in_inches_per_milliampere(tmp_path, capsys):
+    """End to end on the quick single-engine case: an Excel-style file (UTF-8 BOM, semicolons,
+    blanks, a units line in in/mA) of data with K_L_scale = 1.3 gives K_L_scale back within its
+    interval, and the same data with a dB column named 'magnitude' are refused (exit 2) before the fit."""
+    from verification import formulations as F
+    from verification.cases import load_case
+
+    case = load_case("single-engine")
+    f = F.build(case, case.settings(True), exudyn=False, kinematics=False)
+    t = C.fem_target(f.modal, f.hardware, f.settings, f.hardware.actuators[0].name)
+    freq = np.geomspace(3.0, 25.0, 200)
+    rng = np.random.default_rng(11)
+    H = t.response(freq, {"K_L_scale": 1.3}) * (1 + 0.02 * (rng.standard_normal(200) + 1j * rng.standard_normal(200)))
+    p = tmp_path / "m.csv"
+    p.write_bytes(b"\xef\xbb\xbf" + ("# units: in/mA\n" + csv_text(freq, H, scale=25.4, sep="; ")
+                                     .replace("freq_hz,magnitude,phase_deg", "Freq Hz; Magnitude; Phase [deg]")).encode())
+    argv = ["correlate", "--case", "single-engine", "--quick", "--measured", str(p), "--fit", "K_L_scale"]
+    assert main(argv + ["--out", str(tmp_path / "o")]) == 0
+    doc = json.loads((tmp_path / "o" / "results.json").read_text())
+    row = doc["cases"][0]["tables"]["fitted parameters (95 % intervals from the Jacobian)"]["rows"][0]
+    assert row[0] == "K_L_scale" and row[4] < 1.3 < row[5], row
+    capsys.readouterr()
+    p.write_text(csv_text(freq, H, "magnitude_db").replace("magnitude_db", "magnitude"))
+    assert main(argv + ["--out", str(tmp_path / "o2")]) == 2
+    assert "magnitude_db" in capsys.readouterr().err and not (tmp_path / "o2").exists()
