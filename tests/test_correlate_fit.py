@@ -164,7 +164,7 @@ def test_command_fails_a_parameter_at_its_bound(tmp_path, capsys):
     """K_L = 8 x nominal lies beyond the search range (up to 5 x): the fit stops at the bound."""
     rc, out = _run(tmp_path, capsys, csv_text(FREQ, simplex_H(K_L=8 * LOAD.K_L)))
     assert rc == 1
-    assert "upper bound" in out.out and "PARAMETERS NOT DETERMINED" in out.out
+    assert "upper bound" in out.out and "PARAMETERS AT A BOUND" in out.out
 
 
 def test_command_fails_a_systematic_misfit(tmp_path, capsys):

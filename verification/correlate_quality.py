@@ -212,8 +212,10 @@ def _verdict(fit, checks, findings, ratio, exact) -> Assessment:
         why = []
         if not checks[0].passed:
             why.append("SYSTEMATIC MISFIT")
-        if any("determined" in c.quantity or "search range" in c.quantity for c in failed):
+        if any(c.quantity.endswith("determined by the data") for c in failed):
             why.append("PARAMETERS NOT DETERMINED")
+        if any("inside its search range" in c.quantity for c in failed):
+            why.append("PARAMETERS AT A BOUND")
         if not checks[1].passed:
             why.append("WORSE THAN NOMINAL")
         cls, text = "fail", ", ".join(why)
