@@ -111,11 +111,20 @@ def parse_fit(text: str, parameters: dict | None = None) -> tuple:
     names = tuple(n.strip() for n in str(text).split(",") if n.strip())
     bad = [n for n in names if n not in parameters]
     if not names or bad or len(set(names)) != len(names):
-        why = f"unknown {', '.join(map(repr, bad))}; " if bad else ("repeated names; " if names else "")
+        why = "; ".join(f"unknown {b!r}{_did_you_mean(b, parameters)}" for b in bad) + "; " if bad else \
+            ("repeated names; " if names else "")
         raise ValidationError("--fit", f"{why}expected a comma-separated subset of {sorted(parameters)}, got {text!r}")
     if {"K_L", "K_L_scale"} <= set(names):
         raise ValidationError("--fit", "K_L and K_L_scale are the same parameter; fit one of them")
     return names
+
+
+def _did_you_mean(name: str, parameters) -> str:
+    import difflib
+
+    low = {n.lower(): n for n in parameters}
+    close = difflib.get_close_matches(name.lower(), list(low), n=1, cutoff=0.6)
+    return f" (did you mean {low[close[0]]!r}?)" if close else ""
 
 
 @dataclass(frozen=True)
