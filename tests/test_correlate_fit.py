@@ -179,6 +179,15 @@ def test_command_warns_phase_in_radians_labelled_degrees(tmp_path, capsys):
     assert "looks like radians" in out.out and "phase_rad" in out.out
 
 
+def test_command_on_data_no_parameter_explains(tmp_path, capsys):
+    """A flat 1 m/A at five frequencies up to 950 Hz: K_L cannot bend it, so its interval spans
+    more than the numbers hold: undetermined (exit 1, never an internal error)."""
+    text = "freq_hz,magnitude,phase_deg\n1,1,0\n1.1,1,0\n150,1,0\n340,1,0\n950,1,0\n"
+    rc, out = _run(tmp_path, capsys, text)
+    assert rc == 1, out.err
+    assert "PARAMETERS NOT DETERMINED" in out.out and "(undetermined)" in out.out
+
+
 def test_command_warns_a_magnitude_far_from_the_model(tmp_path, capsys):
     """Data in mm/A without a stated unit read as m/A: 1000 times the model, +60 dB."""
     rc, out = _run(tmp_path, capsys, csv_text(FREQ, simplex_H(), scale=1e-3))

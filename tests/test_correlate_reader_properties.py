@@ -12,6 +12,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -65,6 +66,8 @@ def valid_tables(draw):
         ([_case(cols[2], flip)] if len(cols) == 3 else [_case(cols[2], flip) + cols[3]])
     header = (sep + pad).join(names)
     lines = [header] + [(sep + pad).join([repr(f)] + c) for f, c in zip(freq, cells)]
+    if unit and draw(st.booleans()):                  # the unit once, in a comment line, instead
+        lines = [f"# units: {unit.strip()[1:-1]}", lines[0].replace(unit, "")] + lines[1:]
     text = draw(st.sampled_from(["", "# a comment\n", "\n"])) + "\n".join(lines) + draw(st.sampled_from(["", "\n", "\n\n"]))
     return text, draw(st.sampled_from(ENCODINGS)), np.array(freq), np.array(H) * factor
 
@@ -132,3 +135,27 @@ def test_any_table_of_bad_cells_is_read_or_refused(data):
 @given(st.binary(max_size=300))
 def test_any_uff_named_file_is_read_or_refused(data):
     _read_or_refuse(b"    -1\n    58\n" + data, name="m.uff")
+
+
+@pytest.mark.slow
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(bad_tables(), valid_tables().map(lambda t: t[0].encode(t[1]))), st.sampled_from([[], ["--f-min", "2"], ["--f-max", "1e9"], ["--f-min", "-3"],
+                                      ["--fit", "K_L,J_n"], ["--fit", "gimbal_damping"]]))
+def test_the_command_on_any_table_exits_0_1_or_2_never_3(data, extra):
+    """The whole command on garbage and on valid tables of random values: a fit (0 or 1) or a
+    refusal (2), never an internal error."""
+    import contextlib
+    import io
+
+    from verification.cli import main
+
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "m.csv"
+        p.write_bytes(data)
+        argv = ["correlate", "--case", "rs25-simplex", "--measured", str(p), "--fit", "K_L", "--out",
+                str(Path(d) / "o"), *extra]
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            rc = main(argv)
+    assert rc in (0, 1, 2), err.getvalue()
+    assert "internal error" not in err.getvalue()

@@ -250,7 +250,7 @@ class Fit:
     not constrain it: its Jacobian column vanishes, or the columns are dependent).
     ``rms_residual``: the RMS of the real and imaginary parts of the relative complex error at the
     solution, ``sqrt(|r|^2 / (2 n - p))``; ``rms_nominal`` the same of the model before the fit
-    (``/ 2 n``); ``noise_rms`` the noise of the data estimated from the residual's second
+    (same denominator, so that the two compare as the costs do); ``noise_rms`` the noise of the data estimated from the residual's second
     differences over frequency (:func:`noise_estimate`).  ``n``: the number of frequencies.
     ``at_bound``: name -> "lower"/"upper" for a value at the edge of its search range."""
 
@@ -308,6 +308,36 @@ def _start(resid, p0, lo, hi, names):
     return p0
 
 
+#: A log-space half width beyond this (an interval spanning a factor e^40 ~ 2e17) is no interval.
+MAX_LOG_HALF = 20.0
+
+
+def _intervals(J, x, s2: float, dof: int, names):
+    """95 % intervals (module docstring) and the names the data leave undetermined: a vanishing
+    Jacobian column, dependent columns (all then), or a half width beyond :data:`MAX_LOG_HALF`."""
+    k = len(names)
+    norms = np.linalg.norm(J, axis=0)
+    undetermined = {nm for nm, c in zip(names, norms) if not c > 1e-9 * max(1.0, float(norms.max()))}
+    det = [i for i, nm in enumerate(names) if nm not in undetermined]
+    var = np.full(k, np.nan)
+    if det:
+        Jd = J[:, det]
+        sv = np.linalg.svd(Jd, compute_uv=False)
+        if sv[-1] > 1e-10 * sv[0]:
+            var[det] = s2 * np.diag(np.linalg.pinv(Jd.T @ Jd))
+        else:
+            undetermined = set(names)
+    half = stats.t.ppf(0.975, dof) * np.sqrt(np.abs(var))
+    ci = {}
+    for nm, xi, h in zip(names, x, half):
+        if nm in undetermined or not h <= MAX_LOG_HALF:
+            undetermined.add(nm)
+            ci[nm] = (float("nan"), float("nan"))
+        else:
+            ci[nm] = (float(np.exp(xi - h)), float(np.exp(xi + h)))
+    return ci, tuple(n for n in names if n in undetermined)
+
+
 def fit_target(target: Target, meas: Measured, names, x0: dict | None = None) -> Fit:
     """Least-squares fit of ``names`` of ``target`` to ``meas`` (module docstring), with 95 %
     intervals, the parameters the data leave undetermined and those at a bound of their range."""
@@ -323,33 +353,18 @@ def fit_target(target: Target, meas: Measured, names, x0: dict | None = None) ->
     if x0 is None or not set(names) <= set(x0):
         p0 = _start(resid, p0, lo, hi, names)
     sol = least_squares(resid, np.clip(p0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale=1.0, diff_step=1e-6)
-    n2, k = sol.fun.size, len(names)
-    dof = max(n2 - k, 1)
+    dof = max(sol.fun.size - len(names), 1)
     cost = float(sol.fun @ sol.fun)
     s2 = cost / dof
-    J = np.asarray(sol.jac, float)
-    norms = np.linalg.norm(J, axis=0)
-    undetermined = [nm for nm, c in zip(names, norms) if not c > 1e-9 * max(1.0, float(norms.max()))]
-    det = [i for i, nm in enumerate(names) if nm not in undetermined]
-    var = np.full(k, np.nan)
-    if det:
-        Jd = J[:, det]
-        sv = np.linalg.svd(Jd, compute_uv=False)
-        if sv[-1] > 1e-10 * sv[0]:
-            var[det] = s2 * np.diag(np.linalg.inv(Jd.T @ Jd))
-        else:
-            undetermined = list(names)
-    half = stats.t.ppf(0.975, dof) * np.sqrt(var)
     vals = {nm: float(np.exp(x)) for nm, x in zip(names, sol.x)}
-    ci = {nm: (float(np.exp(x - h)), float(np.exp(x + h))) if np.isfinite(h) else (float("nan"), float("nan"))
-          for nm, x, h in zip(names, sol.x, half)}
+    ci, undetermined = _intervals(np.asarray(sol.jac, float), sol.x, s2, dof, names)
     at_bound = {nm: ("lower" if x - a < 1e-4 else "upper") for nm, x, a, b in zip(names, sol.x, lo, hi)
                 if x - a < 1e-4 or b - x < 1e-4}
     H = target.response(meas.freq_hz, vals)
     r_nom = relative_residual(target.response(meas.freq_hz, {}), meas)
     c_nom = float(r_nom @ r_nom)
     return Fit(names, vals, ci, float(np.sqrt(s2)), meas.freq_hz.size, H, target.bearing_model(vals),
-               {p.name: p.unit for p in par}, at_bound, tuple(undetermined), float(np.sqrt(c_nom / n2)),
+               {p.name: p.unit for p in par}, at_bound, undetermined, float(np.sqrt(c_nom / dof)),
                noise_estimate(sol.fun), c_nom, cost)
 
 

@@ -203,9 +203,8 @@ def _print(res, target, verdict, findings, bearing: bool) -> None:
         print(f"bearing model: {res.bearing_model or 'none'} ({_why(res.bearing_model)})")
     print(f"RMS relative error: nominal {res.rms_nominal:.4g}, fitted {res.rms_residual:.4g}, "
           f"noise estimate {res.noise_rms:.4g} ({res.n} frequencies)")
-    for f in findings:
-        if f.severity != "info":
-            print(f"{f.severity.upper()}: {f.text}")
+    for f in sorted(findings, key=lambda f: f.severity == "info"):
+        print(f"{'note' if f.severity == 'info' else f.severity.upper()}: {f.text}")
     print(f"{verdict.verdict_text}: {verdict.summary_line}")
 
 
