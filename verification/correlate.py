@@ -67,7 +67,6 @@ from masv.frequency import frequency_response
 from masv.validation import ValidationError
 
 from .formulations import build_masv_model
-
 from .measured import Measured, read_csv, read_measured, read_uff, write_uff  # noqa: F401 (the readers)
 
 

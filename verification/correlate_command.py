@@ -82,7 +82,7 @@ def check(args) -> Plan:
     """Every option and the measured file, before any model is built (module docstring)."""
     from . import correlate as C
     from .cli import _cases
-    from .preflight import single_case
+    from .preflight import MAX_FREQUENCIES, single_case
 
     single_case(args)
     case = _cases(args)[0]
@@ -100,6 +100,10 @@ def check(args) -> Plan:
     meas = C.read_measured(args.measured)
     keep = (meas.freq_hz >= lo) & (meas.freq_hz <= hi)
     need = max(MIN_FREQUENCIES, len(names) + 3)
+    if keep.sum() > MAX_FREQUENCIES:
+        raise ValidationError("--measured", f"{int(keep.sum()):,} frequencies in the band; expected at most "
+                                            f"{MAX_FREQUENCIES:,} (each model evaluation of the fit takes them all): "
+                                            "thin the data or narrow --f-min/--f-max")
     if keep.sum() < need:
         raise ValidationError("--f-min/--f-max", f"{int(keep.sum())} measured frequencies in {lo:g} .. {hi:g} Hz (the "
                                                  f"file has {meas.freq_hz[0]:.4g} .. {meas.freq_hz[-1]:.4g} Hz); need at "
