@@ -12,17 +12,17 @@ damping ratios are the ``D_n`` share.
 
 * Exudyn's damper (``ObjectConnectorRigidBodySpringDamper`` on the Cardan joint's relative rotation)
   reproduces the full FEM's pendulum damping.
-* MASV applies ``K_n`` and ``D_n`` to ``psi_tilde eta`` only: the structure's residual rotation at the
-  gimbal under the actuator forces (``S_res f``, which MASV adds to its gimbal-angle output, Eq. 61)
-  and the torque pair's own residual are missing, so the pendulum damping ratios sit 0.2 % (single
-  engine) to 1 % (hot fire) above the full FEM's.  With the gimbal as a port of the static
-  condensation (SPEC 4.6) the same modes agree to 2e-8 (single engine).
+* MASV's gimbal spring and damper act on ``psi_tilde eta``; with the gimbal ports' residual vectors
+  in the modal data (SPEC 4.6, the default) that is the whole relative rotation, so the pendulum
+  damping ratios are the full FEM's.  The paper's form (``gimbal_residual = false``: the loads on
+  the computed modes only, nothing for the structure's residual rotation at the gimbal) puts them
+  0.2 % (single engine) to 1 % (hot fire) above the full FEM's.
 * Hot fire: the cross path ``x_a[E1-yaw]/i_c[E1-pitch]`` is a near-cancellation of the structure's
   own coupling and the follower thrust's lateral force at the gimbal (1.86 MN/rad): each about
-  3e-3 m/A at 4.8 Hz, their sum 4.8e-4.  The gimbal loads acting on the computed modes only put
-  MASV's cross path 7.4 dB / 55 deg off Exudyn there; the residual of the relative-rotation port
-  alone leaves 0.8 dB / 9 deg, the gimbal translation port (where the thrust's lateral force acts)
-  with it 0.02 dB / 0.2 deg.
+  3e-3 m/A at 4.8 Hz, their sum 4.8e-4.  With the gimbal loads on the computed modes only, MASV's
+  cross path is 7.4 dB / 55 deg off Exudyn there; the relative-rotation port alone would leave
+  0.8 dB / 9 deg; the residual vectors span the gimbal translation too (where the thrust's lateral
+  force acts), and the test asks for 0.5 dB / 3 deg.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ from fem_models.damping import StructuralDamping
 from fem_models.modes import arpack_start, full_fem_frequencies_hz
 
 #: Relative agreement of the pendulum damping ratios (and frequencies) with the full FEM: Exudyn
-#: reaches 7e-7 on the single engine, MASV with the gimbal port 2e-8.
+#: reaches 7e-7 on the single engine.
 PENDULUM_REL = 1e-5
 
 
@@ -125,8 +125,6 @@ def test_exudyn_pendulum_damping_is_the_full_fems(single_engine):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="MASV applies K_n and D_n to psi_tilde eta only: no gimbal port in the "
-                                       "static condensation (SPEC 4.6); 2e-3 above the full FEM")
 def test_masv_pendulum_damping_is_the_full_fems(single_engine):
     """MASV (every computed mode dynamic, actuators frozen as springs K_ac through the exact
     residual) gives the full FEM's pendulum damping to PENDULUM_REL: the damper must act on the
@@ -142,8 +140,6 @@ def test_masv_pendulum_damping_is_the_full_fems(single_engine):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the gimbal loads (K_n, D_n, follower thrust) act on the computed modes only "
-                                       "(SPEC 4.6): 7.4 dB / 55 deg at 4.5-5 Hz")
 def test_hot_fire_cross_path_near_its_cancellation():
     """Hot fire, undamped structure, every computed mode dynamic: MASV's cross path
     ``x_a[E1-yaw]/i_c[E1-pitch]`` follows Exudyn's within 0.5 dB / 3 deg over 2-10 Hz, where it
