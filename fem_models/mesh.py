@@ -48,7 +48,7 @@ FORMAT_NAME = "masv-femesh"
 FORMAT_VERSION = 1
 UNITS = {"nodes": "m", "M": "kg", "K": "N/m", "material.E": "Pa", "material.rho": "kg/m^3",
          "set_weights": "1 (area fractions)"}
-NODES_PER_ELEMENT = {"Tet4": 4, "Tet10": 10, "Hex8": 8, "Hex20": 20}
+NODES_PER_ELEMENT = {"Tet4": 4, "Tet10": 10, "Hex8": 8, "Hex20": 20, "Quad4": 4, "Tri3": 3, "Bar2": 2}
 
 
 @dataclass(frozen=True)

@@ -96,6 +96,7 @@ class PatchSpec:
     nset: str = ""
     weights: object = "uniform"
     axes: tuple | None = None        # gimbals: (pitch_axis, yaw_axis) or None
+    single: bool = False             # one grid with its 6 DoF (``grid = N``; the matrix route)
 
 
 @dataclass(frozen=True)
@@ -143,11 +144,19 @@ def _axis(where: str, v) -> np.ndarray:
 
 
 def _patch(where: str, name: str, t: dict, extra: set) -> PatchSpec:
-    _keys(where, t, {"grids", "nodes", "nset", "weights"} | extra)
-    given = [k for k in ("grids", "nodes", "nset") if k in t]
+    _keys(where, t, {"grids", "nodes", "nset", "weights", "grid"} | extra)
+    given = [k for k in ("grids", "nodes", "nset", "grid") if k in t]
     if len(given) != 1:
-        raise ValidationError(where, f"expected exactly one of 'grids', 'nodes' or 'nset', got {given or 'none'}")
+        raise ValidationError(where, f"expected exactly one of 'grids', 'nodes', 'nset' or 'grid', got {given or 'none'}")
     ids, nset = (), ""
+    if given[0] == "grid":
+        g = t["grid"]
+        if not isinstance(g, int) or isinstance(g, bool) or g <= 0:
+            raise ValidationError(f"{where}.grid", f"expected one positive grid id (a single-grid interface), got {g!r}")
+        if "weights" in t:
+            raise ValidationError(f"{where}.weights", "a single-grid interface has no weights")
+        axes = _axes(where, t)
+        return PatchSpec(name, (g,), "", "uniform", axes, single=True)
     if given[0] == "nset":
         nset = t["nset"]
         if not isinstance(nset, str) or not nset:
@@ -172,15 +181,18 @@ def _patch(where: str, name: str, t: dict, extra: set) -> PatchSpec:
         w = tuple(float(x) for x in w)
     else:
         raise ValidationError(f"{where}.weights", f"expected 'uniform', 'area' or a list, got {w!r}")
-    axes = None
-    if "pitch_axis" in t or "yaw_axis" in t:
-        if not ("pitch_axis" in t and "yaw_axis" in t):
-            raise ValidationError(where, "give both 'pitch_axis' and 'yaw_axis' or neither")
-        a1, a2 = _axis(f"{where}.pitch_axis", t["pitch_axis"]), _axis(f"{where}.yaw_axis", t["yaw_axis"])
-        if abs(a1 @ a2) > 1e-9:
-            raise ValidationError(f"{where}.yaw_axis", "expected an axis orthogonal to pitch_axis")
-        axes = (tuple(a1), tuple(a2))
-    return PatchSpec(name, ids, nset, w, axes)
+    return PatchSpec(name, ids, nset, w, _axes(where, t))
+
+
+def _axes(where: str, t: dict):
+    if "pitch_axis" not in t and "yaw_axis" not in t:
+        return None
+    if not ("pitch_axis" in t and "yaw_axis" in t):
+        raise ValidationError(where, "give both 'pitch_axis' and 'yaw_axis' or neither")
+    a1, a2 = _axis(f"{where}.pitch_axis", t["pitch_axis"]), _axis(f"{where}.yaw_axis", t["yaw_axis"])
+    if abs(a1 @ a2) > 1e-9:
+        raise ValidationError(f"{where}.yaw_axis", "expected an axis orthogonal to pitch_axis")
+    return (tuple(a1), tuple(a2))
 
 
 def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") -> Interface:
@@ -211,6 +223,7 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
             raise ValidationError(f"model.{k}", f"expected a string, got {v!r}")
         if fmt == "nastran" and k in ("mass", "stiffness", "dofmap_set", "modes_dofmap_set"):
             names[k] = v.lower()
+            names[f"{k}:written"] = v
             continue
         p = Path(v)
         model[k] = p if p.is_absolute() else (Path(base) / p)
