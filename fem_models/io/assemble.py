@@ -162,9 +162,17 @@ def build_mesh(interface: Interface, ids: np.ndarray, xyz_model: np.ndarray, ele
                                           "table in the interface: give E, nu, rho in the model's units")
     material = MaterialParams(E=E * u.f_E, nu=nu, rho=rho * u.f_rho)
     node_sets = {}
+    owner = {}
     for spec in interface.patches:
         where = _where(spec.name, interface)
+        if spec.single:
+            raise ValidationError(f"{where}.grid", "a single-grid interface needs the matrix route (a Nastran model)")
         idx = _patch_nodes(spec, where, pos, nsets or {}, "grids" if interface.format == "nastran" else "nodes")
+        for i in idx:
+            if int(i) in owner:
+                kind = "grid" if interface.format == "nastran" else "node"
+                raise ValidationError(where, f"overlapping patches: {kind} {int(ids[i])} is also in {owner[int(i)]!r}")
+            owner[int(i)] = spec.name
         if spec.weights == "uniform":
             w = np.ones(idx.size)
         elif spec.weights == "area":
@@ -245,10 +253,14 @@ def import_model(interface, *, hardware=None) -> StructureMesh:
         hardware = load_hardware(interface.hardware)
     files = {k: str(v) for k, v in interface.model.items()}
     prov = {f"file.{k}": f"{Path(v).name} sha256 {_sha(Path(v))}" for k, v in files.items() if Path(v).is_file()}
+    if interface.format == "nastran" and _matrix_route(interface):
+        from .gset_mesh import gset_mesh
+        return gset_mesh(interface, hardware, prov)
     if interface.format == "nastran":
         from .nastran import read_bulk, read_matrices, translational_dofs
         bulk = read_bulk(interface.model["bulk"])
-        M, K = read_matrices(interface.model["matrices"], interface.names["mass"], interface.names["stiffness"])
+        M, K = read_matrices(interface.model["matrices"], interface.names.get("mass:written", interface.names["mass"]),
+                             interface.names.get("stiffness:written", interface.names["stiffness"]))
         if "dofmap" in interface.model:                      # the rows named by USET / EQEXIN / CSV
             from .dofmap import read_dof_map, solid_translations
             dmap = read_dof_map(interface.model["dofmap"], interface.names["dofmap_set"])
@@ -273,6 +285,26 @@ def import_model(interface, *, hardware=None) -> StructureMesh:
     K = read_matrix(interface.model["stiffness"], "stiffness", model.ids)
     prov["dof_map"] = "3 per node, node labels ascending (Abaqus equation order)"
     return build_mesh(interface, model.ids, model.xyz, model.elements, M, K, model.material, model.nsets, prov, hardware)
+
+
+def _matrix_route(interface: Interface) -> bool:
+    """A Nastran model goes the matrix route (:mod:`fem_models.io.matrix_route`) unless it is a
+    solid CTETRA model with 3-DoF grids in basic: any single-grid interface, DMIG matrices, a
+    non-solid or rigid element, a scalar point, a displacement or curvilinear coordinate system."""
+    from .nastran import split_cards
+    if any(p.single for p in interface.patches) or interface.model["matrices"].suffix.lower() != ".op4":
+        return True
+    path = Path(interface.model["bulk"])
+    if not path.is_file() or "modes" in interface.model or "dofmap" in interface.model:
+        return False                      # the solid route names the missing file / reads the maps
+    import re
+    text = re.split(r"^\s*BEGIN\s+BULK.*$", path.read_text(encoding="utf-8", errors="replace"), maxsplit=1,
+                    flags=re.I | re.M)[-1]
+    groups = split_cards(text) or {}
+    if "CTETRA" not in groups:
+        return True
+    return any(n in groups for n in ("CQUAD4", "CTRIA3", "CBAR", "CBEAM", "CROD", "CELAS1", "CELAS2", "CONM2", "RBE2",
+                                     "SPOINT", "CORD2C", "CORD2S", "CORD1R", "CORD1C", "CORD1S", "SPC1"))
 
 
 def imported_structure(path, hardware) -> StructureMesh:

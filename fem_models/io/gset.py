@@ -204,7 +204,7 @@ def read_gset_bulk(path) -> GsetBulk:
         if conn:
             elements.setdefault(typ, []).extend(conn)
     elements = {t: np.array(c, dtype=np.int64) for t, c in elements.items()}
-    cards = {n: v.count("\n") for n, v in groups.items()}
+    cards = {n: sum(1 for ln in v.splitlines() if ln[:1] not in "+*, \t") for n, v in groups.items()}
     comps = np.concatenate([np.tile(np.arange(1, 7), gid.size), np.zeros(sp_ids.size, np.int64)])
     rows = np.concatenate([np.repeat(gid, 6), sp_ids])
     o = np.lexsort((comps, rows))

@@ -216,11 +216,13 @@ def read_matrices(path, mass: str = "mgg", stiffness: str = "kgg") -> tuple:
     try:
         mats = op4.read(path)
     except Exception as exc:                                 # pyyeti raises bare exceptions on bad files
-        raise ValidationError(f"{path}", f"not a readable OP4 file ({exc})") from exc
+        raise ValidationError(f"{path}", f"not a readable OP4 file ({type(exc).__name__}: {exc}); DMIG matrices are "
+                                         "read from a bulk-data file (any suffix but .op4)") from exc
     out = []
     for key, name in (("mass", mass), ("stiffness", stiffness)):
         if name.lower() not in mats:
-            raise ValidationError(f"model.{key}", f"no matrix {name!r} in {path}; it holds {sorted(mats)}")
+            raise ValidationError(f"model.{key}", f"no matrix {name!r} in {path}; it holds "
+                                                  f"{sorted(k.upper() for k in mats)}")
         A = mats[name.lower()]
         A = sp.csr_matrix(A, dtype=float)
         if A.shape[0] != A.shape[1]:

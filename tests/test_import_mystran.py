@@ -1,0 +1,153 @@
+"""The matrix route on a real Nastran-compatible solver's output: a beam/shell thrust structure
+(tests/data/thrust_structure.dat, written by benchmarks/thrust_deck.py: CQUAD4 skirt in a
+cylindrical CORD2C with CD = cylindrical, CBAR ring and cone, CELAS2 bushings, RBE2 spiders,
+CONM2 on a grid displaced in a nested CORD2R) solved by MYSTRAN in the test.
+
+The references are MYSTRAN's own results: its Lanczos eigenvalues (LAMA) of the clamped model with
+the RBE2s it applies itself, and its SOL 101 displacements printed in the F06 (7 digits), against
+the imported 3-DoF mesh with the interface patches rigid (an RBE2 on each single-grid triad, the
+project's patch model) and the clamp held.  The total mass is checked against the deck's
+dimensions by hand.
+"""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from fem_models.io.assemble import import_model
+from fem_models.io.interface import interface_from_dict
+from fem_models.patches import rigid_slave_blocks
+from masv.validation import ValidationError
+
+from .mystran_bench import f06_displacements, mystran, run_deck  # noqa: F401  (fixture)
+
+DATA = Path(__file__).resolve().parent / "data"
+CLAMP = [1300 + i for i in range(12)]
+
+
+def interface(tmp, bulk, matrices, **over):
+    doc = {"format": "nastran", "units": "SI", "model": {"bulk": str(bulk), "matrices": str(matrices)},
+           "clamp": {"grids": CLAMP}, "gimbal": [{"engine": "E1", "grid": 900}],
+           "attach": [{"actuator": "E1-pitch", "grid": 800}, {"actuator": "E1-yaw", "grid": 801}]}
+    for k, v in over.items():
+        doc[k] = v
+    return interface_from_dict(doc, base=tmp, source="test")
+
+
+@pytest.fixture(scope="module")
+def solved(mystran, tmp_path_factory):
+    d = tmp_path_factory.mktemp("mystran")
+    deck = run_deck(mystran, DATA / "thrust_structure.dat", d / "modes")
+    static = run_deck(mystran, DATA / "thrust_structure_static.dat", d / "static")
+    op4 = deck.with_suffix(".OU1").rename(deck.parent / "kgg_mgg.op4")
+    lam = deck.with_suffix(".OU2").rename(deck.parent / "lama.op4")
+    return {"dir": d, "deck": deck, "op4": op4, "lama": lam, "static": static}
+
+
+def rigid_patch_system(mesh):
+    """S (3n x nq): clamp held, every interface patch a rigid body on its centroid (6 masters)."""
+    fixed = np.zeros(mesh.n_nodes, bool)
+    fixed[mesh.node_sets["clamp"].nodes] = True
+    patches = [ns for name, ns in mesh.node_sets.items() if name != "clamp"]
+    for ns in patches:
+        fixed[ns.nodes] = True
+    free = np.flatnonzero(~fixed)
+    fd = (3 * free[:, None] + np.arange(3)).ravel()
+    S = np.zeros((mesh.n_dofs, fd.size + 6 * len(patches)))
+    S[fd, np.arange(fd.size)] = 1.0
+    for k, ns in enumerate(patches):
+        for i, blk in zip(ns.nodes, rigid_slave_blocks(ns, mesh.nodes)):
+            S[3 * i:3 * i + 3, fd.size + 6 * k:fd.size + 6 * k + 6] = blk
+    return S, fd.size, patches
+
+
+def test_modes_equal_mystrans_lanczos(solved, tmp_path):
+    from fem_models.io import op4
+    mesh = import_model(interface(tmp_path, solved["deck"], solved["op4"]))
+    S, _, _ = rigid_patch_system(mesh)
+    K, M = S.T @ mesh.K.toarray() @ S, S.T @ mesh.M.toarray() @ S
+    lam = sla.eigh(K, M, eigvals_only=True)
+    ref = op4.read(solved["lama"])["eigen_va"].toarray().ravel()      # MYSTRAN names LAMA EIGEN_VAL
+    assert ref.size == 12 and ref.min() > 0
+    assert np.abs(lam[:12] / ref - 1).max() < 1e-6
+    assert "order input" in mesh.provenance["gset"]                    # MYSTRAN: the GRID cards' order
+
+
+def test_mass_is_the_decks_by_hand(solved, tmp_path):
+    """Skirt: 12 flat panels of a 1.2 m radius, 1 m, 4 mm, 2700 kg/m^3; ring: the same perimeter,
+    A = 2e-3 m^2; cone: 4 struts from (1.2, 0, 0) to (0.12, 0, -0.6), A = 3e-3; block CONM2 35 kg."""
+    mesh = import_model(interface(tmp_path, solved["deck"], solved["op4"]))
+    perimeter = 12 * 2 * 1.2 * math.sin(math.pi / 12)
+    strut = math.hypot(1.2 - 0.12, 0.6)
+    m = 2700.0 * (perimeter * 1.0 * 4e-3 + perimeter * 2e-3 + 4 * strut * 3e-3) + 35.0
+    assert mesh.total_mass() == pytest.approx(m, rel=1e-12)
+
+
+def test_static_deflections_equal_mystrans(solved, tmp_path):
+    """SOL 101: FORCE/MOMENT on the gimbal grid 900 (CD = nested CORD2R 3) and the attach grid 800
+    (CD = CORD2R 2), in basic.  The gimbal grid's 6 displacements and the skirt grids'
+    translations (CD = cylindrical) against the F06, turned to basic with the deck's frames."""
+    from fem_models.io.gset import read_gset_bulk
+    mesh = import_model(interface(tmp_path, solved["deck"], solved["op4"]))
+    S, nf, patches = rigid_patch_system(mesh)
+    K = S.T @ mesh.K.toarray() @ S
+    F = np.zeros(K.shape[0])
+    names = [ns.name for ns in patches]
+    F[nf + 6 * names.index("gimbal:E1") + np.arange(6)] = [1000.0, -2000.0, 5000.0, 300.0, -100.0, 50.0]
+    F[nf + 6 * names.index("attach:E1-pitch") + np.arange(3)] = [-500.0, 800.0, 0.0]
+    q = np.linalg.solve(K, F)
+    ref = f06_displacements(solved["static"].with_suffix(".F06"))
+    model = read_gset_bulk(solved["deck"])
+    pos = {int(g): k for k, g in enumerate(model.ids)}
+
+    def basic(g):
+        T = model.T[pos[g]]
+        r = np.asarray(ref[g])
+        return np.concatenate([T @ r[:3], T @ r[3:]])
+    g900 = q[nf + 6 * names.index("gimbal:E1") + np.arange(6)]
+    scale = np.abs(basic(900)).max()
+    assert np.abs(g900 - basic(900)).max() < 2e-6 * scale
+    u = (S @ q).reshape(-1, 3)
+    xyz = mesh.nodes
+    checked = 0
+    for g in (1000, 1003, 1105, 1207):
+        i = int(np.argmin(np.linalg.norm(xyz - model.xyz[pos[g]], axis=1)))
+        assert np.abs(u[i] - basic(g)[:3]).max() < 2e-6 * scale
+        checked += 1
+    assert checked == 4
+
+
+def test_rotational_mass_off_an_interface_is_refused(solved, tmp_path):
+    """The block CONM2's inertia sits on grid 900: named as a patch of other grids (not a single
+    grid), 900's rotations would be condensed: refused, naming the grid."""
+    bad = interface(tmp_path, solved["deck"], solved["op4"],
+                    gimbal=[{"engine": "E1", "grids": [20001, 20004, 20007, 20010]}])
+    with pytest.raises(ValidationError, match=r"grid 900 component [456] carries mass"):
+        import_model(bad)
+
+
+def test_matrices_of_another_model_are_refused(solved, tmp_path):
+    text = solved["deck"].read_text().replace("GRID,1000,1,1.2,0.,0.,1", "GRID,1000,1,1.25,0.,0.,1")
+    other = tmp_path / "moved.dat"
+    other.write_text(text)
+    with pytest.raises(ValidationError, match=r"resists a rigid-body motion in every g-set order tried"):
+        import_model(interface(tmp_path, other, solved["op4"]))
+
+
+def test_refusals_name_card_grid_and_support(solved, tmp_path):
+    text = solved["deck"].read_text()
+    p = tmp_path / "rbe3.dat"
+    p.write_text(text.replace("ENDDATA", "RBE3,99999,,900,123456,1.0,123,1000,1001\nENDDATA"))
+    with pytest.raises(ValidationError, match=r"RBE3.*not supported; supported rigid elements.*RBE2"):
+        import_model(interface(tmp_path, p, solved["op4"]))
+    with pytest.raises(ValidationError, match=r"no matrix 'KAAx' in .*it holds \['KGG', 'MGG'\]"):
+        import_model(interface(tmp_path, solved["deck"], solved["op4"],
+                               model={"bulk": str(solved["deck"]), "matrices": str(solved["op4"]), "stiffness": "KAAx"}))
+    with pytest.raises(ValidationError, match=r"overlapping patches: grid 1300"):
+        import_model(interface(tmp_path, solved["deck"], solved["op4"],
+                               attach=[{"actuator": "E1-pitch", "grids": [1300, 1001, 1002]},
+                                       {"actuator": "E1-yaw", "grid": 801}]))
+    with pytest.raises(ValidationError, match=r"grid 20002 is a dependent grid of an RBE2"):
+        import_model(interface(tmp_path, solved["deck"], solved["op4"], gimbal=[{"engine": "E1", "grid": 20002}]))
