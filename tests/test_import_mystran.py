@@ -22,6 +22,7 @@ from fem_models.patches import rigid_slave_blocks
 from masv.validation import ValidationError
 
 from .mystran_bench import f06_displacements, mystran, run_deck  # noqa: F401  (fixture)
+from .toml_text import dumps
 
 DATA = Path(__file__).resolve().parent / "data"
 CLAMP = [1300 + i for i in range(12)]
@@ -151,3 +152,56 @@ def test_refusals_name_card_grid_and_support(solved, tmp_path):
                                        {"actuator": "E1-yaw", "grid": 801}]))
     with pytest.raises(ValidationError, match=r"grid 20002 is a dependent grid of an RBE2"):
         import_model(interface(tmp_path, solved["deck"], solved["op4"], gimbal=[{"engine": "E1", "grid": 20002}]))
+
+
+def test_indefinite_conm2_inertia_is_refused(mystran, tmp_path):
+    """A CONM2 inertia that is not positive definite (I11 I22 - I21^2 < 0) on the gimbal grid:
+    MYSTRAN's Lanczos then returns negative eigenvalues; the import refuses it, naming grid 900."""
+    text = (DATA / "thrust_structure.dat").read_text()
+    bad = text.replace(",1.2,0.1,0.9,0.05,0.02,0.7", ",1.2,0.9,0.7,0.05,0.,0.02")
+    assert bad != text
+    (tmp_path / "bad.dat").write_text(bad)
+    deck = run_deck(mystran, tmp_path / "bad.dat", tmp_path / "run")
+    op4 = deck.with_suffix(".OU1").rename(deck.parent / "bad.op4")
+    with pytest.raises(ValidationError, match=r"model.mass: the mass on the kept DoF has 1 zero or negative "
+                                              r"eigenvalues .*grid 900 component [456]"):
+        import_model(interface(tmp_path, deck, op4))
+
+
+def test_dmig_matrices_give_the_same_modes(solved, tmp_path):
+    """MYSTRAN's KGG/MGG written as DMIG cards (labelled by grid and component, so no order to
+    guess) in a bulk file: the same eigenvalues as through the OP4, to the cards' precision
+    (pyyeti writes large-field reals with 9-10 significant digits: measured 2.7e-8 here)."""
+    import pandas as pd
+
+    from fem_models.io import op4
+    from fem_models.io._pyyeti import nastran
+    bulk, _, _ = nastran()
+    grids = [int(ln.split(",")[1]) for ln in solved["deck"].read_text().splitlines() if ln.startswith("GRID,")]
+    idx = pd.MultiIndex.from_tuples([(g, c) for g in grids for c in range(1, 7)], names=["id", "dof"])
+    mats = op4.read(solved["op4"])
+    dct = {name.upper(): pd.DataFrame(mats[name].toarray(), index=idx, columns=idx) for name in ("kgg", "mgg")}
+    p = tmp_path / "matrices.pch"
+    bulk.wtdmig(str(p), dct)
+    a = import_model(interface(tmp_path, solved["deck"], solved["op4"]))
+    b = import_model(interface(tmp_path, solved["deck"], p))
+    assert "order ascending" in b.provenance["gset"]
+    la = [sla.eigh(*(S.T @ A.toarray() @ S for A in (m.K, m.M)), eigvals_only=True)[:12]
+          for m, (S, _, _) in ((m, rigid_patch_system(m)) for m in (a, b))]
+    assert np.abs(la[0] / la[1] - 1).max() < 1e-7
+    with pytest.raises(ValidationError, match=r"model.stiffness: no DMIG 'KAA' in matrices.pch; it holds \['KGG', 'MGG'\]"):
+        import_model(interface(tmp_path, solved["deck"], p,
+                               model={"bulk": str(solved["deck"]), "matrices": str(p), "stiffness": "KAA"}))
+
+
+def test_cli_import_says_what_it_did(solved, tmp_path, capsys):
+    from fem_models.mesh import load_mesh
+    from verification.cli import main
+    doc = {"format": "nastran", "units": "SI", "model": {"bulk": str(solved["deck"]), "matrices": str(solved["op4"])},
+           "clamp": {"grids": CLAMP}, "gimbal": [{"engine": "E1", "grid": 900}],
+           "attach": [{"actuator": "E1-pitch", "grid": 800}, {"actuator": "E1-yaw", "grid": 801}]}
+    (tmp_path / "i.toml").write_text(dumps(doc), encoding="utf-8")
+    assert main(["import", "nastran", "--interface", str(tmp_path / "i.toml"), "-o", str(tmp_path / "m.npz")]) == 0
+    out = capsys.readouterr().out
+    assert "condensed: 114 massless DoF condensed exactly" in out and "gimbal:E1: grid 900" in out
+    assert load_mesh(tmp_path / "m.npz").node_sets["gimbal:E1"].nodes.size == 3

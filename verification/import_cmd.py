@@ -14,12 +14,35 @@ from masv.validation import ValidationError
 
 FORMATS = ("nastran", "abaqus")
 
+IMPORT_DESCRIPTION = """\
+What is read (the interface TOML names the files, units, clamp, gimbal and attach patches):
+
+Nastran, solid route (CTETRA models with 3-DoF grids in basic): GRID (CP in basic or CORD2R),
+  CTETRA (4 or 10 grids), MAT1; M and K from OP4 (the g-set with empty rotations, or 3 per grid,
+  or rows named by a USET/EQEXIN OP2 or a grid,component CSV); modes from OP2 (OUGV1) or OP4.
+Nastran, matrix route (any element set; taken for every other deck): g-set K and M in the grids'
+  CD frames (OP4 KGG/MGG as OUTPUT4 writes them, or DMIG cards in a bulk file), before SPCs and
+  MPCs; from the bulk data GRID (CP, CD), SPOINT, CORD1R/1C/1S and CORD2R/2C/2S (nested), RBE2
+  (applied here), SPC1/SPC with zero values (the case control's SPC = n set); element cards
+  CQUAD4, CTRIA3, CBAR, CBEAM, CROD are only drawn (their matrices are in K and M). The g-set
+  order is ids ascending (Nastran) or the GRID cards' order (MYSTRAN), the one K's rigid-body
+  check accepts. Massless DoF (rotations of lumped bar/shell mass, massless grids, scalar points)
+  are condensed exactly; a condensed DoF with mass is refused. A patch may be one grid
+  (grid = N: a gimbal or attach point with its 6 DoF, e.g. an RBE2's independent grid, with or
+  without a CONM2). Refused with the card named: RBE3, RBAR, RBE1, RROD, RSPLINE, MPC, SPCD,
+  SUPORT, INCLUDE (merge the files).
+Abaqus: *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET, *MATERIAL with *ELASTIC and *DENSITY; M and K from *MATRIX OUTPUT
+  (FORMAT=COORDINATE) .mtx files.
+"""
+
 
 def add_parsers(sub) -> None:
     """Register the ``import`` and ``export`` subcommands on an argparse sub-parser group."""
     from fem_models.io.units import UNIT_SYSTEMS
 
-    s = sub.add_parser("import", help="import a Nastran or Abaqus FE model (with its interface TOML) into a .npz mesh")
+    import argparse
+    s = sub.add_parser("import", help="import a Nastran or Abaqus FE model (with its interface TOML) into a .npz mesh",
+                       description=IMPORT_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("format", choices=FORMATS)
     s.add_argument("--interface", required=True, help="interface description TOML (units, clamp, gimbals, attachments)")
     s.add_argument("--hardware", help="hardware TOML: check the patch centroids against its gimbal and attach points")
@@ -51,11 +74,16 @@ def cmd_import(args) -> int:
     path = save_mesh(mesh, args.out)
     info = {"file": str(path), "nodes": mesh.n_nodes, "dofs": mesh.n_dofs, "mass_kg": mesh.total_mass(),
             "node_sets": {k: int(v.nodes.size) for k, v in mesh.node_sets.items()}, "units_read": interface.units.describe()}
+    route = {k: mesh.provenance[k] for k in ("gset", "rbe2", "spc", "singular_mass", "condensed",
+                                               "single_grid_interfaces") if k in mesh.provenance}
+    info.update(route)
     if args.json:
         print(json.dumps(info, indent=2))
     else:
         print(f"imported {mesh.n_nodes} nodes ({mesh.n_dofs} DoF), mass {info['mass_kg']:.6g} kg, "
               f"{len(mesh.node_sets)} patches -> {path}\n  units: {info['units_read']}")
+        for k, v in route.items():
+            print(f"  {k.replace('_', ' ')}: {v}")
     return 0
 
 

@@ -21,7 +21,7 @@ from ..hardware import MaterialParams
 from ..mesh import NodeSet, StructureMesh
 from .gset import read_gset_bulk, rbe2_map, to_basic
 from .inertia import check_semidefinite
-from .matrix_route import (TRIAD_RADIUS, _constrained, _labelled, condense, gset_order, read_gset_matrices,
+from .matrix_route import (TRIAD_RADIUS, _constrained, _labelled, check_mass, condense, gset_order, read_gset_matrices,
                            triad_map, triad_offsets)
 
 
@@ -75,6 +75,7 @@ def gset_mesh(interface, hardware=None, provenance: dict | None = None) -> Struc
     labels = model.dof[keep[f]]
     c = condense(Kn, Mn, labels, set(singles.values()), clamp)
     lab = labels[c["t"]]
+    check_mass(c["M"], lab)
     for name, g in singles.items():
         if int(np.sum(lab[:, 0] == g)) != 6:
             raise ValidationError(_where(interface.patch(name), interface),

@@ -214,3 +214,30 @@ def _labelled(df, model: GsetBulk, what: str) -> sp.csr_matrix:
     idx = np.array([row[lab] for lab in labels])
     A = sp.coo_matrix(df.to_numpy(float))
     return sp.csr_matrix((A.data, (idx[A.row], idx[A.col])), shape=(model.size, model.size))
+
+
+def check_mass(M, labels: np.ndarray, where: str = "model.mass") -> None:
+    """The mass on the DoF the mesh keeps must be positive definite: the massless DoF were
+    condensed, so a zero (or negative) mass eigenvalue left here is not legitimate (e.g. an
+    under-integrated element mass, or a CONM2 inertia that is not positive definite).  The error
+    gives how many, and the grids and components the worst of them moves."""
+    from .inertia import inertia
+    n = M.shape[0]
+    pos, neg, pert = inertia(M)
+    bad = n - pos
+    if bad == 0 and pert == 0:
+        return
+    Md = M.toarray() if n <= 4000 else None
+    if Md is None:
+        raise ValidationError(where, f"the mass on the kept DoF has {bad} zero or negative eigenvalues (of {n}): "
+                                     "supported: positive definite mass on the translations of the grids that carry "
+                                     "mass and on the single-grid interfaces")
+    w, V = np.linalg.eigh(Md)
+    k = np.flatnonzero(w <= 1e-12 * np.abs(w).max())
+    v = np.abs(V[:, k[0]]) if k.size else np.abs(V[:, 0])
+    top = np.argsort(v)[::-1][:3]
+    dofs = ", ".join(f"grid {int(labels[r, 0])} component {int(labels[r, 1])}" for r in top)
+    raise ValidationError(where, f"the mass on the kept DoF has {max(bad, k.size)} zero or negative eigenvalues (of {n}; "
+                                 f"lowest {w.min():.3e}); the first moves mostly {dofs}: supported: positive definite "
+                                 "mass (lumped or consistent) once the massless DoF are condensed; check CONM2 "
+                                 "inertias (the 3 x 3 must be positive definite) and element mass integration")
