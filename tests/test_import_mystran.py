@@ -205,3 +205,38 @@ def test_cli_import_says_what_it_did(solved, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "condensed: 114 massless DoF condensed exactly" in out and "gimbal:E1: grid 900" in out
     assert load_mesh(tmp_path / "m.npz").node_sets["gimbal:E1"].nodes.size == 3
+
+
+def test_system_with_the_engine_equals_mystran_with_a_conm2(mystran, tmp_path):
+    """The imported structure in the project's FE system (the hardware's rigid RS-25-like engine on
+    the gimbal grid's triad, the actuator patches rigid), gimbals locked, against MYSTRAN with the
+    same engine as a CONM2 on a grid at its centre of mass, tied to grid 900 by an RBE2: the same
+    eigenvalues to 1e-6.  (The engine's inertia about its centre is diagonal in basic; MYSTRAN's
+    CONM2 with an offset and products of inertia in a rotated CID gave 6 negative eigenvalues and
+    a 6 x 6 mass that differs from the parallel-axis transformation by 32 %: not used.)"""
+    from fem_models.hardware import engine_mass_properties, load_hardware
+    from fem_models.io import op4
+    from fem_models.system import assemble_system
+    hw = load_hardware(DATA / "thrust_structure_hardware.toml")
+    mp = engine_mass_properties(hw.engines[0])
+    J = mp.inertia_about(mp.cg)
+    assert np.abs(J - np.diag(np.diag(J))).max() < 1e-9 * J.max()
+    c = hw.engines[0].gimbal + mp.cg
+    f = "{:.9E}".format                                           # 16-character fields
+    engine = (f"GRID,950,0,{f(c[0])},{f(c[1])},{f(c[2])}\nRBE2,98,900,123456,950\n"
+              f"CONM2,99,950,0,{f(mp.mass)},0.,0.,0.,\n,{f(J[0, 0])},0.,{f(J[1, 1])},0.,0.,{f(J[2, 2])}\n")
+    (tmp_path / "engine.dat").write_text((DATA / "thrust_structure.dat").read_text().replace("ENDDATA", engine + "ENDDATA"))
+    deck = run_deck(mystran, tmp_path / "engine.dat", tmp_path / "run")
+    ref = op4.read(deck.with_suffix(".OU2"))["eigen_va"].toarray().ravel()
+    mesh = import_model(interface(tmp_path, DATA / "thrust_structure.dat", _op4_of(mystran, tmp_path)), hardware=hw)
+    system = assemble_system(mesh, hw)
+    keep = np.setdiff1d(np.arange(system.n_dofs), system.beta_index)
+    K, M = (A[keep][:, keep].toarray() for A in (system.K, system.M))
+    lam = sla.eigh(K, M, eigvals_only=True)
+    assert ref.size == 12 and ref.min() > 0
+    assert np.abs(lam[:12] / ref - 1).max() < 1e-6
+
+
+def _op4_of(mystran, tmp_path):
+    deck = run_deck(mystran, DATA / "thrust_structure.dat", tmp_path / "plain")
+    return deck.with_suffix(".OU1").rename(deck.parent / "kgg_mgg.op4")
