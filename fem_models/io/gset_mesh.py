@@ -19,7 +19,7 @@ from masv.validation import ValidationError
 
 from ..hardware import MaterialParams
 from ..mesh import NodeSet, StructureMesh
-from .gset import read_gset_bulk, rbe2_map, to_basic
+from .gset import bulk_mass, read_gset_bulk, rbe2_map, to_basic
 from .inertia import check_semidefinite
 from .matrix_route import (TRIAD_RADIUS, _constrained, _labelled, check_mass, condense, gset_order, read_gset_matrices,
                            triad_map, triad_offsets)
@@ -124,6 +124,9 @@ def gset_mesh(interface, hardware=None, provenance: dict | None = None) -> Struc
             "single_grid_interfaces": ", ".join(f"{n}: grid {g} (triad radius {radius * u.f_L:.4g} m)"
                                                 for n, g in singles.items()) or "none",
             "cards": ", ".join(f"{k} {v}" for k, v in sorted(model.cards.items()))}
+    m_bulk = bulk_mass(interface.model["bulk"])
+    if m_bulk is not None:
+        prov["bulk_mass_kg"] = repr(float(m_bulk * u.f_m))
     prov.update(provenance or {})
     material = MaterialParams(**_material(model, interface, u)) if _material(model, interface, u) else MaterialParams()
     mesh = StructureMesh(nodes=nodes, M=Mm, K=Km, elements=elements, surface_trigs=trigs, node_sets=node_sets,

@@ -49,6 +49,13 @@ def v3(mesh, res: CaseResult, beam: CaseResult | None = None):
     ``beam`` (the result of :func:`fe_checks` from a worker process)."""
     rho = mesh.material.rho
     V, kinds = 0.0, []
+    if not any(t in ("Tet4", "Tet10") for t in mesh.elements):    # a beam/shell model (Nastran matrix route)
+        _v3_bulk_mass(mesh, res)
+        if beam is None:
+            v3_beam(res)
+        else:
+            res.checks += [c for c in beam.checks if c.id == "V3"]
+        return
     for typ, conn in sorted(mesh.elements.items()):    # an imported model may have Tet4 (CTETRA/C3D4)
         if typ == "Tet10":
             V += tet10_volume(mesh.nodes, conn)
@@ -63,6 +70,20 @@ def v3(mesh, res: CaseResult, beam: CaseResult | None = None):
         v3_beam(res)
     else:
         res.checks += [c for c in beam.checks if c.id == "V3"]
+
+
+def _v3_bulk_mass(mesh, res: CaseResult) -> None:
+    """V3 mass of a beam/shell model: e^T M e against the mass its bulk data states (rho t A, rho A L,
+    CONM2; :func:`fem_models.io.gset.bulk_mass`), or not applicable when the importer could not
+    compute it (said as a finding)."""
+    from ..checks import Finding
+    ref = mesh.provenance.get("bulk_mass_kg")
+    if ref is None:
+        res.findings.append(Finding("V3 structure mass not applicable: the model's bulk data has mass cards the "
+                                    "importer does not integrate", "info", "V3"))
+        return
+    res.checks.append(relative_check("V3", "structure mass", "kg", float(ref), "bulk data: rho t A + rho A L + CONM2",
+                                     mesh.total_mass(), "FE mass matrix e^T M e", tol.V3_MASS_REL))
 
 
 def v3_beam(res: CaseResult) -> None:
