@@ -53,16 +53,18 @@ def _where(p, interface) -> str:
     return w(p.name, interface)
 
 
-def gset_mesh(interface, hardware=None, provenance: dict | None = None) -> StructureMesh:
-    """Read, reduce and assemble a matrix-route model (module docstring)."""
+def reduce_gset(interface):
+    """Steps 1-3 of :mod:`fem_models.io.matrix_route` on the interface's files: the condensed model
+    (``lab`` (n, 2) grid and basic component of each row, ``K``, ``M``, model units) with the
+    single-grid interfaces' 6 DoF, and what was done (a namespace)."""
+    from types import SimpleNamespace
     model = read_gset_bulk(interface.model["bulk"])
     mats = read_gset_matrices(interface)
     if not sp.issparse(mats[0]):                     # DMIG: labelled rows, ids ascending
         M, K = _labelled(mats[0], model, "mass"), _labelled(mats[1], model, "stiffness")
-        model, rigid, Kb = gset_order(model, K)
     else:
         M, K = mats
-        model, rigid, Kb = gset_order(model, K)
+    model, rigid, Kb = gset_order(model, K)
     Mb = to_basic(M, model)
     G, keep = rbe2_map(model)
     dependents = {int(model.dof[k, 0]) for k in set(range(model.size)) - set(keep.tolist())}
@@ -81,6 +83,15 @@ def gset_mesh(interface, hardware=None, provenance: dict | None = None) -> Struc
             raise ValidationError(_where(interface.patch(name), interface),
                                   f"single-grid interface {g} has {int(np.sum(lab[:, 0] == g))} free components after "
                                   "the SPCs: it needs its 6 (do not SPC an interface grid; the clamp holds it)")
+    return SimpleNamespace(model=model, rigid=rigid, Mb=Mb, keep=keep, f=f, grids=grids, singles=singles, clamp=clamp,
+                           c=c, lab=lab, K=c["K"], M=c["M"])
+
+
+def gset_mesh(interface, hardware=None, provenance: dict | None = None) -> StructureMesh:
+    """Read, reduce and assemble a matrix-route model (module docstring)."""
+    r = reduce_gset(interface)
+    model, rigid, Mb, keep, f, grids, singles, clamp, c, lab = (r.model, r.rigid, r.Mb, r.keep, r.f, r.grids, r.singles,
+                                                                r.clamp, r.c, r.lab)
     u = interface.units
     pos = {int(g): k for k, g in enumerate(model.ids)}
     trans = sorted({int(g) for g, cc in lab if 1 <= cc <= 3 and g not in singles.values()})
