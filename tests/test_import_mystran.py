@@ -240,3 +240,29 @@ def test_system_with_the_engine_equals_mystran_with_a_conm2(mystran, tmp_path):
 def _op4_of(mystran, tmp_path):
     deck = run_deck(mystran, DATA / "thrust_structure.dat", tmp_path / "plain")
     return deck.with_suffix(".OU1").rename(deck.parent / "kgg_mgg.op4")
+
+
+def test_scalar_point_between_springs(mystran, tmp_path):
+    """An SPOINT joining two CELAS2 springs between the coincident cone-end and bushing grids
+    20001/20002 (component 3): MYSTRAN puts it in the g-set where its card is (after the grids
+    here), the importer finds that order by the rigid-body check (the scalar point follows the
+    grids statically), condenses it (massless) and gives MYSTRAN's eigenvalues.  (MYSTRAN takes
+    component 1 for a scalar point on CELAS2, where Nastran takes 0 or blank.)"""
+    from fem_models.io import op4
+    springs = "SPOINT,7001\nCELAS2,95001,2.0e8,20001,3,7001,1\nCELAS2,95002,3.0e8,7001,1,20002,3\n"
+    (tmp_path / "sp.dat").write_text((DATA / "thrust_structure.dat").read_text().replace("ENDDATA", springs + "ENDDATA"))
+    deck = run_deck(mystran, tmp_path / "sp.dat", tmp_path / "run")
+    mats = deck.with_suffix(".OU1").rename(deck.parent / "sp.op4")
+    mesh = import_model(interface(tmp_path, deck, mats))
+    assert "1 scalar points), order input" in mesh.provenance["gset"]
+    S, _, _ = rigid_patch_system(mesh)
+    lam = sla.eigh(S.T @ mesh.K.toarray() @ S, S.T @ mesh.M.toarray() @ S, eigvals_only=True)[:12]
+    ref = op4.read(deck.with_suffix(".OU2"))["eigen_va"].toarray().ravel()
+    assert np.abs(lam / ref - 1).max() < 1e-6
+    plain = op4.read(solved_lama(mystran, tmp_path))["eigen_va"].toarray().ravel()
+    assert abs(ref[0] / plain[0] - 1) > 1e-7                        # the springs are in the modes
+
+
+def solved_lama(mystran, tmp_path):
+    deck = run_deck(mystran, DATA / "thrust_structure.dat", tmp_path / "plain_lama")
+    return deck.with_suffix(".OU2")

@@ -59,7 +59,7 @@ class GsetBulk:
     cards: dict                # card name -> count
     source: str = ""
     dof: np.ndarray = field(default=None)     # (N, 2) g-set rows: id, component (0: scalar point)
-    input_ids: np.ndarray = field(default=None)   # grid ids in the order of the GRID cards
+    input_seq: tuple = ()                     # (id, 1 grid / 0 scalar point) in the order of the cards
     order: str = "ascending"                  # g-set order of ``dof``: "ascending" or "input"
 
     @property
@@ -209,18 +209,43 @@ def read_gset_bulk(path) -> GsetBulk:
     rows = np.concatenate([np.repeat(gid, 6), sp_ids])
     o = np.lexsort((comps, rows))
     return GsetBulk(gid, xyz, T, cd, sp_ids, rbe2, spc, elements, cards, where,
-                    np.column_stack([rows[o], comps[o]]), ids.copy())
+                    np.column_stack([rows[o], comps[o]]), tuple(_input_sequence(parts[-1])))
+
+
+def _input_sequence(text: str) -> list:
+    """Grid and scalar point ids in the order of their GRID and SPOINT cards in the bulk text
+    (free or fixed field; SPOINT ranges with THRU expanded)."""
+    seq = []
+    for line in text.splitlines():
+        head = line[:8].split(",")[0].strip().upper().rstrip("*")
+        if head not in ("GRID", "SPOINT"):
+            continue
+        f = [x.strip() for x in line.split(",")] if "," in line else \
+            [line[k:k + 8].strip() for k in range(0, min(len(line), 72), 8)]
+        if head == "GRID":
+            seq.append((int(f[1]), 1))
+            continue
+        vals, k = f[1:9], 0
+        while k < len(vals):
+            v = vals[k]
+            if v.upper() == "THRU" and seq and k + 1 < len(vals):
+                seq.extend((i, 0) for i in range(seq[-1][0] + 1, int(vals[k + 1]) + 1))
+                k += 2
+                continue
+            if v:
+                seq.append((int(v), 0))
+            k += 1
+    return seq
 
 
 def in_input_order(model: GsetBulk) -> GsetBulk:
-    """The same model with the g-set in the order of the GRID cards (MYSTRAN's KGG/MGG order;
-    Nastran sorts by id).  Scalar points have no defined place in that order: refused."""
-    if model.spoints.size:
-        raise ValidationError(f"{model.source}:SPOINT", "scalar points with GRID cards out of id order: the g-set order "
-                                                        "is ambiguous; write the GRID cards in ascending id order")
-    rows = np.repeat(model.input_ids, 6)
-    return dataclasses.replace(model, dof=np.column_stack([rows, np.tile(np.arange(1, 7), model.ids.size)]),
-                               order="input")
+    """The same model with the g-set in the order of the GRID and SPOINT cards (MYSTRAN's
+    KGG/MGG order; Nastran sorts by id)."""
+    rows, comps = [], []
+    for i, kind in model.input_seq:
+        rows += [i] * (6 if kind else 1)
+        comps += list(range(1, 7)) if kind else [0]
+    return dataclasses.replace(model, dof=np.column_stack([rows, comps]).astype(np.int64), order="input")
 
 
 def _spcs(groups, text: str, where: str) -> dict:

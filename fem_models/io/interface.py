@@ -11,8 +11,11 @@ Layout (paths relative to the interface file)::
                                       #   (flight, [vehicle_interface] instead of [clamp])
 
     [model]                           # nastran
-    bulk = "vehicle.bdf"              # GRID (+ CORD2R), CTETRA (4 or 10 nodes), MAT1 cards
-    matrices = "vehicle.op4"          # OP4 with the mass and stiffness matrices
+    bulk = "vehicle.bdf"              # solid route: GRID (+ CORD2R), CTETRA (4 or 10 nodes), MAT1;
+                                      # matrix route (any other deck, fem_models.io.matrix_route):
+                                      # GRID, SPOINT, CORD1/2 R/C/S, RBE2, SPC1/SPC, drawn elements
+    matrices = "vehicle.op4"          # OP4 with the mass and stiffness matrices (matrix route: the
+                                      # g-set KGG/MGG, or a bulk file with DMIG cards)
     mass = "MGG"                      # their names in the OP4 (defaults MGG, KGG)
     stiffness = "KGG"
     # modes = "vehicle.op2"           # optional: SOL 103 eigenvalues/vectors (modal route):
@@ -42,7 +45,8 @@ Layout (paths relative to the interface file)::
 
     [[gimbal]]
     engine = "E1"
-    grids = [201, 202, 203, 204]
+    grids = [201, 202, 203, 204]      # or grid = 900: one grid with its 6 DoF (matrix route), e.g.
+                                      #   an RBE2's independent grid; no weights
     weights = [0.25, 0.25, 0.25, 0.25]
     pitch_axis = [0.0, 1.0, 0.0]      # optional: checked against the hardware's axes
     yaw_axis = [1.0, 0.0, 0.0]

@@ -51,11 +51,12 @@ def gset_order(model: GsetBulk, K, where: str = "model.matrices") -> tuple:
                                      "g-set matrices (KGG/MGG, before SPCs and MPCs; the RBE2s are applied here)")
     tried = []
     candidates = [model]
-    if np.any(np.diff(model.input_ids) < 0):
-        candidates.append(in_input_order(model))
+    seq = in_input_order(model)
+    if seq.dof.shape == model.dof.shape and np.any(seq.dof != model.dof):
+        candidates.append(seq)
     for m in candidates:
         Kb = to_basic(K, m)
-        R = rigid_motions(m)
+        R = _rigid_with_spoints(rigid_motions(m), Kb, m)
         scale = abs(Kb).sum(axis=1).max()
         res = np.abs(Kb @ R).max(axis=0) / (scale * np.abs(R).max(axis=0))
         if res.max() <= RIGID_TOL:
@@ -67,6 +68,19 @@ def gset_order(model: GsetBulk, K, where: str = "model.matrices") -> tuple:
                                  f"({', '.join(f'{o}: {r:.2e}' for o, r, _, _ in tried)} > {RIGID_TOL:g}; worst row "
                                  f"grid {int(g)} component {int(c)}): the matrices do not belong to this bulk data, "
                                  "or are not in the grids' CD frames, or hold a grounded spring")
+
+
+def _rigid_with_spoints(R: np.ndarray, Kb, model: GsetBulk) -> np.ndarray:
+    """Rigid motions with the scalar points following the grids statically (a scalar point between
+    two springs moves with them): ``r_s = -K_ss^+ K_sg r_g``."""
+    s = np.flatnonzero(model.dof[:, 1] == 0)
+    if s.size == 0:
+        return R
+    g = np.flatnonzero(model.dof[:, 1] > 0)
+    Kss = Kb[s][:, s].toarray()
+    R = R.copy()
+    R[s] = -np.linalg.pinv(Kss) @ (Kb[s][:, g] @ R[g])
+    return R
 
 
 def _constrained(model: GsetBulk, keep: np.ndarray, clamp: set, where: str) -> np.ndarray:
@@ -139,19 +153,34 @@ def condense(K, M, labels: np.ndarray, keep6: set, clamp: set, where: str = "mod
                                      "are not interfaces, a CONM2 with inertia on a single-grid interface")
     Koo = (B.T @ K[o][:, o] @ B).tocsc()
     Kot = (B.T @ K[o][:, t]).toarray()
-    lu = spla.splu(Koo)
-    piv = np.abs(lu.U.diagonal())
-    if piv.size and piv.min() <= 1e-12 * piv.max():
-        j = int(lu.perm_c[int(np.argmin(piv))])
-        r = o[int(np.argmax(np.abs(B[:, j].toarray()).ravel()))]
-        raise ValidationError(where, f"the condensed DoF form a mechanism (a pivot {piv.min() / piv.max():.1e} of the "
-                                     f"largest) near grid {int(grid[r])} component {int(comp[r])}: a rotation without "
-                                     "stiffness that is coupled to others; hold it with an SPC or connect it")
-    X = lu.solve(Kot)
+    X = _solve_spd(Koo, Kot, grid[o], comp[o], B, where)
     Kc = K[t][:, t].toarray() - K[t][:, o] @ (B @ X)
     Kc = 0.5 * (Kc + Kc.T)
     return {"t": t, "K": sp.csr_matrix(Kc), "M": M[t][:, t].tocsr(), "condensed": int(B.shape[1]),
             "dropped": dropped, "recover": -(B @ X)}
+
+
+def _solve_spd(Koo, rhs, grid, comp, B, where: str) -> np.ndarray:
+    """``Koo^-1 rhs`` by PARDISO's Cholesky (all columns in one call); a matrix that is not
+    positive definite is a mechanism of the condensed DoF, named by the grid of its smallest
+    pivot (SuperLU's, for the message only)."""
+    from ..pardiso import PardisoCholesky
+    if Koo.shape[0] == 0:
+        return np.zeros((0, rhs.shape[1]))
+    try:
+        f = PardisoCholesky(Koo)
+    except ValidationError:
+        lu = spla.splu(Koo.tocsc())
+        piv = np.abs(lu.U.diagonal())
+        j = int(lu.perm_c[int(np.argmin(piv))])
+        r = int(np.argmax(np.abs(B[:, j].toarray()).ravel()))
+        raise ValidationError(where, f"the condensed DoF form a mechanism (a pivot {piv.min() / piv.max():.1e} of the "
+                                     f"largest) near grid {int(grid[r])} component {int(comp[r])}: a rotation without "
+                                     "stiffness that is coupled to others; hold it with an SPC or connect it") from None
+    try:
+        return f.solve(rhs)
+    finally:
+        f.close()
 
 
 def triad_offsets(radius: float) -> np.ndarray:

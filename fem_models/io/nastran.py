@@ -1,5 +1,12 @@
 """Nastran readers on pyyeti (``pyyeti.nastran.bulk``, ``.op4``, ``.op2``); pyNastran is not used.
 
+This module is the SOLID route (CTETRA models with 3-DoF grids in basic).  Every other Nastran
+model (beams, shells, springs, rigid elements, lumped masses, local and curvilinear coordinate
+systems, scalar points, single-grid interfaces, DMIG matrices) goes the matrix route:
+:mod:`fem_models.io.gset` (bulk data), :mod:`fem_models.io.matrix_route` (frames, RBE2, SPC,
+exact condensation) and :mod:`fem_models.io.gset_mesh` (the mesh), chosen by
+:func:`fem_models.io.assemble.import_model`.  The refusals below are those of the solid reader.
+
 * :func:`read_bulk` - GRID cards (with their CP coordinate systems), CTETRA (4 or 10 nodes) and
   MAT1 cards of a bulk-data file (8- or 16-character fixed field or free field, read by
   ``pyyeti.nastran.bulk.rdcards``/``rdgrids``);

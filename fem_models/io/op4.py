@@ -149,7 +149,7 @@ def _read_bigmat(raw: np.ndarray, pos: int):
 
 def read(path, names=None) -> dict:
     """``{name (lower case): CSR matrix}`` of an OP4 file: this module's fast path for bigmat
-    binary real double (4-byte LE integers), pyyeti's ``op4.read(sparse=True)`` otherwise."""
+    binary real double (4-byte LE integers), pyyeti's ``op4.read(sparse=None)`` otherwise."""
     path = Path(path)
     raw = np.fromfile(path, dtype="<i4")
     out, pos = {}, 0
@@ -167,6 +167,6 @@ def read(path, names=None) -> dict:
     if out is None:
         from ._pyyeti import nastran
         _, _, op4 = nastran()
-        mats = op4.read(str(path), sparse=True)
+        mats = op4.read(str(path), sparse=None)        # dense layouts read dense (vectorised), bigmat sparse
         out = {k: sp.csr_matrix(v) for k, v in mats.items() if names is None or k in names}
     return out
