@@ -266,3 +266,54 @@ def test_scalar_point_between_springs(mystran, tmp_path):
 def solved_lama(mystran, tmp_path):
     deck = run_deck(mystran, DATA / "thrust_structure.dat", tmp_path / "plain_lama")
     return deck.with_suffix(".OU2")
+
+
+def _deck_case(tmp_path, mystran):
+    """The single-engine case with its structure the MYSTRAN-solved deck (interface TOML) and its
+    gimbal and actuator points those of tests/data/thrust_structure_hardware.toml."""
+    from fem_models.hardware import load_hardware
+
+    from .toml_text import embedded_case_doc
+    iface = tmp_path / "interface.toml"
+    op4 = _op4_of(mystran, tmp_path)
+    deck = op4.parent / "thrust_structure.dat"
+    iface.write_text(dumps({"format": "nastran", "units": "SI", "model": {"bulk": str(deck), "matrices": str(op4)},
+                            "clamp": {"grids": CLAMP}, "gimbal": [{"engine": "E1", "grid": 900}],
+                            "attach": [{"actuator": "E1-pitch", "grid": 800}, {"actuator": "E1-yaw", "grid": 801}]}))
+    hw = load_hardware(DATA / "thrust_structure_hardware.toml")
+    doc = embedded_case_doc("single-engine")
+    doc["quick"].pop("maxh", None)
+    doc.get("analysis", {}).pop("maxh", None)
+    doc["name"] = "thrust-structure-deck"
+    h = doc["hardware"]
+    h["structure"] = {"file": str(iface), "patch_model": "rigid"}
+    h["engines"][0]["gimbal"] = [float(x) for x in hw.engines[0].gimbal]
+    for a, b in zip(h["actuators"], hw.actuators):
+        a["structure_point"] = [float(x) for x in b.structure_point]
+        a["engine_point"] = [float(x) for x in b.engine_point]
+    (tmp_path / "case.toml").write_text(dumps(doc), encoding="utf-8")
+    return tmp_path / "case.toml"
+
+
+@pytest.mark.slow
+def test_verify_config_runs_on_the_mystran_deck(mystran, tmp_path):
+    """``masv verify --config`` on a case naming the deck's interface: both formulations run on the
+    imported beam/shell structure (triads on the single grids); the mass (V3, against the bulk
+    data), the dense modal check (V4), geometry (V5), MASV against the full FEM (V6), the static
+    compliance (V7) and the residual's convergence (V10) pass."""
+    import json
+
+    from verification.cli import main
+    case = _deck_case(tmp_path, mystran)
+    rc = main(["verify", "--config", str(case), "--quick", "--out", str(tmp_path / "out"),
+               "--json", str(tmp_path / "r.json")])
+    assert rc in (0, 1)
+    res = json.loads((tmp_path / "r.json").read_text())["cases"][0]
+    checks = res["checks"]
+    assert checks and not res.get("error")
+    must = [c for c in checks if c["id"] in ("V3", "V4", "V5", "V7", "V10")
+            or (c["id"] == "V6" and "MASV" in c["compared"]["formulation"])]
+    assert {c["id"] for c in must} == {"V3", "V4", "V5", "V6", "V7", "V10"}
+    assert all(c["passed"] for c in must), [c["quantity"] for c in must if not c["passed"]]
+    v3 = next(c for c in checks if c["id"] == "V3" and c["quantity"] == "structure mass")
+    assert "bulk data" in v3["reference"]["formulation"]
