@@ -317,3 +317,26 @@ def test_verify_config_runs_on_the_mystran_deck(mystran, tmp_path):
     assert all(c["passed"] for c in must), [c["quantity"] for c in must if not c["passed"]]
     v3 = next(c for c in checks if c["id"] == "V3" and c["quantity"] == "structure mass")
     assert "bulk data" in v3["reference"]["formulation"]
+
+
+def test_under_integrated_solid_mass_is_refused(mystran, tmp_path):
+    """A block of 30 ten-grid CTETRA (tests/data/tet10_block.dat) solved by MYSTRAN: its lumped
+    CTETRA mass is exact in total (108 kg = 2700 kg/m^3 x 0.04 m^3) but singular (12 zero
+    eigenvalues on the translations, counted here with numpy): the solid route refuses it, saying
+    how many."""
+    from fem_models.io import op4
+    deck = run_deck(mystran, DATA / "tet10_block.dat", tmp_path / "run")
+    mats = deck.with_suffix(".OU1").rename(deck.parent / "block.op4")
+    M = op4.read(mats)["mgg"].toarray()
+    tr = np.ones(M.shape[0], bool)
+    for c in (3, 4, 5):
+        tr[c::6] = False
+    w = np.linalg.eigvalsh(M[np.ix_(tr, tr)])
+    zero = int(np.sum(w < 1e-12 * w.max()))
+    assert zero == 12 and M[np.ix_(tr, tr)].sum() / 3 == pytest.approx(108.0, rel=1e-12)
+    doc = {"format": "nastran", "units": "SI", "model": {"bulk": str(deck), "matrices": str(mats)},
+           "clamp": {"grids": [1, 2, 3, 4, 25, 26, 27, 28, 53]}, "gimbal": [{"engine": "E1", "grids": [5, 6, 7, 8]}],
+           "attach": [{"actuator": "A", "grids": [14, 15, 22, 23]}]}
+    with pytest.raises(ValidationError, match=rf"model.mass: the mass on the kept DoF has {zero} zero or negative "
+                                              r"eigenvalues \(of 297"):
+        import_model(interface_from_dict(doc, base=tmp_path, source="test"))

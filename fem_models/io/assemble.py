@@ -208,6 +208,8 @@ def build_mesh(interface: Interface, ids: np.ndarray, xyz_model: np.ndarray, ele
     check_rigid_body(mesh.K, mesh.nodes)
     check_semidefinite(mesh.K, held_dofs(mesh.nodes, mesh.node_sets["clamp"].nodes, interface.boundary), mesh.M,
                        boundary=interface.boundary)
+    from .matrix_route import check_mass                  # a solid's mass has no legitimate zero mode
+    check_mass(M_model.tocsr(), np.column_stack([np.repeat(ids, 3), np.tile([1, 2, 3], ids.size)]))
     return mesh
 
 
