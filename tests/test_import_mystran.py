@@ -33,7 +33,10 @@ def interface(tmp, bulk, matrices, **over):
            "clamp": {"grids": CLAMP}, "gimbal": [{"engine": "E1", "grid": 900}],
            "attach": [{"actuator": "E1-pitch", "grid": 800}, {"actuator": "E1-yaw", "grid": 801}]}
     for k, v in over.items():
-        doc[k] = v
+        if v is None:
+            doc.pop(k)
+        else:
+            doc[k] = v
     return interface_from_dict(doc, base=tmp, source="test")
 
 
@@ -340,3 +343,29 @@ def test_under_integrated_solid_mass_is_refused(mystran, tmp_path):
     with pytest.raises(ValidationError, match=rf"model.mass: the mass on the kept DoF has {zero} zero or negative "
                                               r"eigenvalues \(of 297"):
         import_model(interface_from_dict(doc, base=tmp_path, source="test"))
+
+
+def test_free_structure_has_six_rigid_modes(solved, tmp_path):
+    """The same deck without its SPC1 imported free (flight: the top ring the vehicle interface):
+    with the single-grid triads rigid, K has exactly the six rigid-body zero modes of a free body,
+    and the rigid-body mass is the deck's mass by hand."""
+    text = solved["deck"].read_text()
+    free = tmp_path / "free.dat"
+    free.write_text("\n".join(ln for ln in text.splitlines() if not ln.startswith("SPC1") and ln.strip() != "SPC = 1"))
+    mesh = import_model(interface(tmp_path, free, solved["op4"], boundary="free",
+                                  vehicle_interface={"grids": CLAMP}, clamp=None))
+    patches = [ns for name, ns in mesh.node_sets.items() if name.startswith(("gimbal", "attach"))]
+    fixed = np.zeros(mesh.n_nodes, bool)
+    for ns in patches:
+        fixed[ns.nodes] = True
+    fd = (3 * np.flatnonzero(~fixed)[:, None] + np.arange(3)).ravel()
+    S = np.zeros((mesh.n_dofs, fd.size + 6 * len(patches)))
+    S[fd, np.arange(fd.size)] = 1.0
+    for k, ns in enumerate(patches):
+        for i, blk in zip(ns.nodes, rigid_slave_blocks(ns, mesh.nodes)):
+            S[3 * i:3 * i + 3, fd.size + 6 * k:fd.size + 6 * k + 6] = blk
+    lam = sla.eigh(S.T @ mesh.K.toarray() @ S, S.T @ mesh.M.toarray() @ S, eigvals_only=True)
+    assert np.sum(np.abs(lam) < 1e-6 * lam.max()) == 6 and lam[6] > 1e3
+    perimeter = 12 * 2 * 1.2 * math.sin(math.pi / 12)
+    m = 2700.0 * (perimeter * 4e-3 + perimeter * 2e-3 + 4 * math.hypot(1.08, 0.6) * 3e-3) + 35.0
+    assert mesh.total_mass() == pytest.approx(m, rel=1e-12)
