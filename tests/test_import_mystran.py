@@ -153,6 +153,10 @@ def test_refusals_name_card_grid_and_support(solved, tmp_path):
         import_model(interface(tmp_path, solved["deck"], solved["op4"],
                                attach=[{"actuator": "E1-pitch", "grids": [1300, 1001, 1002]},
                                        {"actuator": "E1-yaw", "grid": 801}]))
+    dmig = tmp_path / "k.op4"                          # DMIG text under an .op4 name: said so
+    dmig.write_text("DMIG    KGG            0       6       2       0                       6\n")
+    with pytest.raises(ValidationError, match=r"not a readable OP4 file .*DMIG matrices are read from a bulk-data file"):
+        import_model(interface(tmp_path, solved["deck"], dmig))
     with pytest.raises(ValidationError, match=r"grid 20002 is a dependent grid of an RBE2"):
         import_model(interface(tmp_path, solved["deck"], solved["op4"], gimbal=[{"engine": "E1", "grid": 20002}]))
 
