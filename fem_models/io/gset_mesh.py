@@ -19,9 +19,9 @@ from masv.validation import ValidationError
 
 from ..hardware import MaterialParams
 from ..mesh import NodeSet, StructureMesh
-from .gset import bulk_mass, read_gset_bulk, rbe2_map, to_basic
+from .gset import read_gset_bulk, rbe2_map, to_basic
 from .inertia import check_semidefinite
-from .matrix_route import (TRIAD_RADIUS, _constrained, _labelled, check_mass, condense, gset_order, read_gset_matrices,
+from .matrix_route import (TRIAD_RADIUS, _constrained, _labelled, bulk_mass, check_mass, condense, gset_order, read_gset_matrices,
                            triad_map, triad_offsets)
 
 

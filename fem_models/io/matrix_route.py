@@ -27,6 +27,9 @@ Steps (every one checked, every refusal names the card, the grid and what is sup
 """
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -34,7 +37,8 @@ import scipy.sparse.linalg as spla
 
 from masv.validation import ValidationError
 
-from .gset import GsetBulk, in_input_order, rbe2_map, rigid_motions, to_basic
+from .gset import GsetBulk, _cards, _ints, in_input_order, read_gset_bulk, rigid_motions, to_basic
+from .nastran import split_cards
 
 RIGID_TOL = 1e-8
 TRIAD_RADIUS = 0.05
@@ -270,3 +274,48 @@ def check_mass(M, labels: np.ndarray, where: str = "model.mass") -> None:
                                  f"lowest {w.min():.3e}); the first moves mostly {dofs}: supported: positive definite "
                                  "mass (lumped or consistent) once the massless DoF are condensed; check CONM2 "
                                  "inertias (the 3 x 3 must be positive definite) and element mass integration")
+
+
+#: Cards that carry mass besides those :func:`bulk_mass` integrates: with any of them present the
+#: bulk data's mass is not computed (V3 then has no reference).
+_OTHER_MASS = ("CONM1", "CMASS1", "CMASS2", "CMASS3", "CMASS4", "PCOMP", "PCOMPG", "CHEXA", "CPENTA", "CTETRA",
+               "CQUAD8", "CTRIA6", "CSHEAR", "CTUBE", "PBARL", "PBEAML", "MAT2", "MAT8", "MAT9")
+
+
+def bulk_mass(path) -> float | None:
+    """The structure's mass from its bulk data alone, independent of the mass matrix:
+    ``rho t A + NSM A`` of every CQUAD4/CTRIA3 (PSHELL; flat area from the basic grid positions),
+    ``rho A L + NSM L`` of every CBAR/CBEAM/CROD (PBAR/PBEAM/PROD) and the CONM2 masses; ``None``
+    when other mass-bearing cards are present (:data:`_OTHER_MASS`)."""
+    path = Path(path)
+    text = re.split(r"^\s*BEGIN\s+BULK.*$", path.read_text(encoding="utf-8", errors="replace"), maxsplit=1,
+                    flags=re.I | re.M)[-1]
+    groups = split_cards(text)
+    if groups is None or any(n in groups for n in _OTHER_MASS):
+        return None
+    model = read_gset_bulk(path)
+    pos = {int(g): k for k, g in enumerate(model.ids)}
+
+    def num(v):
+        return 0.0 if v in ("", None) else float(v)
+    rho = {int(c[1]): num(c[5] if len(c) > 5 else 0.0) for c in _cards(groups, "MAT1", "")}
+    props = {}
+    for c in _cards(groups, "PSHELL", ""):
+        props[int(c[1])] = rho.get(int(num(c[2])), 0.0) * num(c[3]) + num(c[8] if len(c) > 8 else 0.0)
+    for name, a_at, nsm_at in (("PBAR", 3, 7), ("PBEAM", 3, 8), ("PROD", 3, 6)):
+        for c in _cards(groups, name, ""):
+            props[int(c[1])] = rho.get(int(num(c[2])), 0.0) * num(c[a_at]) + num(c[nsm_at] if len(c) > nsm_at else 0.0)
+    m = 0.0
+    for name in ("CQUAD4", "CTRIA3", "CBAR", "CBEAM", "CROD"):
+        for c in _cards(groups, name, ""):
+            k = {"CQUAD4": 4, "CTRIA3": 3}.get(name, 2)
+            x = model.xyz[[pos[g] for g in _ints(c, 3)[:k]]]
+            if k == 4:
+                size = 0.5 * np.linalg.norm(np.cross(x[2] - x[0], x[3] - x[1]))
+            elif k == 3:
+                size = 0.5 * np.linalg.norm(np.cross(x[1] - x[0], x[2] - x[0]))
+            else:
+                size = float(np.linalg.norm(x[1] - x[0]))
+            m += props.get(int(c[2]), 0.0) * size
+    m += sum(num(c[4]) for c in _cards(groups, "CONM2", ""))
+    return m
