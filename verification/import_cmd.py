@@ -30,7 +30,8 @@ Nastran, matrix route (any element set; taken for every other deck): g-set K and
   are condensed exactly; a condensed DoF with mass is refused. A patch may be one grid
   (grid = N: a gimbal or attach point with its 6 DoF, e.g. an RBE2's independent grid, with or
   without a CONM2). Refused with the card named: RBE3, RBAR, RBE1, RROD, RSPLINE, MPC, SPCD,
-  SUPORT, INCLUDE (merge the files).
+  SUPORT, INCLUDE (merge the files). A Craig-Bampton component (MAA/KAA over b-set grids and
+  q-set SPOINTs) is not imported into a mesh: fem_models.io.craig_bampton reads and checks it.
 Abaqus: *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET, *MATERIAL with *ELASTIC and *DENSITY; M and K from *MATRIX OUTPUT
   (FORMAT=COORDINATE) .mtx files.
 """
