@@ -25,7 +25,7 @@ Nastran, matrix route (any element set; taken for every other deck): g-set K and
   MPCs; from the bulk data GRID (CP, CD), SPOINT, CORD1R/1C/1S and CORD2R/2C/2S (nested), RBE2
   (applied here), SPC1/SPC with zero values (the case control's SPC = n set); element cards
   CQUAD4, CTRIA3, CBAR, CBEAM, CROD are only drawn (their matrices are in K and M). The g-set
-  order is ids ascending (Nastran) or the GRID cards' order (MYSTRAN), the one K's rigid-body
+  order is ids ascending (Nastran) or the GRID and SPOINT cards' order (MYSTRAN), the one K's rigid-body
   check accepts. Massless DoF (rotations of lumped bar/shell mass, massless grids, scalar points)
   are condensed exactly; a condensed DoF with mass is refused. A patch may be one grid
   (grid = N: a gimbal or attach point with its 6 DoF, e.g. an RBE2's independent grid, with or
