@@ -94,7 +94,7 @@ def _cord1_as_cord2(groups, path, grids: np.ndarray, where: str) -> str:
         return ""
     cord1 = {c[1] for c in cards}
     ok = ~np.isin(grids[:, 1], list(cord1))
-    text = "".join(f"GRID,{int(g[0])},{int(g[1])},{g[2]!r},{g[3]!r},{g[4]!r}\n" for g in grids[ok])
+    text = "".join(f"GRID,{int(g[0])},{int(g[1])},{float(g[2])!r},{float(g[3])!r},{float(g[4])!r}\n" for g in grids[ok])
     u, _ = _uset(text + "".join(groups.get(n, "") for n in _CORD2), where)
     loc = {int(i): u.loc[(i, 1), ["x", "y", "z"]].to_numpy(float) for i in u.index.get_level_values(0).unique()}
     out = ""
@@ -104,8 +104,8 @@ def _cord1_as_cord2(groups, path, grids: np.ndarray, where: str) -> str:
                                                            "basic or a CORD2 system; supported: CORD1 systems defined "
                                                            "by such grids")
         a, b, c = (loc[x] for x in g)
-        out += (f"CORD2{name[-1]},{cid},0," + ",".join(f"{x!r}" for x in (*a, *b)) + "\n,"
-                + ",".join(f"{x!r}" for x in c) + "\n")
+        out += (f"CORD2{name[-1]},{cid},0," + ",".join(repr(float(x)) for x in (*a, *b)) + "\n,"
+                + ",".join(repr(float(x)) for x in c) + "\n")
     return out
 
 
