@@ -1,5 +1,12 @@
 """Nastran readers on pyyeti (``pyyeti.nastran.bulk``, ``.op4``, ``.op2``); pyNastran is not used.
 
+This module is the SOLID route (CTETRA models with 3-DoF grids in basic).  Every other Nastran
+model (beams, shells, springs, rigid elements, lumped masses, local and curvilinear coordinate
+systems, scalar points, single-grid interfaces, DMIG matrices) goes the matrix route:
+:mod:`fem_models.io.gset` (bulk data), :mod:`fem_models.io.matrix_route` (frames, RBE2, SPC,
+exact condensation) and :mod:`fem_models.io.gset_mesh` (the mesh), chosen by
+:func:`fem_models.io.assemble.import_model`.  The refusals below are those of the solid reader.
+
 * :func:`read_bulk` - GRID cards (with their CP coordinate systems), CTETRA (4 or 10 nodes) and
   MAT1 cards of a bulk-data file (8- or 16-character fixed field or free field, read by
   ``pyyeti.nastran.bulk.rdcards``/``rdgrids``);
@@ -216,11 +223,13 @@ def read_matrices(path, mass: str = "mgg", stiffness: str = "kgg") -> tuple:
     try:
         mats = op4.read(path)
     except Exception as exc:                                 # pyyeti raises bare exceptions on bad files
-        raise ValidationError(f"{path}", f"not a readable OP4 file ({exc})") from exc
+        raise ValidationError(f"{path}", f"not a readable OP4 file ({type(exc).__name__}: {exc}); DMIG matrices are "
+                                         "read from a bulk-data file (any suffix but .op4)") from exc
     out = []
     for key, name in (("mass", mass), ("stiffness", stiffness)):
         if name.lower() not in mats:
-            raise ValidationError(f"model.{key}", f"no matrix {name!r} in {path}; it holds {sorted(mats)}")
+            raise ValidationError(f"model.{key}", f"no matrix {name!r} in {path}; it holds "
+                                                  f"{sorted(k.upper() for k in mats)}")
         A = mats[name.lower()]
         A = sp.csr_matrix(A, dtype=float)
         if A.shape[0] != A.shape[1]:
