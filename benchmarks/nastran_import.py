@@ -9,21 +9,9 @@ MYSTRAN writes KGG/MGG as DENSE OP4 (8 (6n)^2 bytes each), and the condensation 
 fills K on the kept translations (dense): the route is for thrust structures of a few thousand
 grids; the size grows as n_theta x n_z skirt grids.
 
-Measured 22 Dec 2026 on the shared 2-core machine (nice, load average 8-10 from other jobs), SI:
-
-==========================  =======  ===========  ==========  ===========  ======================
-deck (theta x z, cone)      grids    g-set DoF    MYSTRAN     import       modes to 100 Hz + R_res
-==========================  =======  ===========  ==========  ===========  ======================
-12 x 3, 2 (the test deck)   64       384          0.3 s       0.45 s       (in the tests)
-24 x 8, 4                   240      1,440        0.5 s       12.0 s (*)   8.4 s (8 modes)
-48 x 20, 8 (default)        1,048    6,288        7.0-11.9 s  23.1-57.6 s  65.1 s (8 modes)
-==========================  =======  ===========  ==========  ===========  ======================
-
-(*) of which about 5 s are the first imports of pyyeti, pandas and matplotlib and 3 s the MKL
-lookup of the PARDISO checks; the work itself is about 1 s.  At 1,048 grids the kept K (3,129
-DoF) is dense after the condensation (9.8 M entries): the semi-definite check and the modes
-factorise a dense matrix, which is what grows.  (Before the condensation solved with PARDISO's
-multi-RHS Cholesky, SuperLU's column-by-column solve took 136 s of a 157 s import.)
+Its figures go to benchmarks/RESULTS.md (``benchmarks/results.py``).  At 1,048 grids the kept K
+(3,129 DoF) is dense after the condensation: the semi-definite check and the modes factorise a
+dense matrix, which is what grows.
 """
 from __future__ import annotations
 
@@ -89,4 +77,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import results
+
+    raise SystemExit(results.run(main, "nastran_import", "Matrix-route import of a beam/shell thrust structure solved by MYSTRAN"))

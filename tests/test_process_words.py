@@ -34,7 +34,7 @@ RULES = {
                                  r"|\bbeside (?:two|three|four|other|another|the other)\b[^.\n]*\bjobs?\b"),
 }
 #: Phrases that look like a rule but are the project's own subject.
-ALLOWED = re.compile(r"\b(?:browser|dask|http|client|playwright) sessions?\b", re.I)
+ALLOWED = re.compile(r"\b(?:browser|dask|http|client|playwright) sessions?\b|scope=[\"']session[\"']", re.I)
 MEASURES_LOAD = re.compile(r"getloadavg|/proc/loadavg|load_average_1min")
 
 
