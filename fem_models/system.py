@@ -148,6 +148,10 @@ def assemble_system(mesh: StructureMesh, hardware: Hardware, *, patch_model: str
         patch_model = hardware.structure.patch_model if hardware.structure is not None else "rigid"
     if patch_model not in ("rigid", "rbe3"):
         raise ValidationError("patch_model", f"expected 'rigid' or 'rbe3', got {patch_model!r}")
+    single = mesh.provenance.get("single_grid_interfaces", "none")
+    if patch_model == "rbe3" and single != "none":
+        # a single grid's 6 DoF ride on a triad of nodes that only a rigid fitting reproduces exactly
+        raise ValidationError("patch_model", f"single-grid interfaces ({single}) need the rigid patch model, got 'rbe3'")
     boundary = hardware.boundary
     if boundary == "free" and patch_model != "rigid":
         raise ValidationError("patch_model", f"a free structure needs the rigid patch model, got {patch_model!r}")

@@ -373,3 +373,15 @@ def test_free_structure_has_six_rigid_modes(solved, tmp_path):
     perimeter = 12 * 2 * 1.2 * math.sin(math.pi / 12)
     m = 2700.0 * (perimeter * 4e-3 + perimeter * 2e-3 + 4 * math.hypot(1.08, 0.6) * 3e-3) + 35.0
     assert mesh.total_mass() == pytest.approx(m, rel=1e-12)
+
+
+def test_single_grid_interfaces_refuse_the_rbe3_fitting(solved, tmp_path):
+    """A single grid's 6 DoF ride on a triad of nodes that only a rigid fitting reproduces exactly:
+    the RBE3 patch model is refused, naming the grids."""
+    from fem_models.hardware import load_hardware
+    from fem_models.system import assemble_system
+    mesh = import_model(interface(tmp_path, solved["deck"], solved["op4"]))
+    hw = load_hardware(DATA / "thrust_structure_hardware.toml")
+    with pytest.raises(ValidationError, match=r"single-grid interfaces \(.*grid 900.*\) need the rigid patch model"):
+        assemble_system(mesh, hw, patch_model="rbe3")
+    assert assemble_system(mesh, hw, patch_model="rigid").n_dofs > 0
