@@ -30,9 +30,10 @@ def test_each_embedded_file_is_found_by_its_case_and_only_by_it():
     # default and quick differ (mesh and modes), simplex quick = default (no setting enters)
     assert keys[("rs25-simplex", False)] == keys[("rs25-simplex", True)]
     fem = [k for (n, q), k in keys.items() if n != "rs25-simplex"]
-    assert len(set(fem)) == len(fem) == 8
+    n_fem = len([n for n in case_names() if n != "rs25-simplex"])
+    assert len(set(fem)) == len(fem) == 2 * n_fem
     files = sorted(BASELINE_DIR.glob("*.json"))
-    assert len(files) == 9
+    assert len(files) == 2 * n_fem + 1                   # one per FEM case and setting, one for the simplex
     for (n, q), k in keys.items():
         data, p = find_baseline(load_case(n), q)
         assert data["key"] == k and data["case"] == n
@@ -178,6 +179,7 @@ def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
     """An edited simplex case: no baseline at first (a finding), then stored outside the package
     with `masv baseline update --config F --into DIR`, found by `masv verify --baselines DIR`."""
     doc = mutate(DOCS["rs25-simplex"], ("simplex", "load", "K_L"), 6.0e7)
+    shipped = sorted(BASELINE_DIR.glob("*.json"))
     cfg = tmp_path / "edited.toml"
     cfg.write_text(dumps(doc), encoding="utf-8")
     j1 = tmp_path / "r1.json"
@@ -188,7 +190,7 @@ def test_update_into_a_directory_and_verify_with_it(tmp_path, capsys):
     store = tmp_path / "baselines"
     assert cli.main(["baseline", "update", "--config", str(cfg), "--into", str(store), "--reason", "edited K_L"]) == 0
     assert cli.main(["baseline", "check", "--config", str(cfg), "--into", str(store)]) == 0
-    assert len(list(store.glob("*.json"))) == 1 and len(list(BASELINE_DIR.glob("*.json"))) == 9
+    assert len(list(store.glob("*.json"))) == 1 and sorted(BASELINE_DIR.glob("*.json")) == shipped   # package untouched
     j2 = tmp_path / "r2.json"
     assert cli.main(["verify", "--config", str(cfg), "--out", str(tmp_path / "r2"), "--json", str(j2),
                      "--baselines", str(store)]) == 0
