@@ -1,23 +1,40 @@
 """Figures of the verification checks that are not plain Bode/Nichols/step overlays (those are
 ``masv.plots``): the V8 error against frequency and the V10 convergence with the cutoff.
 
-Each function builds a ``matplotlib.figure.Figure`` without pyplot and returns it.
+Each function builds a ``matplotlib.figure.Figure`` without pyplot, in the metric of the check it
+supports and against that check's tolerance, and returns it with its caption
+(:func:`masv.plots.captioned`).
 """
 from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from masv.plots import captioned
+
+
+def _tolerance_lines(ax, t: float, unit: str, symmetric: bool = True) -> None:
+    ax.axhline(t, color="r", ls="--", lw=1, label=f"tolerance {'+-' if symmetric else ''}{t:g}{unit}")
+    if symmetric:
+        ax.axhline(-t, color="r", ls="--", lw=1)
+
 
 def response_errors(freqs_hz, pairs: dict, tol_db: float, tol_deg: float, dynamic_range_db: float,
-                    title: str = "") -> Figure:
-    """Magnitude (dB) and phase (deg) differences of ``{label: (H_ref, H)}`` against frequency.
+                    title: str = "", cross: dict | None = None, tol_cross: float | None = None) -> Figure:
+    """V8's response errors against frequency, each in the metric V8 judges it by.
 
-    Only the frequencies where ``|H_ref|`` is within ``dynamic_range_db`` of its own peak are
-    drawn (the ones the V8 check measures); the tolerances are the dashed red lines."""
+    ``pairs`` ``{label: (H_ref, H)}`` (direct strokes, gimbal angles): magnitude (dB) and phase
+    (deg) differences, drawn only where ``|H_ref|`` is within ``dynamic_range_db`` of its own peak
+    (the frequencies V8 measures), against ``+-tol_db`` and ``+-tol_deg``.  ``cross``
+    ``{label: (H_ref, H, level)}`` (cross-coupling strokes): ``|H - H_ref| / level``, the error as a
+    fraction of the direct path's peak ``level``, against ``tol_cross``; a cross path is not judged
+    in relative dB (near its zeros that is meaningless)."""
     f = np.asarray(freqs_hz, float)
-    fig = Figure(figsize=(7, 5.5), layout="constrained")
-    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    cross = cross or {}
+    n = 3 if cross else 2
+    fig = Figure(figsize=(7, 2.6 * n + 0.6), layout="constrained")
+    axes = fig.subplots(n, 1, sharex=True)
+    ax_m, ax_p = axes[0], axes[1]
     for label, (H_ref, H) in pairs.items():
         H_ref, H = np.asarray(H_ref), np.asarray(H)
         mag = np.abs(H_ref)
@@ -27,27 +44,50 @@ def response_errors(freqs_hz, pairs: dict, tol_db: float, tol_deg: float, dynami
             deg = np.where(keep, np.degrees(np.angle(H / H_ref)), np.nan)
         ax_m.semilogx(f, db, label=label)
         ax_p.semilogx(f, deg, label=label)
-    for ax, t, unit in ((ax_m, tol_db, "dB"), (ax_p, tol_deg, "deg")):
-        ax.axhline(t, color="r", ls="--", lw=1)
-        ax.axhline(-t, color="r", ls="--", lw=1, label=f"tolerance +-{t:g} {unit}")
-        ax.grid(True, which="both", alpha=0.3)
+    _tolerance_lines(ax_m, tol_db, " dB")
+    _tolerance_lines(ax_p, tol_deg, " deg")
     ax_m.set_ylabel("magnitude difference, dB")
     ax_p.set_ylabel("phase difference, deg")
-    ax_p.set_xlabel("frequency, Hz")
-    ax_m.legend(fontsize="small")
     ax_m.set_title(title)
-    return fig
+    if cross:
+        ax_c = axes[2]
+        for k, (label, (H_ref, H, level)) in enumerate(cross.items()):
+            ax_c.semilogx(f, np.abs(np.asarray(H) - np.asarray(H_ref)) / level, color=f"C{len(pairs) + k}", label=label)
+        _tolerance_lines(ax_c, tol_cross, "", symmetric=False)
+        ax_c.set_ylim(bottom=0.0, top=max(ax_c.get_ylim()[1], 1.2 * tol_cross))
+        ax_c.set_ylabel("|difference| / direct peak")
+        ax_c.legend(fontsize="small")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel("frequency, Hz")
+    ax_m.legend(fontsize="small")
+    text = (f"V8, Exudyn linearised against MASV. Top two panels: magnitude (dB) and phase (deg) difference of "
+            f"{', '.join(pairs)}, drawn where the MASV response is within {dynamic_range_db:g} dB of its peak, "
+            f"against V8's tolerance +-{tol_db:g} dB / +-{tol_deg:g} deg.")
+    if cross:
+        text += (f" Bottom panel: the cross-coupling path{'s' if len(cross) > 1 else ''} {', '.join(cross)}, judged "
+                 f"as |H_Exudyn - H_MASV| over the peak of the direct stroke response of the same command, against "
+                 f"V8's tolerance {tol_cross:g}.")
+    return captioned(fig, text)
 
 
-def cutoff_convergence(cutoffs_hz, err_residual, err_truncated, title: str = "V10: convergence with the cutoff") -> Figure:
+def cutoff_convergence(cutoffs_hz, err_residual, err_truncated, title: str = "V10: convergence with the cutoff",
+                       tol_rel: float | None = None, gain: float | None = None) -> Figure:
     """Largest relative pendulum-frequency error against the cutoff, with and without the residual."""
     fig = Figure(figsize=(6.5, 4), layout="constrained")
     ax = fig.subplots()
     ax.semilogy(cutoffs_hz, np.maximum(err_residual, 1e-16), "o-", label="with exact residual")
     ax.semilogy(cutoffs_hz, np.maximum(err_truncated, 1e-16), "s--", label="truncated (no residual)")
+    if tol_rel is not None:
+        ax.axhline(tol_rel, color="r", ls="--", lw=1, label=f"tolerance {tol_rel:g} at the largest cutoff")
     ax.set_xlabel("cutoff frequency f_c, Hz")
     ax.set_ylabel("max relative error of pendulum frequencies")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     ax.set_title(title)
-    return fig
+    return captioned(fig, "V10: the largest relative error of the pendulum frequencies (MASV against the full FEM) "
+                          "against the cutoff f_c, with the exact residual of the modes not computed (circles) and "
+                          "truncated without it (squares); V10 requires the first not to grow with f_c"
+                          + (f", to be smaller than the second by a factor {gain:g} at every cutoff" if gain else "")
+                          + (f", and at most {tol_rel:g} at the largest "
+                                                                         "cutoff" if tol_rel is not None else ""))

@@ -126,6 +126,8 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
     the V12 checks of every term, then the summary (term-by-term table, ambient against hot fire and
     its parts, the explanation in words as findings, the figure).  ``accuracy_hz``: the stated
     accuracy of a difference of two identified notches (:func:`verification.greenrun.explain`)."""
+    from masv.plots import captioned
+
     from . import greenrun as G
     from .checks import CaseResult
     from .suite import nonlinear as V
@@ -159,7 +161,11 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
                             f"this is unresolved", "info", "V12")
     for text in G.explain(results, amps, case_names[0], case_names[1] if len(case_names) == 2 else None, accuracy_hz):
         summary.add_finding(text, "info", "V12")
-    summary.add_figure("greenrun_notch_vs_amplitude", G.figure(results, amps), "V12")
+    summary.add_figure("greenrun_notch_vs_amplitude", captioned(
+        G.figure(results, amps),
+        "Green Run: the apparent load-resonance notch against the command amplitude, one panel per case, one colour "
+        "per term (friction, deadband, bearing, thrust, everything on): the Exudyn stepped sine (markers) and MASV's "
+        "describing functions (lines); a term that does not depend on the amplitude is a dotted horizontal line"), "V12")
     summary.settings.update({"cases": list(case_names), "nonlinear": source})
     reports.append(summary)
     return reports

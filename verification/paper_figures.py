@@ -1,24 +1,28 @@
-"""The paper's result figures on a FEM case (issue 10 item 6): Figs. 5, 6 and 7.
+"""The paper's result figures on a FEM case: Figs. 5, 6 and 7.
 
 * **Fig. 5**, servo loop break of one actuator as a Nichols chart (SPEC 4.3: opened at its valve
   torque summing junction, every other loop closed): MASV's static approximation (only the gimbal
-  modes dynamic, every elastic mode static), MASV with the modes up to 25 Hz dynamic, and the
-  simplex model of the same actuator (dashed).  The simplex equivalent (paper Section 2) takes
+  modes dynamic, every elastic mode static), MASV with the elastic modes up to the case's cutoff
+  dynamic (:func:`fig5_dynamic_cutoff_hz`: the contrast is the elastic modes' effect), and the
+  simplex model of the same actuator.  The simplex equivalent (paper Section 2) takes
   the actuator's parameters, the engine inertia ``J_n`` about the gimbal axis the actuator drives,
   its moment arm ``R`` (Eq. 2), the load spring ``K_L = K_s`` with every elastic mode static
   (Eq. 52, exact residual) and the gimbal stiffness ``K_n`` (gimbal spring plus gravity) on that axis.
-* **Fig. 6**, ``K_s`` against the cutoff (Eq. 52), one panel per engine, its actuators' curves in it.
+* **Fig. 6**, ``K_s`` against the cutoff (Eq. 52), one panel per actuator
+  (:func:`masv.plots.ks_convergence`, whose caption defines each curve).
 * **Fig. 7**, the piston transfer function ``x_a/i_c`` of one actuator (MASV, and Exudyn when
   linearised) with the load resonance ``f_L`` (SPEC 4.3, actuators rigid) and the piston notch marked.
 
 Curves are evaluated on adaptive grids (:mod:`masv.grid`) so that lightly damped peaks and notches
-are resolved.  Library code: figures are returned (``matplotlib.figure.Figure``), never shown.
+are resolved.  Library code: figures are returned (``matplotlib.figure.Figure``) with their
+captions (:func:`masv.plots.captioned`), never shown.
 """
 from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from masv import plots
 from masv import signals as sig
 from masv.analysis import (
     load_resonance_modes,
@@ -33,9 +37,11 @@ from masv.partition import load_stiffness, load_stiffness_convergence
 from masv.physics import gravity_stiffness
 from masv.simplex import simplex_modal_data
 
-#: Fig. 5: the dynamic set of the "dynamic modes" curve (Hz), and a cutoff below every elastic mode.
-FIG5_DYNAMIC_HZ = 25.0
+#: Fig. 5: the cutoff of the static approximation, below every elastic mode (only the gimbal modes dynamic).
 RIGID_ONLY_HZ = 1e-9
+#: Fig. 5: with a case cutoff below the first elastic mode, the "dynamic modes" curve takes this
+#: factor above the first elastic mode instead (so that it differs from the static approximation).
+ABOVE_FIRST_ELASTIC = 1.25
 #: Fig. 5 / Fig. 7 bands (Hz) and starting grid sizes (refined adaptively).
 NICHOLS_BAND_HZ = (0.1, 200.0)
 PISTON_BAND_HZ = (0.5, 60.0)
@@ -60,74 +66,58 @@ def simplex_equivalent(f, j: int = 0):
     return a.params, RigidLoad(J_n=J_n, R=float(abs(arms[k])), K_L=K_L, K_n=K_n, D_n=D_n)
 
 
-def _phase_deg(L):
-    ph = np.degrees(np.unwrap(np.angle(L)))
-    return ph - 360.0 * np.ceil(ph[0] / 360.0)
+def fig5_dynamic_cutoff_hz(f) -> float:
+    """Fig. 5's "dynamic modes" cutoff: the case's ``f_c`` (the model V8 verifies) when it lets at
+    least one elastic mode be dynamic, else :data:`ABOVE_FIRST_ELASTIC` above the first elastic mode."""
+    md = f.modal
+    elastic = md.frequencies_hz[md.n_rigid:]
+    fc = float(f.settings.cutoff_hz)
+    if elastic.size and fc < elastic[0]:
+        fc = float(ABOVE_FIRST_ELASTIC * elastic[0])
+    return fc
 
 
 def fig5_loop_break(f, j: int = 0) -> Figure:
     """Paper Fig. 5 for actuator ``j`` (module docstring)."""
     from .formulations import build_masv_model
 
-    name = f.hardware.actuators[j].name
-    models = {"static approximation (gimbal modes only dynamic)": build_masv_model(f.modal, f.hardware, f.settings,
-                                                                                   cutoff_hz=RIGID_ONLY_HZ),
-              f"dynamic modes to {FIG5_DYNAMIC_HZ:g} Hz": build_masv_model(f.modal, f.hardware, f.settings,
-                                                                           cutoff_hz=FIG5_DYNAMIC_HZ)}
+    a = f.hardware.actuators[j]
+    md = f.modal
+    elastic = md.frequencies_hz[md.n_rigid:]
+    fc = fig5_dynamic_cutoff_hz(f)
+    n_dyn = int(np.sum(elastic <= fc))
     act, load = simplex_equivalent(f, j)
-    simplex = build_masv(simplex_modal_data(load, actuator_name=name, engine_name=f.hardware.actuators[j].engine), act)
-    fig = Figure(figsize=(7.5, 5.5), layout="constrained")
-    ax = fig.subplots()
-    lo, top = -180.0, 0.0
-    curves = [(lbl, m, j, "-") for lbl, m in models.items()]
-    curves.append((f"simplex (J_n {load.J_n:.0f} kg m^2, R {load.R:.2f} m, K_L {load.K_L:.3g} N/m)", simplex, 0, "--"))
-    for lbl, m, jj, ls in curves:
-        fr, L = adaptive_response(lambda x, m=m, jj=jj: loop_break_response(m, jj, x), *NICHOLS_BAND_HZ, N_START)
-        ph = _phase_deg(L)
-        lo = min(lo, ph.min())
-        ax.plot(ph, 20 * np.log10(np.abs(L)), ls, label=f"{lbl} ({fr.size} pts)")
-        top = max(top, float(np.max(20 * np.log10(np.abs(L))))) if ls == "-" else top
-    crit = -180.0 - 360.0 * np.arange(np.floor((-180.0 - lo) / 360.0) + 1)
-    ax.plot(crit, np.zeros_like(crit), "r+", markersize=14, mew=2)
+    simplex = build_masv(simplex_modal_data(load, actuator_name=a.name, engine_name=a.engine), act)
+    curves = {"MASV static approximation": (build_masv_model(md, f.hardware, f.settings, cutoff_hz=RIGID_ONLY_HZ), j),
+              f"MASV, {n_dyn} elastic modes to {fc:g} Hz dynamic": (build_masv_model(md, f.hardware, f.settings,
+                                                                                    cutoff_hz=fc), j),
+              "simplex model": (simplex, 0)}
+    loops, freqs = {}, {}
+    for lbl, (m, jj) in curves.items():
+        freqs[lbl], loops[lbl] = adaptive_response(lambda x, m=m, jj=jj: loop_break_response(m, jj, x),
+                                                   *NICHOLS_BAND_HZ, N_START)
+    caption = (f"Paper Fig. 5, {f.case.name}: Nichols chart of the servo loop of {a.name} opened at its valve torque "
+               f"summing junction, every other loop closed (SPEC 4.3), dots at 1-2-5 Hz. MASV static approximation: "
+               f"only the {md.n_gimbal_modes} gimbal modes dynamic, every elastic mode static with the exact residual "
+               f"(Eq. 52). MASV with modes to {fc:g} Hz: the {n_dyn} elastic modes up to that cutoff dynamic (first "
+               f"elastic mode {elastic[0] if elastic.size else float('nan'):.3g} Hz), the rest static. Simplex model "
+               f"(paper Section 2): J_n {load.J_n:.0f} kg m^2, R {load.R:.2f} m, K_L = K_s {load.K_L:.3g} N/m, "
+               f"K_n {load.K_n:.3g} N m/rad. The difference between the first two curves is what the elastic modes "
+               f"do to the loop.")
+    fig = plots.nichols(loops, f"{f.case.name}: servo loop break {a.name}, other loops closed (paper Fig. 5)",
+                        freqs_hz=freqs, caption=caption)
+    ax = fig.axes[0]
     # an undamped resonance has no finite peak: show 40 dB above the highest MASV peak
+    top = max(float(np.max(20 * np.log10(np.abs(L)))) for lbl, L in loops.items() if lbl.startswith("MASV"))
     ax.set_ylim(top=top + 40.0)
-    ax.axhline(0, color="0.6", lw=0.8)
-    ax.set_xlabel("open-loop phase, deg")
-    ax.set_ylabel("open-loop gain, dB")
-    ax.grid(True, alpha=0.3)
     ax.legend(fontsize="x-small")
-    ax.set_title(f"{f.case.name}: servo loop break {name}, other loops closed (paper Fig. 5)")
     return fig
 
 
 def fig6_load_stiffness(f) -> Figure:
-    """Paper Fig. 6: ``K_s`` against the cutoff, one panel per engine (module docstring)."""
-    conv = load_stiffness_convergence(f.modal)
-    hw = f.hardware
-    n_e = len(hw.engines)
-    cols = min(n_e, 2)
-    rows = int(np.ceil(n_e / cols))
-    fig = Figure(figsize=(5.0 * cols, 3.6 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)).ravel()
-    for ax, e in zip(axes, hw.engines):
-        for jj, a in enumerate(hw.actuators):
-            if a.engine != e.name:
-                continue
-            line, = ax.loglog(conv.cutoff_hz, conv.K_s_residual[:, jj] if conv.K_s_residual is not None else conv.K_s[:, jj],
-                              "-", label=f"{a.name}: modes above f_c static + exact residual")
-            ax.loglog(conv.cutoff_hz, conv.K_s_cumulative[:, jj], "--", color=line.get_color(), lw=0.9,
-                      label=f"{a.name}: modes up to f_c")
-            if conv.K_s_exact is not None:
-                ax.axhline(conv.K_s_exact[jj], color=line.get_color(), lw=0.6, alpha=0.6)
-        ax.set_title(f"engine {e.name}", fontsize="small")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize="xx-small")
-    for ax in axes[n_e:]:
-        ax.set_visible(False)
-    fig.supxlabel("cutoff frequency f_c, Hz")
-    fig.supylabel("load stiffness K_s, N/m")
-    fig.suptitle(f"{f.case.name}: K_s against the cutoff (paper Fig. 6; thin line: every elastic mode static)")
-    return fig
+    """Paper Fig. 6: ``K_s`` against the cutoff, one panel per actuator (:func:`masv.plots.ks_convergence`)."""
+    return plots.ks_convergence(load_stiffness_convergence(f.modal),
+                                f"{f.case.name}: K_s against the cutoff f_c (paper Fig. 6)")
 
 
 def fig7_piston(f, j: int = 0) -> Figure:
@@ -150,22 +140,44 @@ def fig7_piston(f, j: int = 0) -> Figure:
     for (lbl, Hc), ls in zip(curves.items(), ("-", "--")):
         ax_m.semilogx(fr, 20 * np.log10(np.abs(Hc)), ls, label=lbl)
         ax_p.semilogx(fr, np.degrees(np.unwrap(np.angle(Hc))), ls, label=lbl)
+    _mark_f_L_and_notch(ax_m, ax_p, fr, 20 * np.log10(np.abs(H)), f_L, f_notch)
     for ax in (ax_m, ax_p):
-        if np.isfinite(f_L):
-            ax.axvline(f_L, color="C3", lw=0.8, ls=":", label=f"load resonance f_L {f_L:.2f} Hz" if ax is ax_m else None)
-        if np.isfinite(f_notch):
-            ax.axvline(f_notch, color="C2", lw=0.8, ls="-.", label=f"piston notch {f_notch:.2f} Hz" if ax is ax_m else None)
         ax.grid(True, which="both", alpha=0.3)
     ax_m.set_ylabel("|x_a/i_c|, dB re m/A")
     ax_p.set_ylabel("phase, deg")
     ax_p.set_xlabel("frequency, Hz")
-    ax_m.legend(fontsize="small")
+    ax_m.legend(fontsize="small", loc="lower left")
     ax_m.set_title(f"{f.case.name}: x_a/i_c [{a.name}] (paper Fig. 7, {fr.size} pts)")
-    return fig
+    return plots.captioned(fig, (
+        f"Paper Fig. 7, {f.case.name}: the piston transfer function x_a/i_c of {a.name}, MASV (solid)"
+        + (" and the Exudyn linearisation (dashed)" if len(curves) > 1 else "")
+        + f". Triangle: the load resonance f_L = {f_L:.3f} Hz (SPEC 4.3, closed-loop mode with the actuators "
+          f"rigid); circle: the piston notch, the |x_a/i_c| minimum at {f_notch:.3f} Hz; the notch lies at the load "
+          f"resonance (paper Eq. 10), here {abs(f_notch - f_L):.3f} Hz apart."))
 
 
-def paper_figures(f, j: int = 0) -> dict:
-    """``{name: (figure, check_id)}``: Figs. 5 (beside V8), 6 (V10) and 7 (V8) of actuator ``j``."""
-    return {"paper_fig5_loop_break": (fig5_loop_break(f, j), "V8"),
-            "paper_fig6_load_stiffness": (fig6_load_stiffness(f), "V10"),
-            "paper_fig7_piston": (fig7_piston(f, j), "V8")}
+def _mark_f_L_and_notch(ax_m, ax_p, fr, db, f_L: float, f_notch: float) -> None:
+    """f_L as a triangle above the curve with its label on top, the notch as a circle on the curve's
+    minimum with its label below: two frequencies that nearly coincide stay readable."""
+    lf = np.log(fr)
+    if np.isfinite(f_L):
+        y = float(np.interp(np.log(f_L), lf, db))
+        ax_m.plot(f_L, y + 6.0, "v", color="C3", ms=9, label=f"load resonance f_L {f_L:.2f} Hz")
+        ax_m.annotate(f"f_L {f_L:.2f} Hz", (f_L, y + 6.0), xytext=(8, 10), textcoords="offset points",
+                      fontsize=8, color="C3")
+        ax_p.axvline(f_L, color="C3", lw=0.8, ls=":")
+    if np.isfinite(f_notch):
+        y = float(np.interp(np.log(f_notch), lf, db))
+        ax_m.plot(f_notch, y, "o", color="C2", ms=7, mfc="none", mew=1.6, label=f"piston notch {f_notch:.2f} Hz")
+        ax_m.annotate(f"notch {f_notch:.2f} Hz", (f_notch, y), xytext=(10, -4), textcoords="offset points",
+                      fontsize=8, color="C2")
+
+
+def paper_figures(f, j: int = 0, with_fig6: bool = True) -> dict:
+    """``{name: (figure, check_id)}``: Figs. 5 (beside V8), 6 (V10) and 7 (V8) of actuator ``j``;
+    ``with_fig6=False`` leaves out Fig. 6, which the verification report draws with V10."""
+    out = {"paper_fig5_loop_break": (fig5_loop_break(f, j), "V8")}
+    if with_fig6:
+        out["paper_fig6_load_stiffness"] = (fig6_load_stiffness(f), "V10")
+    out["paper_fig7_piston"] = (fig7_piston(f, j), "V8")
+    return out

@@ -261,7 +261,7 @@ def _fem_checks(case: Case, f, quick: bool, res: CaseResult, step, say, baseline
         _baseline(case, quick, freqs, res, baselines)
     with step("plots"):
         cutoff.ks_figure(f, res)
-        for name, (fig, check_id) in paper_figures(f).items():      # the paper's Figs. 5-7
+        for name, (fig, check_id) in paper_figures(f, with_fig6=False).items():   # Figs. 5, 7 (6: ks_figure)
             res.add_figure(name, fig, check_id)
     if pending is not None:              # (V9 first: its mark is after V3/V4's, which stays valid)
         after = _Mark(res)

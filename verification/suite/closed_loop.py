@@ -188,7 +188,13 @@ def v8(f, res: CaseResult, progress=None, unloaded=None) -> None:
             margins = {f"MASV {name}": mg}
     res.tables["margins"] = {"columns": ["actuator", "gain margin dB", "at Hz", "phase margin deg", "at Hz"], "rows": rows}
     margin_findings(rows, res)
-    res.add_figure("nichols", plots.nichols(loops, f"servo loop break {names[0]} (other loops closed)", margins), "V8")
+    res.add_figure("nichols", plots.nichols(loops, f"servo loop break {names[0]} (other loops closed)", margins, fl,
+                                            caption=f"V8: Nichols chart of the servo loop of {names[0]} opened at its "
+                                                    f"valve torque summing junction, every other loop closed: MASV "
+                                                    f"(solid) and Exudyn linearised (dashed), dots at 1-2-5 Hz; "
+                                                    f"square: MASV's gain margin at the phase crossover, diamond: its "
+                                                    f"phase margin at the gain crossover (the margins table); red "
+                                                    f"cross: the critical point -1"), "V8")
 
 
 def direct_path_row(freqs, H_masv, H_exudyn, label) -> list:
@@ -218,28 +224,39 @@ def _direct_paths(rows, st, res: CaseResult) -> None:
 
 
 def _response_figures(hw, freqs, ins, outs, Hm, He, res: CaseResult) -> None:
-    """Overlays (Bode) and differences against frequency (the quantity V8 bounds)."""
+    """Overlays (Bode) and differences against frequency, each in the metric V8 bounds it by."""
     first = hw.actuators[0]
     i0 = ins.index(sig.command(first.name))
     o0 = outs.index(sig.actuator_signal("x_a", first.name))
     res.add_figure("bode_x_a", plots.bode(freqs, {"MASV": Hm[:, o0, i0], "Exudyn": He[:, o0, i0]},
-                                          f"x_a/i_c [{first.name}]", "m/A"), "V8")
+                                          f"x_a/i_c [{first.name}]", "m/A",
+                                          caption=f"V8: the direct stroke response x_a/i_c of {first.name}, MASV (solid) "
+                                                  f"and the Exudyn linearisation (dashed); their difference is the "
+                                                  f"V8 error figure's"), "V8")
     err = {f"x_a[{first.name}]/i_c[{first.name}]": (Hm[:, o0, i0], He[:, o0, i0])}
+    cross = {}
     eb = sig.beta(first.engine, "pitch")
     if eb in outs:
         ob = outs.index(eb)
         res.add_figure("bode_beta", plots.bode(freqs, {"MASV": Hm[:, ob, i0], "Exudyn": He[:, ob, i0]},
-                                               f"beta_pitch[{first.engine}]/i_c[{first.name}]", "rad/A"), "V8")
+                                               f"beta_pitch[{first.engine}]/i_c[{first.name}]", "rad/A",
+                                               caption=f"V8: the pitch angle of engine {first.engine} per command of "
+                                                       f"{first.name}, MASV (solid) and Exudyn linearised (dashed)"),
+                       "V8")
         err[f"{eb}/i_c[{first.name}]"] = (Hm[:, ob, i0], He[:, ob, i0])
     if len(hw.actuators) > 1:
         other = hw.actuators[1].name
         oc = outs.index(sig.actuator_signal("x_a", other))
         res.add_figure("bode_cross", plots.bode(freqs, {"MASV": Hm[:, oc, i0], "Exudyn": He[:, oc, i0]},
-                                                f"cross-coupling x_a[{other}]/i_c[{first.name}]", "m/A"), "V8")
-        err[f"x_a[{other}]/i_c[{first.name}]"] = (Hm[:, oc, i0], He[:, oc, i0])
+                                                f"cross-coupling x_a[{other}]/i_c[{first.name}]", "m/A",
+                                                caption=f"V8: cross-coupling, the stroke of {other} per command of "
+                                                        f"{first.name}, MASV (solid) and Exudyn linearised (dashed); "
+                                                        f"V8 judges it against the direct path's level (error figure, "
+                                                        f"bottom panel)"), "V8")
+        cross[f"x_a[{other}]/i_c[{first.name}]"] = (Hm[:, oc, i0], He[:, oc, i0], float(np.abs(Hm[:, o0, i0]).max()))
     res.add_figure("v8_errors", figures.response_errors(
         freqs, err, tol.V8_MAG_DB, tol.V8_PHASE_DEG, tol.V8_DYNAMIC_RANGE_DB,
-        f"V8: Exudyn - MASV where within {tol.V8_DYNAMIC_RANGE_DB:g} dB of the peak"), "V8")
+        "V8: Exudyn against MASV, in the metric of each check", cross=cross, tol_cross=tol.V8_CROSS_OF_DIRECT), "V8")
 
 
 def _diagnosis(f, freqs, ins, outs, He, res: CaseResult, unloaded, say) -> None:

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from masv import plots
 from masv.analysis import pendulum_modes
-from masv.partition import load_stiffness_convergence
 
 from .. import figures
 from .. import tolerances as tol
@@ -59,11 +57,12 @@ def v10(f, f_ref, res: CaseResult) -> None:
                         "info", "V10")
     res.tables["cutoff_convergence"] = {"columns": ["cutoff Hz", "max pendulum error, with residual", "without residual"],
                                         "rows": [[fc, r, t] for fc, r, t in zip(st.cutoffs_hz, err_r, err_t)]}
-    res.add_figure("cutoff_convergence", figures.cutoff_convergence(st.cutoffs_hz, err_r, err_t), "V10")
+    res.add_figure("cutoff_convergence", figures.cutoff_convergence(st.cutoffs_hz, err_r, err_t, tol_rel=tol.V6_REL_MASV,
+                                                                       gain=tol.V10_RESIDUAL_GAIN), "V10")
 
 
 def ks_figure(f, res: CaseResult) -> None:
-    """The paper's Figure 6: K_s against the cutoff (SPEC 4.3)."""
-    conv = load_stiffness_convergence(f.modal)
-    res.add_figure("ks_convergence", plots.ks_convergence(conv, f"{f.case.name}: K_s against cutoff (paper Fig. 6)"),
-                   "V10")
+    """The paper's Figure 6: K_s against the cutoff (SPEC 4.3), the report's one drawing of it."""
+    from ..paper_figures import fig6_load_stiffness
+
+    res.add_figure("ks_convergence", fig6_load_stiffness(f), "V10")

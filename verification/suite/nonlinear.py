@@ -45,6 +45,7 @@ from matplotlib.figure import Figure
 
 from fem_models.hardware import gimbal_torque_arm
 from fem_models.hardware.nonlinear import Nonlinear
+from masv.plots import captioned
 from masv.validation import ValidationError
 
 from .. import tolerances as tol
@@ -191,7 +192,11 @@ def v12(f, res: CaseResult, amplitudes=AMPLITUDES_A, progress=None, **kw) -> lis
     """Append the V12 checks (one per amplitude), a table and the notch-against-amplitude figure."""
     rows = run(f, f.hardware, amplitudes, progress=progress, **kw)
     record(res, rows)
-    res.add_figure("notch_vs_amplitude", notch_figure({f.hardware.name: rows}), "V12")
+    res.add_figure("notch_vs_amplitude", captioned(
+        notch_figure({f.hardware.name: rows}),
+        "V12: the apparent piston notch (the stepped sine's identified |x_a/i_c| minimum) against the command "
+        "amplitude, the Exudyn nonlinear simulation (markers) and MASV with describing functions (line); V12 bounds "
+        "their relative difference per amplitude (table above)"), "V12")
     return rows
 
 

@@ -75,8 +75,12 @@ def v1(s: SimplexFormulations, res: CaseResult):
         res.checks.append(bound_check("V1", f"frequency response {name}, 0.1-100 Hz, max relative difference", "1", e,
                                       "relative", tol.V1_REL, "simplex Eqs. 15-23", "MASV structured response",
                                       signals=(outs[k], sig.command("A1"))))
-    res.add_figure("bode_x_a", plots.bode(f, {"simplex": Hs[:, 1, 0], "MASV": Hm[:, 1, 0]}, "x_a / i_c", "m/A"), "V1")
-    res.add_figure("bode_beta", plots.bode(f, {"simplex": Hs[:, 0, 0], "MASV": Hm[:, 0, 0]}, "beta / i_c", "rad/A"), "V1")
+    for name, k, unit in (("bode_x_a", 1, "m/A"), ("bode_beta", 0, "rad/A")):
+        q = ("x_a", "beta")[1 - k]
+        res.add_figure(name, plots.bode(f, {"simplex": Hs[:, k, 0], "MASV": Hm[:, k, 0]}, f"{q} / i_c", unit,
+                                        caption=f"V1: {q}/i_c of the simplex model, its state space (Eqs. 15-23, "
+                                                f"solid) and MASV's structured response (dashed); V1 bounds their "
+                                                f"largest relative difference by {tol.V1_REL:g}"), "V1")
 
 
 def v2(s: SimplexFormulations, res: CaseResult):
@@ -112,11 +116,17 @@ def loop_break_and_step(s: SimplexFormulations, res: CaseResult) -> list:
     fl = np.geomspace(*NICHOLS_GRID)
     mg = loop_break_margins(model, 0)
     res.add_figure("nichols", plots.nichols({"MASV loop break A1": loop_break_response(model, 0, fl)},
-                                            "servo loop break", {"MASV loop break A1": mg}), "V2")
+                                            "servo loop break", {"MASV loop break A1": mg}, fl,
+                                            caption="V2: Nichols chart of the simplex servo loop opened at the valve "
+                                                    "torque summing junction (MASV), dots at 1-2-5 Hz; square: gain "
+                                                    "margin at the phase crossover, diamond: phase margin at the gain "
+                                                    "crossover (the margins table); red cross: the critical point -1"),
+                   "V2")
     t = np.linspace(0, STEP_DURATION_S, 1001)
     r = control.forced_response(sx, T=t, U=STEP_AMPLITUDE_A * np.ones_like(t))
-    res.add_figure("step", plots.step({"simplex x_a": (t, r.outputs[1])}, f"step {STEP_AMPLITUDE_A:g} A", "x_a, m"),
-                   "V1")
+    res.add_figure("step", plots.step({"simplex x_a": (t, r.outputs[1])}, f"step {STEP_AMPLITUDE_A:g} A", "x_a, m",
+                                      caption=f"the simplex model's piston stroke x_a after a {STEP_AMPLITUDE_A:g} A "
+                                              f"step of the command (python-control forced response)"), "V1")
     rows = [["A1", mg.gain_margin_db, mg.phase_crossover_hz, mg.phase_margin_deg, mg.gain_crossover_hz]]
     res.tables["margins"] = {"columns": ["actuator", "gain margin dB", "at Hz", "phase margin deg", "at Hz"],
                              "rows": rows}

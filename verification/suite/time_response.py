@@ -97,11 +97,14 @@ def v9(f, res: CaseResult, progress=None, pending=None) -> None:
                                   note=f"peak {np.max(np.abs(y_m[k])):.4g} {unit}; {t.size} samples over "
                                        f"{st.step_duration:g} s", signals=(outs[k], sig.command(name))))
         if k == 0:
-            res.add_figure("step", plots.step({"MASV linear": (t, y_m[k]), "Exudyn nonlinear": (t, ye)},
-                                              f"step {amp:g} A on {name}", "x_a, m"), "V9")
-        if k == 2:
-            res.add_figure("step_force", plots.step({"MASV linear": (t, y_m[k]), "Exudyn nonlinear": (t, ye)},
-                                                    f"step {amp:g} A on {name}: actuator force", "f, N"), "V9")
+        if k in (0, 2):
+            what = ("the piston stroke x_a", "the actuator force f")[k // 2]
+            res.add_figure(("step", "step_force")[k // 2], plots.step(
+                {"MASV linear": (t, y_m[k]), "Exudyn nonlinear": (t, ye)},
+                f"step {amp:g} A on {name}" + ("" if k == 0 else ": actuator force"), ("x_a, m", "f, N")[k // 2],
+                caption=f"V9: {what} after a {amp:g} A command step on {name}, MASV linear (solid) and the Exudyn "
+                        f"nonlinear simulation (dashed, as deviation from its static equilibrium); V9 bounds the RMS "
+                        f"difference by {tol.V9_RMS_OF_PEAK:g} of the peak"), "V9")
     res.checks += checks
     res.settings["exudyn_realtime_factor"] = float(sim.realtime_factor)
     res.settings["exudyn_simulation_body"] = sim.metadata.get("structure_body", "ffrf")
