@@ -51,10 +51,16 @@ def response_errors(freqs_hz, pairs: dict, tol_db: float, tol_deg: float, dynami
     ax_m.set_title(title)
     if cross:
         ax_c = axes[2]
+        e_all = []
         for k, (label, (H_ref, H, level)) in enumerate(cross.items()):
-            ax_c.semilogx(f, np.abs(np.asarray(H) - np.asarray(H_ref)) / level, color=f"C{len(pairs) + k}", label=label)
+            e = np.abs(np.asarray(H) - np.asarray(H_ref)) / level
+            e_all.append(e[np.isfinite(e) & (e > 0)])
+            ax_c.loglog(f, e, color=f"C{len(pairs) + k}", label=label)
         _tolerance_lines(ax_c, tol_cross, "", symmetric=False)
-        ax_c.set_ylim(bottom=0.0, top=max(ax_c.get_ylim()[1], 1.2 * tol_cross))
+        e_all = np.concatenate(e_all)
+        # log scale: an error far below the tolerance stays visible; at least four decades under it
+        lo = min(float(e_all.min()) / 3.0, tol_cross * 1e-4) if e_all.size else tol_cross * 1e-4
+        ax_c.set_ylim(lo, max(float(e_all.max()) * 3.0 if e_all.size else 0.0, tol_cross * 3.0))
         ax_c.set_ylabel("|difference| / direct peak")
         ax_c.legend(fontsize="small")
     for ax in axes:

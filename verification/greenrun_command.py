@@ -110,7 +110,7 @@ def cmd_greenrun(args) -> int:
     command = "masv " + " ".join(sys.argv[1:]) if getattr(args, "argv", None) is None else "masv " + " ".join(args.argv)
     path = write_report(reports, args.out, command=command,
                         settings={"quick": args.quick, "cases": [c.name for c in cases]}, force=args.force,
-                        progress=say)
+                        progress=say, page=page_of(reports, act, amps))
     for name, t in reports[-1].tables.items():
         print(name)
         print("  " + " | ".join(t["columns"]))
@@ -118,6 +118,32 @@ def cmd_greenrun(args) -> int:
             print("  " + " | ".join(f"{v:.5g}" if isinstance(v, float) else str(v) for v in row))
     print(f"report: {path / 'report.html'}")
     return 0 if all(r.passed for r in reports) else 1
+
+
+SUMMARY = "green run"
+
+
+def page_of(reports: list, act: str, amps) -> "Page":
+    """The Green Run page: its verdict is V12's (Exudyn's stepped sine against MASV's describing
+    functions, every term and amplitude); the summary section is not a case."""
+    from .report import Page
+
+    cases = [r for r in reports if r.name != SUMMARY]
+    checks = [c for r in cases for c in r.checks]
+    n_fail = sum(not c.passed for c in checks)
+    errors = [r.name for r in cases if r.error is not None]
+    if errors:
+        verdict = ("error", f"GREEN RUN INCOMPLETE: {', '.join(errors)} could not run to the end")
+    elif not checks:
+        verdict = ("error", "GREEN RUN: NO V12 CHECK RAN")
+    elif n_fail:
+        verdict = ("fail", f"GREEN RUN: {n_fail} OF {len(checks)} V12 CHECKS FAILED")
+    else:
+        verdict = ("pass", f"GREEN RUN: EXUDYN AND MASV AGREE ({len(checks)} V12 CHECKS PASSED)")
+    line = (f"apparent load resonance of {act} at {len(amps)} command amplitude(s) "
+            f"({', '.join(f'{a:g}' for a in amps)} A) on {len(cases)} case(s): {', '.join(r.name for r in cases)}; "
+            f"{len(checks) - n_fail} of {len(checks)} V12 checks passed")
+    return Page(title="MASV Green Run report", verdict=verdict, summary_line=line, summaries=(SUMMARY,))
 
 
 def report_results(results: dict, case_names: list, act: str, amps, dwell: dict, source: str,
@@ -146,7 +172,7 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
             "columns": ["term", *V.TABLE_COLUMNS], "rows": table_rows}
         r.settings.update({"actuator": act, "amplitudes_A": list(amps), "nonlinear": source, "dwell": dwell})
         reports.append(r)
-    summary = CaseResult("green run", "apparent notch against amplitude, ambient against hot fire, term by term")
+    summary = CaseResult(SUMMARY, "apparent notch against amplitude, ambient against hot fire, term by term")
     summary.tables["term by term: shift of the apparent notch from the reference's linear notch"] = \
         G.explanation(results, amps, case_names[0])
     if len(case_names) == 2:

@@ -12,7 +12,7 @@ and pass/fail, in a report a person can read and in JSON.  By concern:
 - ``publish``: all file writing (``write_report``, ``preflight``, the atomic publication).
 """
 from .formatting import figure_files, summary, verdict
-from .html_report import FIGURE_DPI, render_figures, render_html
+from .html_report import FIGURE_DPI, Page, render_figures, render_html
 from .provenance import run_provenance
 from .publish import MARKER, cleanup_temporaries, inspect_out, preflight, write_report
 from .results_json import (SCHEMA_NAME, SCHEMA_VERSION, document_text, dumps, json_safe, load_schema,
@@ -22,4 +22,4 @@ from .text_report import format_table, text_report
 __all__ = ["SCHEMA_NAME", "SCHEMA_VERSION", "FIGURE_DPI", "MARKER", "format_table", "text_report",
            "results_to_json", "validate_results_json", "load_schema", "write_report", "preflight",
            "inspect_out", "cleanup_temporaries", "json_safe", "dumps", "document_text", "figure_files",
-           "summary", "verdict", "render_figures", "render_html", "run_provenance"]
+           "summary", "verdict", "Page", "render_figures", "render_html", "run_provenance"]

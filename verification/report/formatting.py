@@ -13,6 +13,8 @@ import numpy as np
 from ..checks import CaseResult, Check, Finding
 
 CHECK_COLUMNS = ["id", "quantity", "reference", "compared", "error", "tolerance", "result"]
+#: The one word per finding severity, the same on the terminal and the page.
+SEVERITY_WORDS = {"info": "FINDING", "warning": "WARNING", "critical": "CRITICAL"}
 
 
 def sig(x, n: int) -> str:

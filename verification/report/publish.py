@@ -460,7 +460,7 @@ def _merge(out: Path, contents: dict[str, bytes], doc: dict) -> None:
 
 
 def write_report(results: list[CaseResult], out_dir, *, command: str, settings: dict, json_path=None,
-                 force: bool = False, progress=None) -> Path:
+                 force: bool = False, progress=None, page=None) -> Path:
     """Write the report into ``out_dir`` (rules in the module docstring) and ``json_path``.
 
     Writes ``results.json``, ``report.html`` (self-contained: figures embedded), ``report.txt``,
@@ -480,6 +480,8 @@ def write_report(results: list[CaseResult], out_dir, *, command: str, settings: 
         Merge into a directory this tool did not write (never deleting or overwriting its files).
     progress : callable(str), optional
         Told when the run waits for another run's lock.
+    page : verification.report.html_report.Page, optional
+        The page's title and verdict (default: a verification report with the checks' verdict).
 
     Returns
     -------
@@ -504,7 +506,7 @@ def write_report(results: list[CaseResult], out_dir, *, command: str, settings: 
     figure_rels = list(contents)
     contents["results.json"] = text.encode("utf-8")
     contents["report.txt"] = text_report(results, doc).encode("utf-8")
-    contents["report.html"] = render_html(results, doc, figures).encode("utf-8")
+    contents["report.html"] = render_html(results, doc, figures, page).encode("utf-8")
 
     out.parent.mkdir(parents=True, exist_ok=True)
     lock_mode = "merge" if inspect_out(out, force) == "merge" else "replace"

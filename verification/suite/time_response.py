@@ -96,7 +96,6 @@ def v9(f, res: CaseResult, progress=None, pending=None) -> None:
                                   value=float(np.max(np.abs(ye))), reference=float(np.max(np.abs(y_m[k]))),
                                   note=f"peak {np.max(np.abs(y_m[k])):.4g} {unit}; {t.size} samples over "
                                        f"{st.step_duration:g} s", signals=(outs[k], sig.command(name))))
-        if k == 0:
         if k in (0, 2):
             what = ("the piston stroke x_a", "the actuator force f")[k // 2]
             res.add_figure(("step", "step_force")[k // 2], plots.step(

@@ -89,8 +89,8 @@ def cmd_sweep(args) -> int:
             "workers": run.n_workers, "scheduler": run.scheduler, "wall_s": run.wall_s}
     out = Path(args.out)
     pq_path, csv_path = report.write_table(run, out, meta)
-    html_path = report.write_html(out / "sweep.html", report.html_section(run, verdict, worst, verification, meta),
-                                  f"masv sweep: {case.name}")
+    html_path = report.write_html(out / "sweep.html", report.page_html(run, verdict, worst, verification, meta,
+                                                                         "masv " + " ".join(sys.argv[1:])))
     summary = {**meta, "verdict": verdict, "verdict_text": report.verdict_text(verdict),
                "worst": [{"sample": i, **{k: v for k, v in run.rows[i].items()}} for i in worst],
                "verification": {str(i): {k: v for k, v in r.items() if k != "figures"} for i, r in verification.items()}}

@@ -1,4 +1,5 @@
-"""The sweep's outputs: the table (Parquet and CSV), the octave verdict and an HTML section.
+"""The sweep's outputs: the table (Parquet and CSV), the octave verdict and its HTML page (the
+verification report's templates, ``sweep.html.j2``).
 
 Table: one row per sample, every input and output; each column name carries its unit
 (``"phase_margin[E1-pitch] [deg]"``), and the Parquet schema metadata holds the units and the
@@ -26,15 +27,20 @@ octave, between about 6 Hz and 12 Hz".  :func:`octave_verdict` checks it on the 
 """
 from __future__ import annotations
 
-import base64
-import html
 import io
 import json
 import math
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
+from masv.plots import caption_of, captioned
+
+from ..report.formatting import CHECK_COLUMNS, SEVERITY_WORDS, sig
+from ..report.html_report import FIGURE_DPI, figure_view, render_page
 from ..tolerances import REQUIRED_GAIN_MARGIN_DB, REQUIRED_PHASE_MARGIN_DEG
 from .engine import col
 
@@ -166,129 +172,140 @@ def verdict_text(v: dict) -> str:
 
 # -- figures ----------------------------------------------------------------------------------
 
-def _img(fig) -> str:
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()
-
-
-def margins_figure(rows, band_hz=OCTAVE_HZ, required_pm_deg=REQUIRED_PM_DEG, required_gm_db=REQUIRED_GM_DB):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def margins_figure(rows, band_hz=OCTAVE_HZ, required_pm_deg=REQUIRED_PM_DEG, required_gm_db=REQUIRED_GM_DB) -> Figure:
+    """The least gain and phase margins of every sample against its lowest load resonance."""
     ok = _ok(rows)
     f = np.array([r[F_L] for r in ok])
-    fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig = Figure(figsize=(7, 6), layout="constrained")
+    axs = fig.subplots(2, 1, sharex=True)
     good = np.array([_good(r, required_pm_deg, required_gm_db) for r in ok], bool)
-    for ax, c, lab, req in ((axs[0], GM, "least gain margin, dB", required_gm_db),
-                            (axs[1], PM, "least phase margin, deg", required_pm_deg)):
+    for ax, c, lab, req, unit in ((axs[0], GM, "least gain margin, dB", required_gm_db, "dB"),
+                                  (axs[1], PM, "least phase margin, deg", required_pm_deg, "deg")):
         y = np.array([r[c] for r in ok])
         fin = np.isfinite(y)
         ax.axvspan(*band_hz, color="0.9", label=f"paper: {band_hz[0]:g}-{band_hz[1]:g} Hz")
-        ax.axhline(req, color="k", lw=0.8, ls="--", label=f"required: {req:g}")
-        ax.scatter(f[fin], y[fin], s=10, c=np.where(good[fin], "tab:blue", "tab:red"))
+        ax.axhline(req, color="k", lw=0.8, ls="--", label=f"required: {req:g} {unit}")
+        ax.scatter(f[fin & good], y[fin & good], s=10, c="tab:blue", label="tolerated")
+        ax.scatter(f[fin & ~good], y[fin & ~good], s=10, c="tab:red", label="not tolerated")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-    axs[0].legend(loc="best", fontsize=8)
+        ax.legend(loc="best", fontsize=8)
     axs[1].set_xlabel("lowest load-resonance frequency f_L, Hz")
     fig.suptitle("loop-break margins against load resonance (all actuators, least)")
-    fig.tight_layout()
-    return fig
+    return captioned(fig, "Least loop-break gain margin (top) and phase margin (bottom) over all actuators against "
+                          "each sample's lowest load-resonance frequency f_L; a margin is the distance of the "
+                          "crossings from -1, the least over crossings.  Blue: a tolerated sample; red: not tolerated "
+                          f"(a margin below the requirement, dashed: {required_gm_db:g} dB / {required_pm_deg:g} deg, "
+                          f"or an unstable loop).  Grey band: the paper's {band_hz[0]:g}-{band_hz[1]:g} Hz.")
 
 
-def histograms_figure(rows):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def histograms_figure(rows) -> Figure:
+    """Distributions of the least margins, the lowest load resonance and the least damping ratio."""
     ok = _ok(rows)
     cols = [(PM, "least phase margin, deg"), (GM, "least gain margin, dB"), (F_L, "lowest load resonance, Hz"),
             (col("least_damping_ratio", "1"), "least damping ratio (below 50 Hz)")]
-    fig, axs = plt.subplots(2, 2, figsize=(8, 5.5))
+    fig = Figure(figsize=(8, 5.5), layout="constrained")
+    axs = fig.subplots(2, 2)
     for ax, (c, lab) in zip(axs.flat, cols):
         y = np.array([r[c] for r in ok], float)
         y = y[np.isfinite(y)]
         ax.hist(y, bins=min(30, max(5, y.size // 3)) if y.size else 5, color="tab:blue", alpha=0.8)
         ax.set_xlabel(lab)
+        ax.set_ylabel("samples")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return captioned(fig, f"Distributions over the {len(ok)} samples that could be built: the least phase and gain "
+                          "margins over all actuators, the lowest load-resonance frequency and the least closed-loop "
+                          "damping ratio below 50 Hz (number of samples per bin).")
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=FIGURE_DPI)
+    return buf.getvalue()
 
 
 # -- HTML -------------------------------------------------------------------------------------
+
+def headline(verdict: dict, verification: dict) -> tuple[str, str]:
+    """(css class, text) of the sweep page's verdict: the octave claim, and the worst samples' cross-checks."""
+    if "reason" in verdict or not verdict.get("band_sampled"):
+        cls, text = "error", "OCTAVE CLAIM NOT CHECKED"
+    else:
+        lo, hi = verdict["band_hz"]
+        if verdict["holds_strict"]:
+            cls, text = "pass", f"OCTAVE CLAIM HOLDS OVER {lo:g}-{hi:g} HZ"
+        elif verdict["holds"]:
+            cls, text = "pass", f"OCTAVE CLAIM HOLDS OVER ABOUT {lo:g}-{hi:g} HZ"
+        else:
+            cls, text = "fail", "OCTAVE CLAIM DOES NOT HOLD ON THIS SWEEP"
+    bad = sum(not v["passed"] for v in verification.values())
+    if bad:
+        cls, text = "fail", text + f", CROSS-CHECK FAILED ON {bad} WORST SAMPLE{'S' if bad != 1 else ''}"
+    return cls, text
+
 
 def _fmt(x) -> str:
     if isinstance(x, (bool, np.bool_)):
         return "yes" if x else "NO"
     if isinstance(x, float):
         return "nan" if math.isnan(x) else (str(x) if math.isinf(x) else f"{x:.5g}")
-    return html.escape(str(x))
+    return str(x)
 
 
-def _table(columns, rows) -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
-    body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in r) + "</tr>" for r in rows)
-    return f"<div class='scroll'><table><tr>{head}</tr>{body}</table></div>"
+def _cell(x) -> dict:
+    return {"text": _fmt(x), "num": isinstance(x, (int, float, np.number)) and not isinstance(x, (bool, np.bool_))}
 
 
-def html_section(run, verdict: dict, worst: list, verification: dict, meta: dict) -> str:
-    """The sweep section: verdict, margins against f_L, histograms, worst table, their checks."""
+def _sample_view(i: int, v: dict) -> dict:
+    rows = [{"cells": [c["id"], c["quantity"], f"{_fmt(c['reference']['value'])} ({c['reference']['formulation']})",
+                       f"{_fmt(c['compared']['value'])} ({c['compared']['formulation']})", sig(c["error"], 2),
+                       "<= " + sig(c["tolerance"], 2), "PASS" if c["passed"] else "FAIL"],
+             "note": c.get("note", ""), "passed": bool(c["passed"])} for c in v["checks"]]
+    caps = v.get("captions", {})
+    return {"index": i, "passed": v["passed"], "error": v["error"], "rows": rows, "n_checks": len(rows),
+            "n_passed": sum(r["passed"] for r in rows),
+            "findings": [{"severity": fd["severity"], "word": SEVERITY_WORDS.get(fd["severity"], "FINDING"),
+                          "text": fd["text"]} for fd in v["findings"]],
+            "figures": [figure_view(name, png, f"sample {i}: " + (caps.get(name) or name))
+                        for name, png in v["figures"].items()]}
+
+
+def page_html(run, verdict: dict, worst: list, verification: dict, meta: dict, command: str = "") -> str:
+    """The sweep page (the report's templates): verdict, margins against f_L, histograms, the worst
+    samples and their cross-checks."""
     n_err = sum(1 for r in run.rows if r["error"])
     n_unst = sum(1 for r in run.rows if not r["error"] and not r[STABLE])
-    parts = [f"<section id='sweep'><h2>Sweep: {html.escape(meta['case'])}</h2>",
-             f"<p class='verdict {'pass' if verdict.get('holds') else 'fail'}'>{html.escape(verdict_text(verdict))}</p>",
-             (f"<p class='finding critical'>{n_unst} of {len(run.rows)} samples are UNSTABLE (a closed-loop "
-              "eigenvalue in the right half plane).</p>" if n_unst else ""),
-             f"<p>{len(run.rows)} samples ({html.escape(meta['method'])}, seed {meta['seed']}), {n_err} failed to "
-             f"build; {run.n_workers} Dask worker(s) at {html.escape(run.scheduler)}, {run.wall_s:.1f} s. Parameters: "
-             + ", ".join(html.escape(c) for c in run.input_columns) + ".</p>",
-             f"<figure><img alt='margins against load resonance' src='data:image/png;base64,"
-             f"{_img(margins_figure(run.rows, OCTAVE_HZ, verdict.get('required_pm_deg', REQUIRED_PM_DEG), verdict.get('required_gm_db', REQUIRED_GM_DB)))}'>"
-             "<figcaption>Least loop-break gain and phase margins over all actuators (distance of the crossings from "
-             "-1, the least over crossings) against the lowest load-resonance frequency; red: a sample not tolerated "
-             "(a margin below the requirement, dashed, or an unstable loop).</figcaption></figure>",
-             f"<figure><img alt='histograms' src='data:image/png;base64,{_img(histograms_figure(run.rows))}'>"
-             "<figcaption>Distributions over the sweep.</figcaption></figure>"]
+    req = (verdict.get("required_pm_deg", REQUIRED_PM_DEG), verdict.get("required_gm_db", REQUIRED_GM_DB))
+    figs = [figure_view("margins against load resonance", *_rendered(margins_figure(run.rows, OCTAVE_HZ, *req))),
+            figure_view("histograms", *_rendered(histograms_figure(run.rows)))]
     keys = ["sample"] + run.input_columns + [PM, GM, F_L, col("least_damping_ratio", "1"), STABLE]
-    parts.append(f"<h3>Worst samples by {html.escape(meta['metric'])}</h3>")
-    parts.append(_table(keys + ["verification"], [[run.rows[i][k] for k in keys] + [
-        ("pass" if verification[i]["passed"] else "FAIL" + (f": {verification[i]['error']}" if verification[i]["error"] else ""))
-        if i in verification else "not rebuilt"] for i in worst]))
-    for i in worst:
-        if i not in verification:
-            continue
-        v = verification[i]
-        parts.append(f"<details {'open' if not v['passed'] else ''}><summary>sample {i}: "
-                     f"{sum(c['passed'] for c in v['checks'])}/{len(v['checks'])} checks pass"
-                     + (f", error {html.escape(v['error'])}" if v["error"] else "") + "</summary>")
-        parts.append(_table(["id", "quantity", "reference", "compared", "error", "tolerance", "passed"],
-                            [[c["id"], c["quantity"], f"{_fmt(c['reference']['value'])} ({c['reference']['formulation']})",
-                              f"{_fmt(c['compared']['value'])} ({c['compared']['formulation']})", c["error"],
-                              c["tolerance"], bool(c["passed"])] for c in v["checks"]]))
-        for fd in v["findings"]:
-            parts.append(f"<p class='finding {html.escape(fd['severity'])}'>{html.escape(fd['severity'])}: "
-                         f"{html.escape(fd['text'])}</p>")
-        for name, png in v["figures"].items():
-            parts.append(f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,"
-                         f"{base64.b64encode(png).decode()}'><figcaption>sample {i}: {html.escape(name)}</figcaption></figure>")
-        parts.append("</details>")
-    parts.append("</section>")
-    return "\n".join(parts)
+    table = {"columns": keys + ["verification"],
+             "rows": [[_cell(run.rows[i][k]) for k in keys] + [_cell(
+                 ("pass" if verification[i]["passed"] else "FAIL" + (f": {verification[i]['error']}"
+                                                                     if verification[i]["error"] else ""))
+                 if i in verification else "not rebuilt")] for i in worst]}
+    cls, text = headline(verdict, verification)
+    return render_page(
+        "sweep.html.j2", title="MASV parameter sweep report", verdict_class=cls, verdict_text=text,
+        summary_line=verdict_text(verdict), created=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        schema="", command=command or f"masv sweep --case {meta['case']}", case=meta["case"],
+        description=(f"{len(run.rows)} samples ({meta['method']}, seed {meta['seed']}), {n_err} failed to build; "
+                     f"{run.n_workers} Dask worker(s) at {run.scheduler}, {run.wall_s:.1f} s.  Parameters: "
+                     + ", ".join(run.input_columns) + "."),
+        n_samples=len(run.rows), n_error=n_err, n_unstable=n_unst,
+        n_not_tolerated=sum(1 for r in _ok(run.rows) if not _good(r, *req)),
+        n_verified=len(verification), n_verify_failed=sum(not v["passed"] for v in verification.values()),
+        figures=figs, metric=meta["metric"], t=table, columns=CHECK_COLUMNS,
+        samples=[_sample_view(i, verification[i]) for i in worst if i in verification])
 
 
-STYLE = """body{font-family:sans-serif;max-width:60em;margin:auto;padding:0 1em}img{max-width:100%}
-.scroll{overflow-x:auto}table{border-collapse:collapse;font-size:85%}td,th{border:1px solid #ccc;padding:2px 5px}
-.verdict{font-weight:bold;padding:.5em}.pass{background:#e6f4e6}.fail{background:#fbe3e3}
-.finding.critical{color:#a00;font-weight:bold}"""
+def _rendered(fig) -> tuple[bytes, str]:
+    return _png(fig), caption_of(fig)
 
 
-def write_html(path, section: str, title: str) -> Path:
+def write_html(path, text: str) -> Path:
+    """Write the page ``text`` (:func:`page_html`) to ``path``."""
     path = Path(path)
-    path.write_text(f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta name='viewport' "
-                    f"content='width=device-width, initial-scale=1'><title>{html.escape(title)}</title>"
-                    f"<style>{STYLE}</style></head><body>{section}</body></html>\n", encoding="utf-8")
+    path.write_text(text, encoding="utf-8")
     return path

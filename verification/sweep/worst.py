@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from masv.plots import caption_of
+
 from .engine import col
 from .variant import Variant, apply
 
@@ -83,7 +85,8 @@ def _png(fig) -> bytes:
 
 def verify_sample(case, settings, variant: Variant, params, values, row: dict) -> dict:
     """Rebuild one sample and run the cross-checks (module docstring).  Runs on a worker; returns
-    ``{"checks": [Check.as_dict()], "findings": [...], "figures": {name: png}, "passed", "error"}``."""
+    ``{"checks": [Check.as_dict()], "findings": [...], "figures": {name: png}, "captions": {name: text},
+    "passed", "error"}``."""
     from masv.analysis import load_resonance_modes, pendulum_modes
 
     from ..checks import CaseResult, absolute_check, relative_check
@@ -127,6 +130,7 @@ def verify_sample(case, settings, variant: Variant, params, values, row: dict) -
     return {"checks": [c.as_dict() for c in res.checks],
             "findings": [{"text": str(x), "severity": getattr(x, "severity", "info")} for x in res.findings],
             "figures": {name: _png(fig) for name, fig in res.figures.items()},
+            "captions": {name: caption_of(fig) for name, fig in res.figures.items()},
             "passed": res.error is None and all(c.passed for c in res.checks),
             "error": res.error or ""}
 
