@@ -1,9 +1,14 @@
-"""The HTML report in a real browser (Debian's chromium driven by playwright).
+"""The HTML pages in a real browser (Debian's chromium driven by playwright).
 
 Opens a report built from a real run (rs25-simplex through the runner) and a synthetic case with a
 failing check and a critical finding, at a desktop and at a phone-sized viewport, and fails on
 console errors, broken images, requests for anything outside the file, a hidden verdict, failing
-check, critical finding or figure, or a page wider than the screen.  Screenshots go to tmp_path.
+check, critical finding or figure, or a page wider than the screen.  Then every kind of page the
+command line writes, each generated once by its command on a small real run (verify: single-engine
+--quick; greenrun: single-engine --quick, one amplitude, a short dwell; sweep: rs25-simplex, 24
+samples), at 1400 and 400 px: the verdict above the fold, every image decoded, every link
+resolving, a caption under every figure, no table cut and no sideways scrolling.  Screenshots go
+to tmp_path.
 """
 from __future__ import annotations
 
@@ -20,7 +25,7 @@ from verification.report import write_report
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run"]
-VIEWPORTS = {"desktop": {"width": 1366, "height": 900}, "narrow": {"width": 390, "height": 844}}
+VIEWPORTS = {"desktop": {"width": 1400, "height": 900}, "narrow": {"width": 400, "height": 844}}
 
 
 def _need_browser():
@@ -102,6 +107,10 @@ def reports(tmp_path_factory):
 
 
 def _open(browser, path: Path, viewport):
+    return _open_page(browser, path / "report.html", viewport)
+
+
+def _open_page(browser, html: Path, viewport):
     page = browser.new_page(viewport=viewport)
     problems = []
     page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type in ("error", "warning")
@@ -111,7 +120,7 @@ def _open(browser, path: Path, viewport):
     external = []
     page.on("request", lambda r: external.append(r.url)
             if not (r.url.startswith("file://") or r.url.startswith("data:")) else None)
-    page.goto((path / "report.html").as_uri())
+    page.goto(html.as_uri())
     page.wait_for_load_state("load")
     return page, problems, external
 
@@ -195,5 +204,95 @@ def test_unstable_finding_is_never_under_an_all_passed_banner(browser, reports, 
         page.screenshot(path=str(shot), full_page=False)
         print(f"screenshot: {shot}")
         assert problems == [] and external == []
+    finally:
+        page.close()
+
+
+# --------------------------------------------------------------------------- every page kind
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    """``{kind: path of its HTML page}``, each written once by its own command."""
+    from verification.cli import main
+
+    root = tmp_path_factory.mktemp("pages")
+    spec = root / "sweep.toml"
+    spec.write_text("[sweep]\nsamples = 24\nseed = 5\nverify_worst = 1\n[[parameter]]\nname = 'load_stiffness_scale'\n"
+                    "distribution = 'uniform'\nlow = 0.05\nhigh = 3.0\n")
+    runs = {"verify": (["verify", "--case", "single-engine", "--quick", "--out", str(root / "verify")],
+                       root / "verify" / "report.html"),
+            "greenrun": (["greenrun", "--case", "single-engine", "--quick", "--amplitudes", "2e-4",
+                          "--dwell", "5,0.2,1,2,1,20", "--out", str(root / "greenrun")], root / "greenrun" / "report.html"),
+            "sweep": (["sweep", "--case", "rs25-simplex", "--spec", str(spec), "--workers", "1",
+                       "--out", str(root / "sweep")], root / "sweep" / "sweep.html")}
+    out = {}
+    for kind, (argv, page) in runs.items():
+        assert main(argv) in (0, 1), kind             # 1: a failing check is a result, still a page
+        assert page.exists(), kind
+        out[kind] = page
+    return out
+
+
+#: Per page kind, how its verdict starts.
+VERDICTS = {"verify": ("ALL PASSED", "NOT ALL PASSED", "ALL CHECKS PASSED"), "greenrun": ("GREEN RUN",),
+            "sweep": ("OCTAVE CLAIM",)}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("view", list(VIEWPORTS))
+@pytest.mark.parametrize("kind", list(VERDICTS))
+def test_every_page_kind_reads_at_desktop_and_phone_width(browser, pages, kind, view, tmp_path):
+    vp = VIEWPORTS[view]
+    page, problems, external = _open_page(browser, pages[kind], vp)
+    try:
+        verdict = page.locator("#verdict .verdict-text")
+        assert verdict.is_visible() and verdict.inner_text().startswith(VERDICTS[kind])
+        box = verdict.bounding_box()
+        assert box["y"] + box["height"] <= vp["height"], "the verdict is above the fold"
+        assert page.locator("#verdict .summary-line").inner_text().strip()
+        # every image decoded; every figure has a caption that says more than its file name
+        broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0))"
+                               ".map(i => i.alt)")
+        assert broken == []
+        figs = page.evaluate("Array.from(document.querySelectorAll('figure')).map(f => [f.dataset.figure || '', "
+                             "(f.querySelector('figcaption') || {textContent: ''}).textContent.trim()])")
+        assert figs, "the page has figures"
+        for name, caption in figs:
+            assert len(caption) > 40 and caption != name, (name, caption)
+        # every link resolves: in-page anchors to an element of the page, nothing outside it
+        hrefs = page.evaluate("Array.from(document.querySelectorAll('a[href]')).map(a => a.getAttribute('href'))")
+        for h in hrefs:
+            assert h.startswith("#"), h
+            assert page.evaluate("id => !!document.getElementById(id)", h[1:]), h
+        # nothing sideways: the page, and no table wider than its box (no column cut)
+        assert page.evaluate("document.documentElement.scrollWidth") <= vp["width"]
+        cut = page.evaluate("Array.from(document.querySelectorAll('.scroll')).filter(d => d.scrollWidth > "
+                            "d.clientWidth + 1).map(d => d.innerText.slice(0, 60))")
+        assert cut == []
+        # the error and tolerance of a check are on screen at either width
+        for label in ("error", "tolerance"):
+            cells = page.locator(f'table.checks td[data-label="{label}"]')
+            if cells.count():
+                cells.first.scroll_into_view_if_needed()
+                b = cells.first.bounding_box()
+                assert b["x"] >= 0 and b["x"] + b["width"] <= vp["width"] + 1, label
+        shot = tmp_path / f"{kind}-{view}.png"
+        page.screenshot(path=str(shot), full_page=False)
+        print(f"screenshot: {shot}")
+        assert problems == [] and external == []
+    finally:
+        page.close()
+
+
+@pytest.mark.slow
+def test_greenrun_page_counts_only_cases_and_has_no_empty_check_box(browser, pages):
+    page, _, _ = _open_page(browser, pages["greenrun"], VIEWPORTS["desktop"])
+    try:
+        counts = page.locator("#verdict .counts").inner_text()
+        assert "1 cases passed" in counts                   # single-engine; the summary section is not a case
+        assert page.locator("#overview tbody tr").count() == 1
+        heads = page.locator(".vhead").all_inner_texts()
+        assert not [h for h in heads if "0 checks" in h]
+        assert page.locator("section.summary-section .vhead").first.inner_text().strip() == "V12 figure"
     finally:
         page.close()

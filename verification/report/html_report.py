@@ -165,7 +165,7 @@ def render_html(results: list[CaseResult], doc: dict, figures: list[list[Rendere
     vclass, vtext = page.verdict or verdict(s)
     critical = [{"case": c["name"], "case_index": c["index"], "text": f["text"], "check_id": f["check_id"]}
                 for c in views for f in c["findings"] if f["severity"] == "critical"]
-    failing = [{"case": case.name, "case_index": i, "cells": check_cells(chk), "note": chk.note}
+    failing = [{"case": case.name, "case_index": i, "cells": check_cells(chk), "note": chk.note, "passed": False}
                for i, case in enumerate(results) for chk in case.checks if not chk.passed]
     errors = [{"case": case.name, "case_index": i, "first_line": (str(case.error).splitlines() or [""])[0]}
               for i, case in enumerate(results) if case.error is not None]

@@ -52,10 +52,16 @@ def preload_effect(f, res: CaseResult) -> None:
         "columns": ["V8 path (Exudyn)", "largest magnitude change, dB", "largest phase change, deg"], "rows": rows}
     if rows:
         w = max(rows, key=lambda r: r[1])
-        res.add_finding(f"preload effect (informational, not a check): linearising Exudyn about the loaded equilibrium "
+        w_deg = max(r[2] for r in rows)
+        # its severity by its size: beyond V8's tolerance the linearisation point matters more than V8's agreement
+        big = w[1] > tol.V8_MAG_DB or w_deg > tol.V8_PHASE_DEG
+        what = "not a check, larger than V8's tolerance" if big else "not a check"
+        res.add_finding(f"preload effect ({what}): linearising Exudyn about the loaded equilibrium "
                         f"instead of the reference configuration changes the V8 responses by at most {w[1]:.3g} dB "
-                        f"({w[0]}; phase {max(r[2] for r in rows):.3g} deg at most); V8 compares both models at the "
-                        "reference configuration with the loads' stiffness (SPEC 4.2), table preload_effect", "info", "V8")
+                        f"({w[0]}; phase {w_deg:.3g} deg at most; V8's tolerance {tol.V8_MAG_DB:g} dB / "
+                        f"{tol.V8_PHASE_DEG:g} deg); V8 compares both models at the "
+                        "reference configuration with the loads' stiffness (SPEC 4.2), table preload_effect",
+                        "warning" if big else "info", "V8")
 
 
 def largest_static_share(modal, partition):
