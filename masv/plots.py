@@ -76,8 +76,8 @@ def _margin_points(ax, f, ph, g, mg, color) -> None:
         y = float(np.interp(np.log(mg.phase_crossover_hz), lf, g))
         ax.plot([x, x], [y, 0.0], ":", color=color, lw=1.2)
         ax.plot(x, y, "s", color=color, ms=7, mfc="none", mew=1.6)
-        ax.annotate(f"GM {mg.gain_margin_db:.1f} dB\nat {mg.phase_crossover_hz:.3g} Hz", (x, y), xytext=(8, -22),
-                    textcoords="offset points", fontsize=8, color=color)
+        ax.annotate(f"GM {mg.gain_margin_db:.1f} dB\nat {mg.phase_crossover_hz:.3g} Hz", (x, y), xytext=(-8, 6),
+                    textcoords="offset points", fontsize=8, color=color, ha="right", va="bottom")
     if np.isfinite(mg.gain_crossover_hz) and f[0] <= mg.gain_crossover_hz <= f[-1]:
         x = float(np.interp(np.log(mg.gain_crossover_hz), lf, ph))
         crit = -180.0 + 360.0 * np.round((x + 180.0) / 360.0)
@@ -163,7 +163,8 @@ def ks_convergence(conv, title: str = "", caption: str = "") -> Figure:
     rows = int(np.ceil(m / cols))
     fig = Figure(figsize=(2.6 * cols + 0.8, 2.3 * rows + 1.2), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
-    styles = {"with exact residual": dict(ls="-", color="C0", lw=1.6), "truncated sum": dict(ls=":", color="C1", lw=1.4),
+    styles = {"with exact residual": dict(ls="-", color="C0", lw=1.6),
+              "truncated sum": dict(ls=":", color="C1", lw=1.4),
               "modes up to f_c": dict(ls="--", color="C2", lw=1.2),
               "every elastic mode static": dict(ls="-", color="0.35", lw=0.8)}
     for j, (ax, name) in enumerate(zip(axes, conv.actuator_names)):

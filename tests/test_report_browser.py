@@ -222,7 +222,8 @@ def pages(tmp_path_factory):
     runs = {"verify": (["verify", "--case", "single-engine", "--quick", "--out", str(root / "verify")],
                        root / "verify" / "report.html"),
             "greenrun": (["greenrun", "--case", "single-engine", "--quick", "--amplitudes", "2e-4",
-                          "--dwell", "5,0.2,1,2,1,20", "--out", str(root / "greenrun")], root / "greenrun" / "report.html"),
+                          "--dwell", "5,0.2,1,2,1,20", "--out", str(root / "greenrun")],
+                         root / "greenrun" / "report.html"),
             "sweep": (["sweep", "--case", "rs25-simplex", "--spec", str(spec), "--workers", "1",
                        "--out", str(root / "sweep")], root / "sweep" / "sweep.html")}
     out = {}

@@ -191,7 +191,8 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
         G.figure(results, amps),
         "Green Run: the apparent load-resonance notch against the command amplitude, one panel per case, one colour "
         "per term (friction, deadband, bearing, thrust, everything on): the Exudyn stepped sine (markers) and MASV's "
-        "describing functions (lines); a term that does not depend on the amplitude is a dotted horizontal line"), "V12")
+        "describing functions (lines); a term that does not depend on the amplitude is a dotted horizontal line"),
+        "V12")
     summary.settings.update({"cases": list(case_names), "nonlinear": source})
     reports.append(summary)
     return reports

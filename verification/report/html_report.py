@@ -7,7 +7,7 @@ section), then per case its findings (by severity, the words of ``formatting.SEV
 its checks grouped by verification id (V1-V13), each group with the figures that support it
 (``CaseResult.figure_checks``) under its table, failing checks first; figures with no id in a
 general section; settings, timings and provenance folded away (``<details>``).  Every figure has
-its caption (``masv.plots.caption_of``) under it.  Tables wrap to the page's width and, on a
+its caption (``masv.plots.caption_of``; else its title) under it.  Tables wrap to the page's width and, on a
 narrow screen, stack each row as label/value lines.  Figures are embedded as base64 PNG data URIs,
 the CSS is inline: the page needs nothing else.
 """
@@ -23,8 +23,6 @@ import jinja2
 import numpy as np
 
 from ..checks import CaseResult
-from masv.plots import caption_of
-
 from .formatting import (CHECK_COLUMNS, SEVERITY_WORDS, case_findings, cell, check_cells, figure_files, seconds,
                          summary, summary_line, total_time, verdict)
 from .results_json import json_safe
@@ -51,6 +49,8 @@ class RenderedFigure:
 def render_figures(results: list[CaseResult]) -> list[list[RenderedFigure]]:
     """Per case, every figure rendered to PNG (dpi ``FIGURE_DPI``) once: the page embeds these
     bytes and the report directory stores the same bytes as ``<case>/<figure>.png``."""
+    from masv.plots import caption_of          # (matplotlib only once there are figures to render)
+
     out = []
     for case, pairs in zip(results, figure_files(results)):
         rendered = []
@@ -67,7 +67,7 @@ def _title_of(fig) -> str:
     """A figure's suptitle or first axes title: the caption of a figure drawn without one."""
     sup = getattr(fig, "_suptitle", None)
     titles = [sup.get_text()] if sup is not None else []
-    titles += [ax.get_title() for ax in fig.axes]
+    titles += [ax.get_title() for ax in getattr(fig, "axes", [])]
     return next((t for t in titles if t), "")
 
 

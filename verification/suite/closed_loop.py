@@ -230,9 +230,9 @@ def _response_figures(hw, freqs, ins, outs, Hm, He, res: CaseResult) -> None:
     o0 = outs.index(sig.actuator_signal("x_a", first.name))
     res.add_figure("bode_x_a", plots.bode(freqs, {"MASV": Hm[:, o0, i0], "Exudyn": He[:, o0, i0]},
                                           f"x_a/i_c [{first.name}]", "m/A",
-                                          caption=f"V8: the direct stroke response x_a/i_c of {first.name}, MASV (solid) "
-                                                  f"and the Exudyn linearisation (dashed); their difference is the "
-                                                  f"V8 error figure's"), "V8")
+                                          caption=f"V8: the direct stroke response x_a/i_c of {first.name}, MASV "
+                                                  f"(solid) and the Exudyn linearisation (dashed); their difference "
+                                                  f"is the V8 error figure's"), "V8")
     err = {f"x_a[{first.name}]/i_c[{first.name}]": (Hm[:, o0, i0], He[:, o0, i0])}
     cross = {}
     eb = sig.beta(first.engine, "pitch")
@@ -253,7 +253,11 @@ def _response_figures(hw, freqs, ins, outs, Hm, He, res: CaseResult) -> None:
                                                         f"{first.name}, MASV (solid) and Exudyn linearised (dashed); "
                                                         f"V8 judges it against the direct path's level (error figure, "
                                                         f"bottom panel)"), "V8")
-        cross[f"x_a[{other}]/i_c[{first.name}]"] = (Hm[:, oc, i0], He[:, oc, i0], float(np.abs(Hm[:, o0, i0]).max()))
+    level = float(np.abs(Hm[:, o0, i0]).max())
+    for a in hw.actuators[1:1 + N_CROSS_PATHS]:           # every cross path V8 judges, in its metric
+        oc = outs.index(sig.actuator_signal("x_a", a.name))
+        if np.abs(Hm[:, oc, i0]).max() >= NO_COUPLING * level:
+            cross[f"x_a[{a.name}]/i_c[{first.name}]"] = (Hm[:, oc, i0], He[:, oc, i0], level)
     res.add_figure("v8_errors", figures.response_errors(
         freqs, err, tol.V8_MAG_DB, tol.V8_PHASE_DEG, tol.V8_DYNAMIC_RANGE_DB,
         "V8: Exudyn against MASV, in the metric of each check", cross=cross, tol_cross=tol.V8_CROSS_OF_DIRECT), "V8")

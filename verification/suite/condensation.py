@@ -33,35 +33,54 @@ def _grid(st) -> np.ndarray:
 def preload_effect(f, res: CaseResult) -> None:
     """Table ``preload_effect``: per V8 path, the largest magnitude (dB) and phase (deg) change
     between the loaded-equilibrium and the reference linearisation of Exudyn, where the reference
-    response is within ``V8_DYNAMIC_RANGE_DB`` of its peak."""
+    response is within ``V8_DYNAMIC_RANGE_DB`` of its peak, and the largest change over the peak of
+    the direct stroke response of the same command (V8's metric of a cross path).  The finding
+    states each path in V8's metric and is a warning when one exceeds V8's tolerance."""
     if f.linear is None or f.linear.ss_equilibrium is None:
         return
     freqs = _grid(f.settings)
-    pairs, _ = response_pairs(f.hardware)
+    pairs, direct = response_pairs(f.hardware)
     ins, outs = sorted({p[0] for p in pairs}), sorted({p[1] for p in pairs})
     H_ref = exudyn_response(f.linear.ss, freqs, ins, outs)
     H_eq = exudyn_response(f.linear.ss_equilibrium, freqs, ins, outs)
-    rows = []
+    direct_of = {i_name: outs.index(o_name) for i_name, o_name in direct}
+    rows, cross = [], []
     for i_name, o_name in pairs:
         i, o = ins.index(i_name), outs.index(o_name)
         if not np.any(np.abs(H_ref[:, o, i]) > 0):
             continue
         db, deg, _ = response_differences(H_ref[:, o, i], H_eq[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
-        rows.append([f"{o_name}/{i_name}", float(db), float(deg)])
+        of_direct = float(np.abs(H_eq[:, o, i] - H_ref[:, o, i]).max() / np.abs(H_ref[:, direct_of[i_name], i]).max())
+        rows.append([f"{o_name}/{i_name}", float(db), float(deg), of_direct])
+        if o_name.startswith("x_a[") and (i_name, o_name) not in direct:
+            cross.append(rows[-1])
     res.tables["preload_effect"] = {
-        "columns": ["V8 path (Exudyn)", "largest magnitude change, dB", "largest phase change, deg"], "rows": rows}
+        "columns": ["V8 path (Exudyn)", "largest magnitude change, dB", "largest phase change, deg",
+                    "largest change / direct peak"], "rows": rows}
     if rows:
-        w = max(rows, key=lambda r: r[1])
-        w_deg = max(r[2] for r in rows)
-        # its severity by its size: beyond V8's tolerance the linearisation point matters more than V8's agreement
-        big = w[1] > tol.V8_MAG_DB or w_deg > tol.V8_PHASE_DEG
-        what = "not a check, larger than V8's tolerance" if big else "not a check"
-        res.add_finding(f"preload effect ({what}): linearising Exudyn about the loaded equilibrium "
-                        f"instead of the reference configuration changes the V8 responses by at most {w[1]:.3g} dB "
-                        f"({w[0]}; phase {w_deg:.3g} deg at most; V8's tolerance {tol.V8_MAG_DB:g} dB / "
-                        f"{tol.V8_PHASE_DEG:g} deg); V8 compares both models at the "
-                        "reference configuration with the loads' stiffness (SPEC 4.2), table preload_effect",
-                        "warning" if big else "info", "V8")
+        _preload_finding([r for r in rows if r not in cross], cross, res)
+
+
+def _preload_finding(rows, cross, res: CaseResult) -> None:
+    """The preload effect in V8's metric of each path; a warning when one exceeds V8's tolerance."""
+    parts, big = [], False
+    if rows:
+        w, w_deg = max(rows, key=lambda r: r[1]), max(rows, key=lambda r: r[2])
+        big |= w[1] > tol.V8_MAG_DB or w_deg[2] > tol.V8_PHASE_DEG
+        parts.append(f"direct strokes and gimbal angles by at most {w[1]:.3g} dB ({w[0]}) and {w_deg[2]:.3g} deg "
+                     f"({w_deg[0]}) against V8's {tol.V8_MAG_DB:g} dB / {tol.V8_PHASE_DEG:g} deg")
+    if cross:
+        c = max(cross, key=lambda r: r[3])
+        c_db = max(cross, key=lambda r: r[1])
+        big |= c[3] > tol.V8_CROSS_OF_DIRECT
+        parts.append(f"cross-coupling strokes by at most {c[3]:.3g} of the direct level ({c[0]}) against V8's "
+                     f"{tol.V8_CROSS_OF_DIRECT:g} (in relative dB up to {c_db[1]:.3g} dB / {c_db[2]:.3g} deg on "
+                     f"{c_db[0]}, a coupling far below the direct response: not V8's metric)")
+    what = "not a check, larger than V8's tolerance" if big else "not a check, within V8's tolerance"
+    res.add_finding(f"preload effect ({what}): linearising Exudyn about the loaded equilibrium instead of the reference "
+                    f"configuration changes the " + "; ".join(parts) + "; V8 compares both models at the reference "
+                    "configuration with the loads' stiffness (SPEC 4.2), table preload_effect",
+                    "warning" if big else "info", "V8")
 
 
 def largest_static_share(modal, partition):
