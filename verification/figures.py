@@ -62,7 +62,7 @@ def response_errors(freqs_hz, pairs: dict, tol_db: float, tol_deg: float, dynami
         lo = min(float(e_all.min()) / 3.0, tol_cross * 1e-4) if e_all.size else tol_cross * 1e-4
         ax_c.set_ylim(lo, max(float(e_all.max()) * 3.0 if e_all.size else 0.0, tol_cross * 3.0))
         ax_c.set_ylabel("|difference| / direct peak")
-        ax_c.legend(fontsize="small")
+        ax_c.legend(fontsize="small", loc="best")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
     axes[-1].set_xlabel("frequency, Hz")
