@@ -62,8 +62,8 @@ def _verdict(**kw):
 
 
 def test_sweep_headline_is_the_octave_claim_and_the_cross_checks():
-    assert headline(_verdict(holds_strict=True, holds=True), {}) == ("pass", "OCTAVE CLAIM HOLDS OVER 6-12 HZ")
-    assert headline(_verdict(holds=True), {}) == ("pass", "OCTAVE CLAIM HOLDS OVER ABOUT 6-12 HZ")
+    assert headline(_verdict(holds_strict=True, holds=True), {}) == ("pass", "OCTAVE CLAIM HOLDS OVER 6-12 Hz")
+    assert headline(_verdict(holds=True), {}) == ("pass", "OCTAVE CLAIM HOLDS OVER ABOUT 6-12 Hz")
     assert headline(_verdict(), {}) == ("fail", "OCTAVE CLAIM DOES NOT HOLD ON THIS SWEEP")
     assert headline(_verdict(band_sampled=False), {})[0] == "error"
     cls, text = headline(_verdict(holds_strict=True, holds=True), {3: {"passed": False}, 4: {"passed": True}})

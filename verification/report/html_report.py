@@ -65,8 +65,7 @@ def render_figures(results: list[CaseResult]) -> list[list[RenderedFigure]]:
 
 def _title_of(fig) -> str:
     """A figure's suptitle or first axes title: the caption of a figure drawn without one."""
-    sup = getattr(fig, "_suptitle", None)
-    titles = [sup.get_text()] if sup is not None else []
+    titles = [fig.get_suptitle()] if hasattr(fig, "get_suptitle") else []
     titles += [ax.get_title() for ax in getattr(fig, "axes", [])]
     return next((t for t in titles if t), "")
 

@@ -234,9 +234,9 @@ def headline(verdict: dict, verification: dict) -> tuple[str, str]:
     else:
         lo, hi = verdict["band_hz"]
         if verdict["holds_strict"]:
-            cls, text = "pass", f"OCTAVE CLAIM HOLDS OVER {lo:g}-{hi:g} HZ"
+            cls, text = "pass", f"OCTAVE CLAIM HOLDS OVER {lo:g}-{hi:g} Hz"
         elif verdict["holds"]:
-            cls, text = "pass", f"OCTAVE CLAIM HOLDS OVER ABOUT {lo:g}-{hi:g} HZ"
+            cls, text = "pass", f"OCTAVE CLAIM HOLDS OVER ABOUT {lo:g}-{hi:g} Hz"
         else:
             cls, text = "fail", "OCTAVE CLAIM DOES NOT HOLD ON THIS SWEEP"
     bad = sum(not v["passed"] for v in verification.values())
