@@ -34,7 +34,7 @@ def preload_effect(f, res: CaseResult) -> None:
     """Table ``preload_effect``: per V8 path, the largest magnitude (dB) and phase (deg) change
     between the loaded-equilibrium and the reference linearisation of Exudyn, where the reference
     response is within ``V8_DYNAMIC_RANGE_DB`` of its peak, and the largest change over the peak of
-    the direct stroke response of the same command (V8's metric of a cross path).  The finding
+    the direct stroke response of the same command for the strokes (V8's metric of a cross path).  The finding
     states each path in V8's metric and is a warning when one exceeds V8's tolerance."""
     if f.linear is None or f.linear.ss_equilibrium is None:
         return
@@ -50,13 +50,15 @@ def preload_effect(f, res: CaseResult) -> None:
         if not np.any(np.abs(H_ref[:, o, i]) > 0):
             continue
         db, deg, _ = response_differences(H_ref[:, o, i], H_eq[:, o, i], tol.V8_DYNAMIC_RANGE_DB)
-        of_direct = float(np.abs(H_eq[:, o, i] - H_ref[:, o, i]).max() / np.abs(H_ref[:, direct_of[i_name], i]).max())
+        # a stroke's change over the direct stroke's peak (same unit, m/A); a gimbal angle has no such ratio
+        of_direct = (float(np.abs(H_eq[:, o, i] - H_ref[:, o, i]).max() / np.abs(H_ref[:, direct_of[i_name], i]).max())
+                     if o_name.startswith("x_a[") else "-")
         rows.append([f"{o_name}/{i_name}", float(db), float(deg), of_direct])
         if o_name.startswith("x_a[") and (i_name, o_name) not in direct:
             cross.append(rows[-1])
     res.tables["preload_effect"] = {
         "columns": ["V8 path (Exudyn)", "largest magnitude change, dB", "largest phase change, deg",
-                    "largest change / direct peak"], "rows": rows}
+                    "largest stroke change / direct stroke peak"], "rows": rows}
     if rows:
         _preload_finding([r for r in rows if r not in cross], cross, res)
 
