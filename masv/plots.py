@@ -31,15 +31,25 @@ def caption_of(fig) -> str:
 
 
 def bode(freqs_hz, responses: dict, title: str = "", unit: str = "", caption: str = "") -> Figure:
-    """Magnitude (dB) and phase (deg) of complex responses ``{label: H(f)}`` against frequency (Hz)."""
+    """Magnitude (dB) and phase (deg) of complex responses ``{label: H(f)}`` against frequency (Hz).
+
+    On a common grid the phase of every further curve is drawn on the 360-deg branch nearest the
+    first curve's: two responses whose zeros pass on opposite sides of a notch then differ by their
+    actual phase difference, not by a whole turn of unwrapping."""
     fig = Figure(figsize=(7, 5.5), layout="constrained")
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    first = None
     for i, (label, H) in enumerate(responses.items()):
         f = freqs_hz[label] if isinstance(freqs_hz, dict) else freqs_hz
         H = np.asarray(H)
         ls = _STYLES[i % len(_STYLES)]
+        ph = np.degrees(np.unwrap(np.angle(H)))
+        if first is None:
+            first = ph
+        elif not isinstance(freqs_hz, dict) and ph.shape == first.shape:
+            ph = first + (ph - first + 180.0) % 360.0 - 180.0
         ax_m.semilogx(f, 20 * np.log10(np.abs(H)), ls, label=label)
-        ax_p.semilogx(f, np.degrees(np.unwrap(np.angle(H))), ls, label=label)
+        ax_p.semilogx(f, ph, ls, label=label)
     ax_m.set_ylabel(f"magnitude, dB{' re ' + unit if unit else ''}")
     ax_p.set_ylabel("phase, deg")
     ax_p.set_xlabel("frequency, Hz")

@@ -115,3 +115,22 @@ def test_the_terminal_and_the_page_use_the_same_word_for_each_severity():
     text = format_table([case])
     for sev, word in SEVERITY_WORDS.items():
         assert f"{word}: a {sev} statement" in text
+
+
+def test_bode_draws_a_second_curve_on_the_first_curves_phase_branch():
+    """Zeros at s = -a +- j w0 against s = +a +- j w0 (mirror images): the same magnitude, and a
+    phase that np.unwrap sends a whole turn apart above the notch; drawn, the two differ by their
+    true phase difference, which is below 180 deg everywhere."""
+    f = np.geomspace(0.1, 10.0, 2000)
+    s = 2j * np.pi * f
+    w0, a = 2 * np.pi * 1.0, 0.05
+    lhp = (s ** 2 + 2 * a * s + w0 ** 2 + a ** 2) / (s + 1) ** 3
+    rhp = (s ** 2 - 2 * a * s + w0 ** 2 + a ** 2) / (s + 1) ** 3
+    raw = np.degrees(np.unwrap(np.angle(rhp)) - np.unwrap(np.angle(lhp)))
+    assert np.abs(raw).max() > 300                                  # what plain unwrapping would show
+    fig = plots.bode(f, {"left-half-plane zeros": lhp, "right-half-plane zeros": rhp})
+    ax_p = fig.axes[1]
+    y0, y1 = (ln.get_ydata() for ln in ax_p.get_lines()[:2])
+    true = np.degrees(np.angle(rhp / lhp))
+    np.testing.assert_allclose(y1 - y0, true, atol=1e-6)
+    assert np.abs(y1 - y0).max() <= 180.0

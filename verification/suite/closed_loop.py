@@ -244,16 +244,21 @@ def _response_figures(hw, freqs, ins, outs, Hm, He, res: CaseResult) -> None:
                                                        f"{first.name}, MASV (solid) and Exudyn linearised (dashed)"),
                        "V8")
         err[f"{eb}/i_c[{first.name}]"] = (Hm[:, ob, i0], He[:, ob, i0])
+    level = float(np.abs(Hm[:, o0, i0]).max())
     if len(hw.actuators) > 1:
         other = hw.actuators[1].name
         oc = outs.index(sig.actuator_signal("x_a", other))
-        res.add_figure("bode_cross", plots.bode(freqs, {"MASV": Hm[:, oc, i0], "Exudyn": He[:, oc, i0]},
-                                                f"cross-coupling x_a[{other}]/i_c[{first.name}]", "m/A",
-                                                caption=f"V8: cross-coupling, the stroke of {other} per command of "
-                                                        f"{first.name}, MASV (solid) and Exudyn linearised (dashed); "
-                                                        f"V8 judges it against the direct path's level (error figure, "
-                                                        f"bottom panel)"), "V8")
-    level = float(np.abs(Hm[:, o0, i0]).max())
+        fig = plots.bode(freqs, {"MASV": Hm[:, oc, i0], "Exudyn": He[:, oc, i0]},
+                         f"cross-coupling x_a[{other}]/i_c[{first.name}]", "m/A",
+                         caption=f"V8: cross-coupling, the stroke of {other} per command of {first.name}, MASV (solid) "
+                                 f"and Exudyn linearised (dashed).  V8 judges it against the direct path's level: the "
+                                 f"dotted red line is its tolerance, {tol.V8_CROSS_OF_DIRECT:g} of the peak of "
+                                 f"x_a/i_c [{first.name}]; a difference between the curves well below that line is "
+                                 f"within it (error figure, bottom panel)")
+        fig.axes[0].axhline(20 * np.log10(tol.V8_CROSS_OF_DIRECT * level), color="r", ls=":", lw=1,
+                            label=f"V8 tolerance: {tol.V8_CROSS_OF_DIRECT:g} x direct peak")
+        fig.axes[0].legend(fontsize="small")
+        res.add_figure("bode_cross", fig, "V8")
     for a in hw.actuators[1:1 + N_CROSS_PATHS]:           # every cross path V8 judges, in its metric
         oc = outs.index(sig.actuator_signal("x_a", a.name))
         if np.abs(Hm[:, oc, i0]).max() >= NO_COUPLING * level:
