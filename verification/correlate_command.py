@@ -132,7 +132,7 @@ def cmd_correlate(args) -> int:
     from . import correlate as C
     from . import correlate_quality as Q
     from .cli import _formulations, _progress
-    from .report import write_report
+    from .report import Page, write_report
 
     plan = check(args)
     case, names, act, meas = plan.case, plan.names, plan.actuator, plan.meas
@@ -149,8 +149,7 @@ def cmd_correlate(args) -> int:
     res = C.fit_target(target, meas, names)
     verdict = Q.assess(res, target, meas.notes)
     out = _result(case, act, meas, names, target, res, nominal, verdict, warnings, bearing)
-    page = {"title": TITLE, "verdict_class": verdict.verdict_class, "verdict_text": verdict.verdict_text,
-            "summary_line": verdict.summary_line}
+    page = Page(title=TITLE, verdict=(verdict.verdict_class, verdict.verdict_text), summary_line=verdict.summary_line)
     command = "masv " + " ".join(sys.argv[1:] if getattr(args, "argv", None) is None else args.argv)
     path = write_report([out], args.out, command=command, settings={"quick": args.quick, "cases": [case.name]},
                         force=args.force, progress=say, page=page)

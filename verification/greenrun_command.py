@@ -137,7 +137,7 @@ def cmd_greenrun(args) -> int:
     command = "masv " + " ".join(sys.argv[1:]) if getattr(args, "argv", None) is None else "masv " + " ".join(args.argv)
     path = write_report(reports, args.out, command=command,
                         settings={"quick": args.quick, "cases": [c.name for c in cases]}, force=args.force,
-                        progress=say)
+                        progress=say, page=page_of(reports, act, amps))
     for name, t in reports[-1].tables.items():
         print(name)
         print("  " + " | ".join(t["columns"]))
@@ -147,12 +147,40 @@ def cmd_greenrun(args) -> int:
     return 0 if all(r.passed for r in reports) else 1
 
 
+SUMMARY = "green run"
+
+
+def page_of(reports: list, act: str, amps) -> "Page":
+    """The Green Run page: its verdict is V12's (Exudyn's stepped sine against MASV's describing
+    functions, every term and amplitude); the summary section is not a case."""
+    from .report import Page
+
+    cases = [r for r in reports if r.name != SUMMARY]
+    checks = [c for r in cases for c in r.checks]
+    n_fail = sum(not c.passed for c in checks)
+    errors = [r.name for r in cases if r.error is not None]
+    if errors:
+        verdict = ("error", f"GREEN RUN INCOMPLETE: {', '.join(errors)} could not run to the end")
+    elif not checks:
+        verdict = ("error", "GREEN RUN: NO V12 CHECK RAN")
+    elif n_fail:
+        verdict = ("fail", f"GREEN RUN: {n_fail} OF {len(checks)} V12 CHECKS FAILED")
+    else:
+        verdict = ("pass", f"GREEN RUN: EXUDYN AND MASV AGREE ({len(checks)} V12 CHECKS PASSED)")
+    line = (f"apparent load resonance of {act} at {len(amps)} command amplitude(s) "
+            f"({', '.join(f'{a:g}' for a in amps)} A) on {len(cases)} case(s): {', '.join(r.name for r in cases)}; "
+            f"{len(checks) - n_fail} of {len(checks)} V12 checks passed")
+    return Page(title="MASV Green Run report", verdict=verdict, summary_line=line, summaries=(SUMMARY,))
+
+
 def report_results(results: dict, case_names: list, act: str, amps, dwell: dict, source: str,
                    accuracy_hz: float = 0.0) -> list:
     """The report sections of a green run's ``results`` (:func:`verification.greenrun.run`): per case
     the V12 checks of every term, then the summary (term-by-term table, ambient against hot fire and
     its parts, the explanation in words as findings, the figure).  ``accuracy_hz``: the stated
     accuracy of a difference of two identified notches (:func:`verification.greenrun.explain`)."""
+    from masv.plots import captioned
+
     from . import greenrun as G
     from .checks import CaseResult
     from .suite import nonlinear as V
@@ -171,7 +199,7 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
             "columns": ["term", *V.TABLE_COLUMNS], "rows": table_rows}
         r.settings.update({"actuator": act, "amplitudes_A": list(amps), "nonlinear": source, "dwell": dwell})
         reports.append(r)
-    summary = CaseResult("green run", "apparent notch against amplitude, ambient against hot fire, term by term")
+    summary = CaseResult(SUMMARY, "apparent notch against amplitude, ambient against hot fire, term by term")
     summary.tables["term by term: shift of the apparent notch from the reference's linear notch"] = \
         G.explanation(results, amps, case_names[0])
     if len(case_names) == 2:
@@ -186,7 +214,12 @@ def report_results(results: dict, case_names: list, act: str, amps, dwell: dict,
                             f"this is unresolved", "info", "V12")
     for text in G.explain(results, amps, case_names[0], case_names[1] if len(case_names) == 2 else None, accuracy_hz):
         summary.add_finding(text, "info", "V12")
-    summary.add_figure("greenrun_notch_vs_amplitude", G.figure(results, amps), "V12")
+    summary.add_figure("greenrun_notch_vs_amplitude", captioned(
+        G.figure(results, amps),
+        "Green Run: the apparent load-resonance notch against the command amplitude, one panel per case, one colour "
+        "per term (friction, deadband, bearing, thrust, everything on): the Exudyn stepped sine (markers) and MASV's "
+        "describing functions (lines); a term that does not depend on the amplitude is a dotted horizontal line"),
+        "V12")
     summary.settings.update({"cases": list(case_names), "nonlinear": source})
     reports.append(summary)
     return reports

@@ -159,12 +159,14 @@ def format_summary(results: list[CaseResult], width: int = SUMMARY_WIDTH) -> str
     return "\n".join(out) + "\n"
 
 
-def text_report(results: list[CaseResult], doc: dict, page: dict | None = None) -> str:
+def text_report(results: list[CaseResult], doc: dict, page=None) -> str:
     """``report.txt``: a header (schema, created, command) and the table with the case tables;
-    with ``page`` (a command's own title and verdict) its title, and its verdict last."""
+    with a ``page`` (``html_report.Page``) that has a verdict of its own, its title, and its
+    verdict last."""
     body = format_table(results, include_tables=True)
-    if page:
-        body = body.rstrip("\n").rsplit("\n", 1)[0] + f"\n{page['verdict_text']}: {page['summary_line']}\n"
-    title = page["title"] if page else "masv-verify report"
+    own = page is not None and page.verdict is not None
+    if own:
+        body = body.rstrip("\n").rsplit("\n", 1)[0] + f"\n{page.verdict[1]}: {page.summary_line or ''}\n"
+    title = page.title if own else "masv-verify report"
     return (f"{title} (schema {doc['schema']} v{doc['version']})\n"
             f"created: {doc['created']}\ncommand: {doc['command']}\n\n" + body)

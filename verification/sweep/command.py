@@ -148,8 +148,8 @@ def cmd_sweep(args) -> int:
 
     def build(d: Path) -> None:
         report.write_table(run, d, meta)
-        report.write_html(d / "sweep.html", report.html_section(run, verdict, worst, verification, meta),
-                          f"masv sweep: {case.name}")
+        report.write_html(d / "sweep.html", report.page_html(run, verdict, worst, verification, meta,
+                                                               "masv " + " ".join(sys.argv[1:])))
         (d / "sweep.json").write_text(dumps(summary) + "\n", encoding="utf-8")
 
     out = publish_tree(args.out, build, kind="sweep", force=args.force, progress=say)
