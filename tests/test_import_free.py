@@ -75,7 +75,7 @@ def test_free_round_trip(free_native, fmt, units, tmp_path):
     assert back.provenance["boundary"] == "free"
     assert abs(back.K - mesh.K).max() / abs(mesh.K).max() < 1e-12
     assert np.array_equal(back.node_sets["clamp"].nodes, mesh.node_sets["clamp"].nodes)
-    md = compute_modal_data(back, hw, n_modes=modal.omega.size, zeta=0.0, residual=True)
+    md = compute_modal_data(back, hw, n_modes=modal.n_eigenmodes, zeta=0.0, residual=True)
     assert md.n_body_modes == 6 and md.n_rigid == modal.n_rigid == 2 * len(hw.engines) + 6
     assert np.all(md.omega[:md.n_rigid] == 0.0)
     el = slice(md.n_rigid, None)
@@ -85,7 +85,13 @@ def test_free_round_trip(free_native, fmt, units, tmp_path):
     # gives bit-identical M and K; only the patch weights, renormalised on reading, move by
     # 2.8e-17), as the 8 zero eigenvalues dominate the shift-invert operator by 1e6 over the
     # elastic ones.  The clamped round trip (test_import_roundtrip) holds 1e-9 on all three.
-    assert np.max(np.abs(md.omega[el] - modal.omega[el]) / modal.omega[el]) < 1e-9
+    eig = slice(md.n_rigid, md.n_eigenmodes)
+    assert np.max(np.abs(md.omega[eig] - modal.omega[eig]) / modal.omega[eig]) < 1e-9
+    # the gimbal residual vectors (SPEC 4.6) are static shapes orthogonalised against the modes: they
+    # take the modes' sensitivity too (measured 3.4e-9 Nastran in-lbf-s, 1.8e-9 Abaqus SI), to 1e-8
+    rv = slice(md.n_eigenmodes, None)
+    assert md.n_residual_vectors == modal.n_residual_vectors > 0
+    assert np.max(np.abs(md.omega[rv] - modal.omega[rv]) / modal.omega[rv]) < 1e-8
     s = np.sign(np.sum(md.gamma[el] * modal.gamma[el], axis=1))
     assert np.abs(s[:, None] * md.gamma[el] - modal.gamma[el]).max() / np.abs(modal.gamma[el]).max() < 1e-8
     assert np.abs(md.R_res - modal.R_res).max() / np.abs(modal.R_res).max() < 1e-8

@@ -43,7 +43,10 @@ def test_scaled_modal_data_is_the_rebuilt_fem(built):
     np.testing.assert_allclose(md.omega[n_r:], ref.omega[n_r:], rtol=1e-8)        # omega -> sqrt(s) omega
     np.testing.assert_allclose(md.omega[n_r:], np.sqrt(S) * base.modal.omega[n_r:], rtol=1e-14)
     np.testing.assert_allclose(md.R_res, ref.R_res, rtol=1e-6, atol=1e-9 * np.abs(ref.R_res).max())   # R_res / s
-    np.testing.assert_allclose(md.S_res, ref.S_res, rtol=1e-6, atol=1e-9 * np.abs(ref.S_res).max())
+    # S_res is rounding with the gimbal residual vectors (SPEC 4.6): compare on the scale of the gimbal's static gain
+    el = slice(n_r, None)
+    S_scale = max(np.abs(e.psi_tilde[:, el] @ (ref.gamma[el] / ref.omega[el, None] ** 2)).max() for e in ref.engines)
+    np.testing.assert_allclose(md.S_res, ref.S_res, rtol=1e-6, atol=1e-9 * S_scale)
     # shapes are the same up to the sign of each elastic mode: compare |gamma|
     np.testing.assert_allclose(np.abs(md.gamma), np.abs(ref.gamma), rtol=1e-6, atol=1e-9 * np.abs(ref.gamma).max())
     assert [e.thrust for e in md.engines] == [THRUST] * len(ref.engines) == [e.thrust for e in ref.engines]
