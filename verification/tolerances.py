@@ -18,6 +18,11 @@ V3_BEAM_REL = 0.02
 V3_MASS_REL = 1e-9
 #: V4: exact residual flexibility against the sum over all modes (small FEM), relative to max entry.
 V4_REL = 1e-8
+#: V4, the gimbal ports (SPEC 4.6): modes + residual vectors against the dense all-mode sum of the
+#: gimbal rows (rotations and translations of very different size).  The dense reference's own
+#: rounding is the limit: measured 9.0e-11 on the clamped single engine, 1.5e-8 on the free one
+#: (its 8 zero eigenvalues) and 6e-8 with the RBE3 fitting (tests/test_fem_modes.py).
+V4_PORT_REL = 1e-7
 #: V5: geometry (attach points m, lines of action, moment arms, rigid-mode gamma): to rounding.
 V5_ABS_M = 1e-9
 V5_REL = 1e-9

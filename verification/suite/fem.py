@@ -203,7 +203,7 @@ def v4(hw, res: CaseResult, system=None):
     err = float(np.abs(C_md - C_all).max() / np.abs(C_all).max())
     res.checks.append(bound_check("V4", f"gimbal-port compliance: {md.n_eigenmodes - nr} modes + {md.n_residual_vectors} "
                                   f"residual vectors vs all {w2.size - nr} modes ({hw.name})", "1", err, "relative",
-                                  tol.V4_REL, "dense sum over all elastic modes", "modes + gimbal residual vectors (SPEC 4.6)",
+                                  tol.V4_PORT_REL, "dense sum over all elastic modes", "modes + gimbal residual vectors (SPEC 4.6)",
                                   note="relative rotation, engine rotation and translation at every gimbal, every load "
                                        "pair; max entry error / max entry"))
 
