@@ -14,8 +14,12 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
+from urllib.parse import unquote, urlparse
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
@@ -225,7 +229,9 @@ def pages(tmp_path_factory):
                           "--dwell", "5,0.2,1,2,1,20", "--out", str(root / "greenrun")],
                          root / "greenrun" / "report.html"),
             "sweep": (["sweep", "--case", "rs25-simplex", "--spec", str(spec), "--workers", "1",
-                       "--out", str(root / "sweep")], root / "sweep" / "sweep.html")}
+                       "--out", str(root / "sweep")], root / "sweep" / "sweep.html"),
+            "correlate": (["correlate", "--case", "rs25-simplex", "--measured", str(_simplex_measurement(root)),
+                           "--fit", "K_L", "--out", str(root / "correlate")], root / "correlate" / "report.html")}
     out = {}
     for kind, (argv, page) in runs.items():
         assert main(argv) in (0, 1), kind             # 1: a failing check is a result, still a page
@@ -234,9 +240,24 @@ def pages(tmp_path_factory):
     return out
 
 
+def _simplex_measurement(root: Path) -> Path:
+    """``x_a/i_c`` of the simplex model (SPEC 3) with 1 % seeded noise, as a CSV with stated units."""
+    from verification import correlate
+    from verification.cases import load_case
+
+    f = np.geomspace(1.0, 30.0, 120)
+    H = correlate.simplex_target(*load_case("rs25-simplex").simplex).response(f, {})
+    rng = np.random.default_rng(3)
+    H = H * (1 + 0.01 * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size)))
+    path = root / "measured.csv"
+    path.write_text("frequency [Hz],magnitude [m/A],phase [deg]\n"
+                    + "".join(f"{a:.6g},{abs(h):.8g},{np.degrees(np.angle(h)):.6g}\n" for a, h in zip(f, H)))
+    return path
+
+
 #: Per page kind, how its verdict starts.
 VERDICTS = {"verify": ("ALL PASSED", "NOT ALL PASSED", "ALL CHECKS PASSED"), "greenrun": ("GREEN RUN",),
-            "sweep": ("OCTAVE CLAIM",)}
+            "sweep": ("OCTAVE CLAIM",), "correlate": ("FIT WITHIN THE NOISE",)}
 
 
 @pytest.mark.slow
@@ -295,5 +316,47 @@ def test_greenrun_page_counts_only_cases_and_has_no_empty_check_box(browser, pag
         heads = page.locator(".vhead").all_inner_texts()
         assert not [h for h in heads if "0 checks" in h]
         assert page.locator("section.summary-section .vhead").first.inner_text().strip() == "V12 figure"
+    finally:
+        page.close()
+
+
+# --------------------------------------------------------------------------- the docs site
+
+#: Pages of the documentation site read in the browser: the home page, a guide page with tables,
+#: the checks, and the generated CLI reference (the widest tables and code).
+DOC_PAGES = ("index.html", "guide/choices/index.html", "guide/checks/index.html", "reference/cli/index.html")
+
+
+@pytest.fixture(scope="module")
+def docs_site(tmp_path_factory):
+    pytest.importorskip("mkdocs")
+    out = tmp_path_factory.mktemp("site")
+    root = Path(__file__).resolve().parent.parent
+    subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "--site-dir", str(out)],
+                   cwd=root, check=True)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("view", list(VIEWPORTS))
+@pytest.mark.parametrize("rel", DOC_PAGES)
+def test_docs_pages_read_at_desktop_and_phone_width(browser, docs_site, rel, view):
+    """No sideways scrolling of the page, every image decoded, every link inside the site resolving
+    to a file of it, nothing loaded from elsewhere."""
+    vp = VIEWPORTS[view]
+    page, _, external = _open_page(browser, docs_site / rel, vp)
+    try:
+        assert page.evaluate("document.documentElement.scrollWidth") <= vp["width"], rel
+        broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0))"
+                               ".map(i => i.src)")
+        assert broken == []
+        urls = page.evaluate("Array.from(document.querySelectorAll('a[href]')).map(a => a.href)")
+        for u in urls:
+            parsed = urlparse(u)
+            if parsed.scheme != "file":
+                continue
+            target = Path(unquote(parsed.path))
+            assert target.exists() or (target / "index.html").exists(), (rel, u)
+        assert external == []
     finally:
         page.close()

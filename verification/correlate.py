@@ -387,4 +387,9 @@ def figure(meas: Measured, H_nominal: np.ndarray, result: Fit, title: str = ""):
     ax_m.legend(fontsize=8)
     ax_r.legend(fontsize=8)
     ax_m.set_title(title)
-    return fig
+    from masv.plots import captioned
+
+    return captioned(fig, "Correlation: the measured stroke per command x_a/i_c (dots) against the model with its "
+                          "nominal parameters (dashed) and with the fitted ones (solid), magnitude and phase; bottom: "
+                          "the magnitude of the model over the measurement in dB (the verdict judges the RMS relative "
+                          "error of the complex response against the noise estimate)")
