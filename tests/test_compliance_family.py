@@ -21,9 +21,9 @@ from fem_models.system import assemble_system
 from masv.analysis import load_resonance_frequencies_hz, pendulum_modes
 from verification.cases import load_case
 from verification.formulations import build_masv_model
+from verification.suite.structure import rigid_actuator_frequencies_hz
 
 SCALES = (1.0, 0.3, 0.1, 0.01)
-RIGID = 1e8            # rigid actuators in the full FEM: springs RIGID x K_ac
 
 pytestmark = pytest.mark.slow
 
@@ -51,7 +51,7 @@ def _member(scale, **kw):
     K_ac = np.array([a.params.K_ac for a in hw.actuators])
     n_g = with_vectors.n_gimbal_modes
     ref_p = full_fem_frequencies_hz(system, n_g, actuator_stiffness=K_ac, loads=True)
-    ref_l = full_fem_frequencies_hz(system, n_g, actuator_stiffness=RIGID * K_ac, loads=True)
+    ref_l = rigid_actuator_frequencies_hz(system, K_ac, n_g)
     return dict(st=st, hw=hw, mesh=mesh, modal=with_vectors, paper=paper, ref_p=ref_p, ref_l=ref_l)
 
 

@@ -51,12 +51,17 @@ def test_round_trip(native, fmt, units, tmp_path):
     assert _rel(again.K, back.K) == 0.0
     md = compute_modal_data(again, hw, n_modes=modal.n_eigenmodes, zeta=0.0, residual=True)
     el = modal.omega > 1e-3
-    assert np.abs(md.omega[el] - modal.omega[el]).max() / modal.omega[el].min() < 1e-9
+    eig = el & (np.arange(modal.n_modes) < modal.n_eigenmodes)
+    assert np.abs(md.omega[eig] - modal.omega[eig]).max() / modal.omega[el].min() < 1e-9
     # mode shapes have arbitrary signs: compare gamma row by row up to sign
     s = np.sign(np.sum(md.gamma * modal.gamma, axis=1))
     s[s == 0] = 1
     g_el = modal.gamma[el]
-    assert np.abs(s[el, None] * md.gamma[el] - g_el).max() / np.abs(g_el).max() < 1e-9
+    assert np.abs(s[eig, None] * md.gamma[eig] - modal.gamma[eig]).max() / np.abs(g_el).max() < 1e-9
+    # the gimbal residual vectors (SPEC 4.6), static shapes orthogonalised against the modes, take
+    # their sensitivity too: to 1e-8 (measured 1.5e-10 / 0.075 = 2.0e-9 on the core stage)
+    assert np.abs(md.omega[~eig & el] / modal.omega[~eig & el] - 1).max() < 1e-8
+    assert np.abs(s[el, None] * md.gamma[el] - g_el).max() / np.abs(g_el).max() < 1e-8
     # the whole stroke compliance to 1e-9; R_res, the part neither the modes nor the gimbal residual
     # vectors carry, is a difference of it and loses a digit (measured 1.0e-9 and 1.2e-9 of itself)
     C = md.R_res + md.gamma[el].T @ (md.gamma[el] / md.omega[el, None] ** 2)

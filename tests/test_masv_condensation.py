@@ -129,7 +129,10 @@ def hotfire_quick():
     # inertia (paper Section 4), not the thrust; V8 compares with Exudyn, not with this reference.
     # f_c = 100 Hz, the case's cutoff when this was measured (the case's 250 Hz, above the
     # actuator-attachment modes, would leave no static modes among 24: docs/guide/choices.md).
-    st = dataclasses.replace(case.settings(True), fem_modes=24, cutoff_hz=100.0)
+    # Eigenmodes only (no gimbal residual vectors, SPEC 4.6): the vectors would join the static set
+    # with the gimbal ports' compliance, and their neglected inertia (0.44 dB on x_a[E1-yaw],
+    # measured) would mask the thrust terms this test is about.
+    st = dataclasses.replace(case.settings(True), fem_modes=24, cutoff_hz=100.0, gimbal_residual=False)
     f = build(case, st, exudyn=False, kinematics=False)
     return f.hardware, st, f.modal, static_damping_of(f.modal, st)
 

@@ -50,14 +50,17 @@ def _perturb(monkeypatch, how):
     original = modes.compute_modal_data
 
     def perturbed(*a, **k):
-        md = original(*a, **k)
+        out = original(*a, **k)
+        md, modes_ = out if isinstance(out, tuple) else (out, None)
         g = md.gamma.copy()
         if how == "gamma_sign":
             g[:, 0] *= -1.0
         elif how == "moment_arm":
             g[: md.n_rigid, 0] *= 1.1
-        return ModalData(md.omega, md.zeta, g, md.actuator_names, md.actuator_engine, md.engines,
-                         md.R_res, md.S_res, md.gravity, md.rigid_tol_hz, md.provenance)
+        md = ModalData(md.omega, md.zeta, g, md.actuator_names, md.actuator_engine, md.engines,
+                       md.R_res, md.S_res, md.gravity, md.rigid_tol_hz, md.provenance,
+                       n_residual_vectors=md.n_residual_vectors)
+        return md if modes_ is None else (md, modes_)
     monkeypatch.setattr(modes, "compute_modal_data", perturbed)
 
 

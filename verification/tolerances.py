@@ -82,13 +82,11 @@ V8_DYNAMIC_RANGE_DB = 40.0
 V9_RMS_OF_PEAK = 0.02
 #: V10: with the exact residual the error must not grow with the cutoff (slack for rounding).
 V10_MONOTONE_SLACK = 1e-9
-#: V10, FEM mode count: the error must not grow with the count beyond this fraction of itself plus
-#: this absolute floor, a thousandth of V6's tolerance.  Below it the error is the quasi-static
-#: treatment of the modes above f_c, which moves a little as modes are added (which modes are
-#: static changes with the count): measured 1.1e-7 -> 1.4e-7 from 10 to 20 modes on a beam/shell
-#: thrust structure whose error with every mode dynamic falls monotonically.
+#: V10, FEM mode count, every computed mode dynamic: the error must not grow with the count beyond
+#: this fraction of itself plus this absolute floor (rounding of the eigen-solutions: the errors
+#: reach 1e-8 and below).
 V10_MODES_SLACK = 1e-3
-V10_MODES_FLOOR = 1e-6
+V10_MODES_FLOOR = 1e-8
 #: V10: the exact residual must be MORE accurate than truncation at every cutoff: its error at most
 #: 1/V10_RESIDUAL_GAIN of truncation's (measured ratios 1.4 at 60 Hz and 2.3 at 100-200 Hz on
 #: single-engine quick).  With the residual removed the ratio is exactly 1 and the check fails.

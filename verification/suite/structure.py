@@ -30,9 +30,22 @@ V6_CUTOFF_FRACTION = 0.25
 V6_EXUDYN_FRACTION = 0.5
 #: ... and at most this many elastic modes beyond the gimbal modes.
 V6_MAX_EXTRA_MODES = 8
-#: The full FEM's rigid actuators (load resonance, SPEC 4.3): springs this many times ``K_ac``; the
-#: actuator compliance left, 1e-8 of ``1/K_ac``, moves a load resonance by less than 1e-8 relative.
-RIGID_ACTUATOR_FACTOR = 1e8
+#: The full FEM's rigid actuators (load resonance, SPEC 4.3): springs of these multiples of ``K_ac``,
+#: extrapolated to infinite stiffness (Richardson: the frequency goes as ``f_inf + c / factor``).  A
+#: single stiffer penalty is not better: on the free single engine 1e8 ``K_ac`` puts the second load
+#: resonance 6.6e-4 off and 1e10 the first 0.16 off (the shift-invert operator's conditioning);
+#: 1e5 and 1e6, extrapolated, agree with MASV's rigid-actuator modes to 1.2e-7 there.
+RIGID_ACTUATOR_FACTORS = (1e5, 1e6)
+
+
+def rigid_actuator_frequencies_hz(system, K_ac, n: int) -> np.ndarray:
+    """The lowest ``n`` eigenfrequencies (Hz) of the full FEM with rigid actuators (module docstring)."""
+    from fem_models.modes import full_fem_frequencies_hz
+
+    (a1, a2) = RIGID_ACTUATOR_FACTORS
+    f1, f2 = (full_fem_frequencies_hz(system, n, actuator_stiffness=a * np.asarray(K_ac, float), loads=True)
+              for a in (a1, a2))
+    return (a2 * f2 - a1 * f1) / (a2 - a1)
 
 
 def loaded_load_compliance(modal) -> np.ndarray:
@@ -99,14 +112,11 @@ def v6(f, res: CaseResult) -> np.ndarray:
 
 
 def v6_load_resonance(f, res: CaseResult) -> np.ndarray:
-    """Load-resonance frequencies (actuators rigid, SPEC 4.3): MASV against the full FEM with the
-    actuators as springs of :data:`RIGID_ACTUATOR_FACTOR` ``K_ac``.  Returns the full-FEM ones (Hz)."""
-    from fem_models.modes import full_fem_frequencies_hz
-
+    """Load-resonance frequencies (actuators rigid, SPEC 4.3): MASV against the full FEM with rigid
+    actuators (:func:`rigid_actuator_frequencies_hz`).  Returns the full-FEM ones (Hz)."""
     modal, st = f.modal, f.settings
     n, nb = modal.n_gimbal_modes, modal.n_body_modes
-    f_fem = full_fem_frequencies_hz(f.system, n + nb, actuator_stiffness=RIGID_ACTUATOR_FACTOR * f.actuator_stiffness,
-                                    loads=True)[nb:]
+    f_fem = rigid_actuator_frequencies_hz(f.system, f.actuator_stiffness, n + nb)[nb:]
     fl = load_resonance_frequencies_hz(f.masv)
     for k in range(n):
         res.checks.append(relative_check("V6", f"load-resonance mode {k + 1} frequency (actuators rigid)", "Hz", f_fem[k],
