@@ -21,7 +21,11 @@ split into its parts (:func:`shift_parts`: the thrust, and how much each element
 interaction differ between the two cases; they sum to the shift exactly), with the explanation in
 words (:func:`explain`, from the same numbers).
 
-Nothing is cached: every number comes from the simulations of this run.
+Every number comes from the simulations of this run or, for a run resumed after an interruption,
+from the simulations of the interrupted run of the same command, kept as they completed
+(``store``: :mod:`verification.greenrun_store`); each simulation is independent of the others (a
+fresh Exudyn model reset to its static equilibrium), so a resumed run has the numbers of an
+uninterrupted one.
 """
 from __future__ import annotations
 
@@ -72,26 +76,56 @@ def terms(nl: Nonlinear) -> dict[str, Nonlinear]:
     return out
 
 
+def term_amplitudes(term: str, amplitudes) -> list:
+    """The amplitudes a term is simulated at: all, or the middle one for an amplitude-independent term."""
+    return [amplitudes[len(amplitudes) // 2]] if term in LINEAR_TERMS else list(amplitudes)
+
+
+def units(case_names, nl: Nonlinear, amplitudes) -> list[tuple]:
+    """The simulations of a run, ``(case, term, amplitude)``, in the order :func:`run` does them."""
+    ts = terms(nl)
+    order = sorted(ts, key=lambda t: (t not in LINEAR_TERMS, t == "all"))
+    return [(name, t, a) for t in order for name in case_names for a in term_amplitudes(t, amplitudes)]
+
+
 def run(formulations: dict, nl: Nonlinear, amplitudes, actuator: str | None = None, dwell: dict | None = None,
-        progress=None) -> dict:
+        progress=None, store=None) -> dict:
     """``{case: {term: rows}}`` (rows of :func:`verification.suite.nonlinear.run`) for every case's
-    formulations (``{case name: Formulations}``, built with ``exudyn=False``)."""
-    say = progress or (lambda s: None)
+    formulations (``{case name: Formulations}``, built with ``exudyn=False``).  ``store``
+    (:class:`verification.greenrun_store.GreenRunStore`): the simulations it holds are taken from it,
+    the others are simulated and kept in it as each completes."""
     ts = terms(nl)
     # cheapest first (linear terms, then the elements alone, then all on), case by case within a
     # term: a long run that is stopped has the thrust and single-element shifts already logged
-    order = sorted(ts, key=lambda t: (t not in LINEAR_TERMS, t == "all"))
     done = {name: {} for name in formulations}
-    for term in order:
-        amps = [amplitudes[len(amplitudes) // 2]] if term in LINEAR_TERMS else list(amplitudes)
-        for name, f in formulations.items():
-            say(f"{name}: {term} at {', '.join(f'{a:g}' for a in amps)} A")
-            hw = dataclasses.replace(f.hardware, nonlinear=ts[term])
-            done[name][term] = V.run(f, hw, amps, actuator=actuator, dwell=dwell, progress=progress)
-            if term in LINEAR_TERMS:
-                for r in done[name][term]:
-                    r["exudyn_linearised_notch_hz"] = linearised_notch_hz(f, hw, r["actuator"])
+    for name, term, _ in units(list(formulations), nl, amplitudes):
+        if term not in done[name]:
+            done[name][term] = _term_rows(formulations[name], name, term, ts[term], term_amplitudes(term, amplitudes),
+                                          actuator, dwell, progress, store)
     return {name: {t: done[name][t] for t in ts} for name in formulations}
+
+
+def _term_rows(f, name: str, term: str, elements: Nonlinear, amps: list, actuator, dwell, progress, store) -> list:
+    """The rows of one term on one case at ``amps``: the kept ones, the others simulated."""
+    say = progress or (lambda s: None)
+    kept = {a: store.get(name, term, a) for a in amps} if store is not None else {}
+    todo = [a for a in amps if kept.get(a) is None]
+    if len(todo) < len(amps):
+        say(f"{name}: {term} at {', '.join(f'{a:g}' for a in amps if a not in todo)} A: kept from an interrupted "
+            "run of this Green Run")
+    if not todo:
+        return [kept[a] for a in amps]
+    say(f"{name}: {term} at {', '.join(f'{a:g}' for a in todo)} A")
+    hw = dataclasses.replace(f.hardware, nonlinear=elements)
+
+    def complete(row):
+        if term in LINEAR_TERMS:
+            row["exudyn_linearised_notch_hz"] = linearised_notch_hz(f, hw, row["actuator"])
+        if store is not None:
+            store.put(name, term, row["amplitude_A"], row)
+
+    new = dict(zip(todo, V.run(f, hw, todo, actuator=actuator, dwell=dwell, progress=progress, on_row=complete)))
+    return [kept.get(a) or new[a] for a in amps]
 
 
 def linearised_notch_hz(f, hardware, actuator: str, band_hz=(1.0, 40.0)) -> float:

@@ -15,6 +15,10 @@ case with the V12 checks of every term and amplitude, and a section "green run" 
 term-by-term table, the ambient-against-hot-fire shift and its parts, the explanation in words
 (findings), the stepped sine's accuracy (the identified against the linearised Exudyn notch of the
 amplitude-independent terms) and the notch-against-amplitude figure.
+
+Each simulation is kept as it completes (:mod:`verification.greenrun_store`): a run interrupted
+(Ctrl-C, a kill) and started again with the same command takes the simulations it finds, says so
+on stderr, and simulates only the others; its report has the numbers of an uninterrupted run.
 """
 from __future__ import annotations
 
@@ -22,8 +26,9 @@ import sys
 
 
 def add_parser(sub, case_args) -> None:
-    s = sub.add_parser("greenrun", help="apparent load resonance against command amplitude, term by term "
-                                        "(friction, deadband, bearing, thrust), Exudyn against MASV describing functions")
+    hlp = ("apparent load resonance against command amplitude, term by term (friction, deadband, bearing, "
+           "thrust), Exudyn against MASV describing functions")
+    s = sub.add_parser("greenrun", help=hlp, description=hlp[:1].upper() + hlp[1:] + ". " + RESUME_HELP)
     case_args(s, many=True)
     s.add_argument("--nonlinear", help="TOML file with a [nonlinear] table (default: the case's, else the shipped "
                                        "representative Green Run set)")
@@ -38,6 +43,14 @@ def add_parser(sub, case_args) -> None:
     s.add_argument("--out", required=True, help="report directory")
     s.add_argument("--force", action="store_true", help="merge into a directory this tool did not write")
     s.set_defaults(func=cmd_greenrun)
+
+
+RESUME_HELP = ("Each stepped-sine simulation (a case, a term, an amplitude) is kept as it completes, in masv's cache "
+               "folder ($XDG_CACHE_HOME/masv/greenruns, else ~/.cache/masv/greenruns): a run interrupted by Ctrl-C or "
+               "a kill resumes when the same command is run again, which takes the kept simulations (saying so on "
+               "stderr), simulates only the others and writes the report of an uninterrupted run.  Nothing is reused "
+               "across a changed case, hardware, nonlinear element, amplitude, --dwell, --actuator, --quick or code "
+               "version.  The folder is removed once the report is written.")
 
 
 def parse_amplitudes(text: str) -> tuple:
@@ -103,7 +116,9 @@ def cmd_greenrun(args) -> int:
     from masv.validation import ValidationError
 
     from . import greenrun as G
+    from .checkpoint import kept_on_interrupt
     from .cli import _cases, _formulations, _progress
+    from .greenrun_store import GreenRunStore, greenrun_key
     from .report import preflight, write_report
 
     amps = parse_amplitudes(args.amplitudes)
@@ -119,7 +134,7 @@ def cmd_greenrun(args) -> int:
         if act not in c.hardware.actuator_names:
             raise ValidationError("--actuator", f"unknown actuator {act!r} in {c.name}; actuators: "
                                                 f"{list(c.hardware.actuator_names)}")
-    nl = cases[0].hardware.nonlinear
+    nl, path = cases[0].hardware.nonlinear, None
     source = f"case {cases[0].name}"
     if args.nonlinear or nl.off:
         path = args.nonlinear or G.DEFAULT_NONLINEAR
@@ -127,17 +142,24 @@ def cmd_greenrun(args) -> int:
     preflight(args.out, None, args.force)
     say = _progress(args)
     terms = G.terms(nl)
-    n_sim = sum(1 if t in G.LINEAR_TERMS else len(amps) for t in terms) * len(cases)
-    say(f"green run: {len(cases)} case(s) x terms {', '.join(terms)}: {n_sim} stepped-sine simulations of "
+    sims = G.units([c.name for c in cases], nl, amps)
+    say(f"green run: {len(cases)} case(s) x terms {', '.join(terms)}: {len(sims)} stepped-sine simulations of "
         f"{dwell['points']} dwells each (elements from {source})")
-    forms = {c.name: _formulations(c, args.quick, say) for c in cases}
-    results = G.run(forms, nl, amps, actuator=act, dwell=dwell, progress=say)
+    store = GreenRunStore(greenrun_key(cases, args.quick, nl, path, act, amps, dwell), progress=say)
+    kept = store.kept(sims)
+    if kept:
+        say(f"resuming: {kept} of {len(sims)} simulations were completed by an interrupted run of this Green Run "
+            f"(kept in {store.dir}); simulating the other {len(sims) - kept}")
+    with kept_on_interrupt(store, say, "simulations", "the Green Run"):
+        forms = {c.name: _formulations(c, args.quick, say) for c in cases}
+        results = G.run(forms, nl, amps, actuator=act, dwell=dwell, progress=say, store=store)
     reports = report_results(results, [c.name for c in cases], act, amps, dwell, source,
                              accuracy_hz=G.identification_accuracy_hz(results))
     command = "masv " + " ".join(sys.argv[1:]) if getattr(args, "argv", None) is None else "masv " + " ".join(args.argv)
     path = write_report(reports, args.out, command=command,
                         settings={"quick": args.quick, "cases": [c.name for c in cases]}, force=args.force,
                         progress=say, page=page_of(reports, act, amps))
+    store.remove()                               # the report is written: nothing left to resume
     for name, t in reports[-1].tables.items():
         print(name)
         print("  " + " | ".join(t["columns"]))

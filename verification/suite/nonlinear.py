@@ -107,11 +107,12 @@ def outside_range(hw, actuator, theta: float, d: float, omega: float | None = No
 
 
 def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell: dict | None = None,
-        band_hz=(1.0, 40.0), progress=None, exudyn_model=None) -> list[dict]:
+        band_hz=(1.0, 40.0), progress=None, exudyn_model=None, on_row=None) -> list[dict]:
     """The V12 programme on ``hardware`` (``f``'s mesh, modal data and settings): one row per amplitude.
 
     ``exudyn_model``: an already built Exudyn model of ``hardware`` (it is reset to the static
-    equilibrium by every simulation)."""
+    equilibrium by every simulation, so a row does not depend on the amplitudes simulated before
+    it).  ``on_row(row)`` is called as each amplitude's row is complete (it may add to the row)."""
     from multibody.exudyn_model import build_exudyn_model
 
     say = progress or (lambda s: None)
@@ -158,6 +159,8 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
         row["wall_s"] = time.perf_counter() - t0
         say(f"V12 {hardware.name} at {amp:g} A: Exudyn notch {row['exudyn_notch_hz']:.4f} Hz, MASV DF "
             f"{row['masv_df_notch_hz']:.4f} Hz ({row['wall_s']:.0f} s wall)")
+        if on_row is not None:
+            on_row(row)
         rows.append(row)
     return rows
 

@@ -11,54 +11,52 @@ sample's outputs depend only on its values, so the table is the one an uninterru
 (tested).  The folder is removed once the sweep's outputs are published.
 
 A part file that cannot be read (a kill during its write leaves only a temporary, never half a
-part) is ignored and its samples are evaluated again.
+part) is ignored and its samples are evaluated again.  The folder, the atomic writes and the
+removal are :mod:`verification.checkpoint`'s, shared with ``masv greenrun``.
 
 Test hook: ``MASV_TEST_SWEEP_STOP_AFTER=K`` sends SIGKILL to this process after K parts are
 written.
 """
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import os
-import shutil
-import signal
 from pathlib import Path
 
 import numpy as np
 
-from masv.files import atomic_path
+from ..checkpoint import PartStore, cache_root, digest
 
 FORMAT = "masv-sweep-part"
+STOP_ENV = "MASV_TEST_SWEEP_STOP_AFTER"
 
 
 def checkpoint_root() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "masv" / "sweeps"
+    return cache_root("sweeps")
 
 
 def sweep_key(case, quick: bool, params, values: np.ndarray, out_cols) -> str:
     """SHA-256 (hex) of what a sweep's rows depend on (module docstring)."""
-    from ..baseline import canonical_json, key_document
+    from ..baseline import key_document
 
     doc = {"format": FORMAT, "case": key_document(case, quick), "quick": bool(quick),
            "parameters": [repr(p) for p in params], "columns": list(out_cols),
            "values_sha256": hashlib.sha256(np.ascontiguousarray(values, dtype=float).tobytes()).hexdigest(),
            "shape": list(np.shape(values))}
-    return hashlib.sha256(canonical_json(doc).encode("ascii")).hexdigest()
+    return digest(doc)
 
 
 class Checkpoint:
     """The part files of one sweep (``key``) under ``root``."""
 
     def __init__(self, key: str, root: Path | None = None):
-        self.dir = (root or checkpoint_root()) / key[:32]
-        self._written = 0
+        self._store = PartStore("sweeps", key, root, stop_env=STOP_ENV)
+        self.dir = self._store.dir
 
     def load(self, n: int, n_cols: int) -> list:
         """The stored parts as ``(indices, outputs, errors, (cpu_s, thread_cpu_s))``, each sample once."""
         parts, seen = [], set()
-        for p in sorted(self.dir.glob("part-*.npz")) if self.dir.is_dir() else ():
+        for p in self._store.paths("part-*.npz"):
             try:
                 with np.load(p, allow_pickle=False) as d:
                     idx, out = d["indices"].astype(int), d["outputs"]
@@ -75,16 +73,10 @@ class Checkpoint:
     def add(self, part) -> None:
         """Write one part (atomically)."""
         idx, out, err, cpu = part
-        self.dir.mkdir(parents=True, exist_ok=True)
-        path = self.dir / f"part-{int(np.min(idx)):09d}-{os.getpid()}-{self._written}.npz"
-        with atomic_path(path, suffix=".npz") as tmp:
+        name = f"part-{int(np.min(idx)):09d}-{os.getpid()}-{self._store.written}.npz"
+        with self._store.write(name, suffix=".npz") as tmp:
             np.savez(tmp, indices=np.asarray(idx, dtype=np.int64), outputs=np.asarray(out, dtype=float),
                      errors=np.asarray(list(err), dtype=str), cpu=np.asarray(cpu, dtype=float))
-        self._written += 1
-        stop = os.environ.get("MASV_TEST_SWEEP_STOP_AFTER")
-        if stop and self._written >= int(stop):
-            os.kill(os.getpid(), signal.SIGKILL)
 
     def remove(self) -> None:
-        with contextlib.suppress(OSError):
-            shutil.rmtree(self.dir)
+        self._store.remove()

@@ -14,7 +14,6 @@ the table an uninterrupted run writes.
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import os
 import sys
@@ -84,18 +83,8 @@ def _checkpoint(case, quick, params, values, variant, say):
     return saved
 
 
-@contextlib.contextmanager
-def _kept_on_interrupt(saved, say):
-    try:
-        yield
-    except BaseException as exc:         # Ctrl-C, SIGTERM, a lost scheduler: the samples stay
-        if saved.dir.is_dir():
-            say(f"\nthe completed samples are kept in {saved.dir}: the same command resumes the sweep "
-                f"({type(exc).__name__})")
-        raise
-
-
 def cmd_sweep(args) -> int:
+    from ..checkpoint import kept_on_interrupt
     from ..cli import _cases, dumps
     from . import report
     from .engine import dask_client, run_dask
@@ -126,7 +115,7 @@ def cmd_sweep(args) -> int:
     if args.scheduler is None and args.workers > (os.cpu_count() or 1):
         say(f"warning: --workers {args.workers} on a machine of {os.cpu_count()} cores: the workers share the "
             "cores (no faster than one per core, and each holds its own memory)")
-    with dask_client(args.scheduler, args.workers) as client, _kept_on_interrupt(saved, say):
+    with dask_client(args.scheduler, args.workers) as client, kept_on_interrupt(saved, say, "samples", "the sweep"):
         say(f"Dask: {len(client.scheduler_info()['workers'])} worker(s) at {client.scheduler.address}")
         run = run_dask(variant, params, values, client=client, progress=ProgressBar(), checkpoint=saved)
         worst = worst_indices(run.rows, metric, k_worst)
