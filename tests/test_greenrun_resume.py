@@ -15,7 +15,7 @@ import pytest
 
 from fem_models.hardware.nonlinear import GimbalFriction, Nonlinear
 from verification.cases import load_case
-from verification.checkpoint import source_sha256
+from verification.checkpoint import kept_on_interrupt, source_sha256
 from verification.greenrun_store import GreenRunStore, greenrun_key
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,7 +37,8 @@ def test_a_kept_row_reads_back_bit_for_bit_and_only_for_its_own_simulation(tmp_p
     assert s.get("single-engine", "friction", 1e-4) is None          # another amplitude
     assert s.get("single-engine", "deadband", 2e-4) is None          # another term
     assert s.get("other-case", "friction", 2e-4) is None
-    assert s.kept([("single-engine", "friction", 2e-4), ("single-engine", "linear", 2e-4)]) == 1
+    assert s.missing([("single-engine", "friction", 2e-4), ("single-engine", "linear", 2e-4)]) == \
+        [("single-engine", "linear", 2e-4)]
     part = next(s.dir.glob("sim-*.json"))
     part.write_text(part.read_text()[:40])                           # a truncated part: not taken
     assert s.get("single-engine", "friction", 2e-4) is None
@@ -54,6 +55,17 @@ def test_a_store_that_cannot_be_written_warns_once_and_the_run_goes_on(tmp_path)
     s.put("single-engine", "friction", 2e-4, {"amplitude_A": 2e-4})
     assert len(said) == 1 and said[0].startswith("warning: the completed simulations cannot be kept")
     assert s.get("single-engine", "linear", 2e-4) is None and blocked.read_text() == ""
+
+
+def test_an_interrupted_run_says_where_its_simulations_are_kept(tmp_path):
+    said = []
+    s = GreenRunStore("ab" * 32, root=tmp_path)
+    with pytest.raises(KeyboardInterrupt), kept_on_interrupt(s, said.append, "simulations", "the Green Run"):
+        s.put("single-engine", "linear", 2e-4, {"amplitude_A": 2e-4})
+        raise KeyboardInterrupt                                       # Ctrl-C
+    assert said == [f"\nthe completed simulations are kept in {s.dir}: the same command resumes the Green Run "
+                    "(KeyboardInterrupt)"]
+    assert s.get("single-engine", "linear", 2e-4) == {"amplitude_A": 2e-4}
 
 
 def _key(case, **change):
@@ -155,5 +167,14 @@ def test_a_killed_green_run_resumes_with_the_same_results(tmp_path):
     assert whole.stderr.count("V12 single-engine: stepped sine at") == 3
     a, b = _numbers(tmp_path / "resumed" / "results.json"), _numbers(tmp_path / "whole" / "results.json")
     assert a == b
+
+    # killed once every simulation is kept, before the report: the rerun simulates nothing, builds no model
+    late = _greenrun(tmp_path, "late", cache="cache-late", MASV_TEST_GREENRUN_STOP_AFTER="3")
+    assert late.returncode == -9 and not (tmp_path / "late").exists(), late.stderr[-2000:]
+    late = _greenrun(tmp_path, "late", cache="cache-late")
+    assert late.returncode == whole.returncode, late.stderr[-2000:]
+    assert "resuming: 3 of 3 simulations" in late.stderr and "simulating the other 0" in late.stderr
+    assert "stepped sine at" not in late.stderr and "netgen: meshing" not in late.stderr
+    assert _numbers(tmp_path / "late" / "results.json") == b
     checks = a[1]
     assert len(checks) == 3 and all(math.isfinite(v) for c in checks for v in c[1:3])

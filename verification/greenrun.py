@@ -93,7 +93,8 @@ def run(formulations: dict, nl: Nonlinear, amplitudes, actuator: str | None = No
     """``{case: {term: rows}}`` (rows of :func:`verification.suite.nonlinear.run`) for every case's
     formulations (``{case name: Formulations}``, built with ``exudyn=False``).  ``store``
     (:class:`verification.greenrun_store.GreenRunStore`): the simulations it holds are taken from it,
-    the others are simulated and kept in it as each completes."""
+    the others are simulated and kept in it as each completes (a case whose simulations it holds
+    all may have ``None`` for its formulations)."""
     ts = terms(nl)
     # cheapest first (linear terms, then the elements alone, then all on), case by case within a
     # term: a long run that is stopped has the thrust and single-element shifts already logged

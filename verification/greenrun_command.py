@@ -146,12 +146,14 @@ def cmd_greenrun(args) -> int:
     say(f"green run: {len(cases)} case(s) x terms {', '.join(terms)}: {len(sims)} stepped-sine simulations of "
         f"{dwell['points']} dwells each (elements from {source})")
     store = GreenRunStore(greenrun_key(cases, args.quick, nl, path, act, amps, dwell), progress=say)
-    kept = store.kept(sims)
-    if kept:
-        say(f"resuming: {kept} of {len(sims)} simulations were completed by an interrupted run of this Green Run "
-            f"(kept in {store.dir}); simulating the other {len(sims) - kept}")
+    todo = store.missing(sims)
+    if len(todo) < len(sims):
+        say(f"resuming: {len(sims) - len(todo)} of {len(sims)} simulations were completed by an interrupted run of "
+            f"this Green Run (kept in {store.dir}); simulating the other {len(todo)}")
     with kept_on_interrupt(store, say, "simulations", "the Green Run"):
-        forms = {c.name: _formulations(c, args.quick, say) for c in cases}
+        # a case whose simulations are all kept needs no model
+        forms = {c.name: _formulations(c, args.quick, say) if any(u[0] == c.name for u in todo) else None
+                 for c in cases}
         results = G.run(forms, nl, amps, actuator=act, dwell=dwell, progress=say, store=store)
     reports = report_results(results, [c.name for c in cases], act, amps, dwell, source,
                              accuracy_hz=G.identification_accuracy_hz(results))

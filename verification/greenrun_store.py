@@ -99,9 +99,9 @@ class GreenRunStore:
                           "an interrupted run of this Green Run will start again from the beginning")
             self._failed = True
 
-    def kept(self, units) -> int:
-        """How many of ``units`` (``(case, term, amplitude)``) are kept."""
-        return sum(self.get(*u) is not None for u in units)
+    def missing(self, units) -> list:
+        """The ``units`` (``(case, term, amplitude)``) not kept."""
+        return [u for u in units if self.get(*u) is None]
 
     def remove(self) -> None:
         self._store.remove()
