@@ -23,9 +23,9 @@ words (:func:`explain`, from the same numbers).
 
 Every number comes from the simulations of this run or, for a run resumed after an interruption,
 from the simulations of the interrupted run of the same command, kept as they completed
-(``store``: :mod:`verification.greenrun_store`); each simulation is independent of the others (a
-fresh Exudyn model reset to its static equilibrium), so a resumed run has the numbers of an
-uninterrupted one.
+(``store``: :mod:`verification.greenrun_store`); each simulation is independent of the others
+(every one starts from the Exudyn model's static equilibrium, whether the model is new or has run
+other amplitudes before), so a resumed run has the numbers of an uninterrupted one.
 """
 from __future__ import annotations
 
@@ -84,6 +84,8 @@ def term_amplitudes(term: str, amplitudes) -> list:
 def units(case_names, nl: Nonlinear, amplitudes) -> list[tuple]:
     """The simulations of a run, ``(case, term, amplitude)``, in the order :func:`run` does them."""
     ts = terms(nl)
+    # cheapest first (linear terms, then the elements alone, then all on), case by case within a
+    # term: a long run that is stopped has the thrust and single-element shifts already logged
     order = sorted(ts, key=lambda t: (t not in LINEAR_TERMS, t == "all"))
     return [(name, t, a) for t in order for name in case_names for a in term_amplitudes(t, amplitudes)]
 
@@ -96,8 +98,6 @@ def run(formulations: dict, nl: Nonlinear, amplitudes, actuator: str | None = No
     the others are simulated and kept in it as each completes (a case whose simulations it holds
     all may have ``None`` for its formulations)."""
     ts = terms(nl)
-    # cheapest first (linear terms, then the elements alone, then all on), case by case within a
-    # term: a long run that is stopped has the thrust and single-element shifts already logged
     done = {name: {} for name in formulations}
     for name, term, _ in units(list(formulations), nl, amplitudes):
         if term not in done[name]:
