@@ -255,6 +255,9 @@ def import_model(interface, *, hardware=None) -> StructureMesh:
         hardware = load_hardware(interface.hardware)
     files = {k: str(v) for k, v in interface.model.items()}
     prov = {f"file.{k}": f"{Path(v).name} sha256 {_sha(Path(v))}" for k, v in files.items() if Path(v).is_file()}
+    if interface.format == "nastran" and interface.names.get("component") == "craig-bampton":
+        from .cb_mesh import cb_mesh
+        return cb_mesh(interface, hardware, prov)
     if interface.format == "nastran" and _matrix_route(interface):
         from .gset_mesh import gset_mesh
         return gset_mesh(interface, hardware, prov)

@@ -24,6 +24,10 @@ Layout (paths relative to the interface file)::
     # dofmap = "vehicle_uset.op2"     # optional: the matrices' rows (USET or EQEXIN OP2, or a
     # dofmap_set = "a"                #   grid,component CSV; fem_models.io.dofmap); without it the
     #                                 #   rows are the g-set (6 per grid) or 3 per grid, ids ascending
+    # component = "craig-bampton"     # optional: the matrices are a Craig-Bampton component (default
+    #                                 #   names MAA/KAA; dofmap required, an OP2's set "a" by default): b-set grids (6 DoF
+    #                                 #   each, in their CD frames) and q-set SPOINTs; every b-set grid
+    #                                 #   is a patch's grid (fem_models.io.cb_mesh)
 
     [model]                           # abaqus
     input = "vehicle.inp"             # *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET
@@ -83,7 +87,7 @@ from .units import UnitSystem, unit_system
 FORMATS = ("nastran", "abaqus")
 BOUNDARIES = ("clamped", "free")
 MODEL_KEYS = {"nastran": ({"bulk", "matrices"}, {"bulk", "matrices", "mass", "stiffness", "modes", "dofmap",
-                                                  "dofmap_set", "modes_dofmap", "modes_dofmap_set"}),
+                                                  "dofmap_set", "modes_dofmap", "modes_dofmap_set", "component"}),
               "abaqus": ({"input", "mass", "stiffness"}, {"input", "mass", "stiffness"})}
 WEIGHT_MODES = ("uniform", "area")
 
@@ -225,6 +229,12 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
     for k, v in data["model"].items():
         if not isinstance(v, str) or not v:
             raise ValidationError(f"model.{k}", f"expected a string, got {v!r}")
+        if fmt == "nastran" and k == "component":
+            if v != "craig-bampton":
+                raise ValidationError("model.component", f"expected 'craig-bampton' (MAA/KAA over b-set grids and "
+                                                         f"q-set scalar points), got {v!r}")
+            names[k] = v
+            continue
         if fmt == "nastran" and k in ("mass", "stiffness", "dofmap_set", "modes_dofmap_set"):
             names[k] = v.lower()
             names[f"{k}:written"] = v
@@ -232,8 +242,15 @@ def interface_from_dict(data: dict, base: Path = Path("."), source: str = "") ->
         p = Path(v)
         model[k] = p if p.is_absolute() else (Path(base) / p)
     if fmt == "nastran":
-        names.setdefault("mass", "mgg")
-        names.setdefault("stiffness", "kgg")
+        cb = names.get("component") == "craig-bampton"
+        if cb and "modes" in model:
+            raise ValidationError("model.modes", "a Craig-Bampton component carries its own modes (the q-set): no "
+                                                 "model.modes with model.component")
+        if cb and "dofmap" not in model:
+            raise ValidationError("model.dofmap", "a Craig-Bampton component needs the rows of MAA/KAA: a USET OP2 "
+                                                  "or a grid,component CSV (component 0 for the q-set's scalar points)")
+        names.setdefault("mass", "maa" if cb else "mgg")
+        names.setdefault("stiffness", "kaa" if cb else "kgg")
         if "dofmap_set" in names and "dofmap" not in model:
             raise ValidationError("model.dofmap_set", "names the set of a DoF map: give the map too (model.dofmap)")
         names.setdefault("dofmap_set", "g")
