@@ -92,3 +92,24 @@ def write_component(tied: dict, red, n_q: int, d: Path, name: str = "cb") -> Pat
                         "clamp": {"grid": 1400}, "gimbal": [{"engine": "E1", "grid": 900}],
                         "attach": [{"actuator": "E1-pitch", "grid": 800}, {"actuator": "E1-yaw", "grid": 801}]}))
     return p
+
+
+def case_file(interface: Path, path: Path) -> Path:
+    """The single-engine case with its structure ``interface`` and its gimbal and actuator points
+    those of tests/data/thrust_structure_hardware.toml (the points of grids 900, 800 and 801)."""
+    from fem_models.hardware import load_hardware
+
+    from .toml_text import embedded_case_doc
+    hw = load_hardware(DATA / "thrust_structure_hardware.toml")
+    doc = embedded_case_doc("single-engine")
+    doc["quick"].pop("maxh", None)
+    doc.get("analysis", {}).pop("maxh", None)
+    doc["name"] = "thrust-structure-cb"
+    h = doc["hardware"]
+    h["structure"] = {"file": str(interface), "patch_model": "rigid"}
+    h["engines"][0]["gimbal"] = [float(x) for x in hw.engines[0].gimbal]
+    for a, b in zip(h["actuators"], hw.actuators):
+        a["structure_point"] = [float(x) for x in b.structure_point]
+        a["engine_point"] = [float(x) for x in b.engine_point]
+    path.write_text(dumps(doc), encoding="utf-8")
+    return path

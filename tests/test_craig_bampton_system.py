@@ -117,3 +117,33 @@ def test_q_set_in_threes_and_bad_components(bench, tmp_path):
     (tmp_path / "kind.toml").write_text(dumps(doc))
     with pytest.raises(ValidationError, match=r"model.component: expected 'craig-bampton'"):
         load_interface(tmp_path / "kind.toml")
+
+
+def test_verify_refuses_more_modes_than_the_component_has(bench, tmp_path, capsys):
+    """The quick settings ask 24 Exudyn fixed-interface modes; a component of 9 modes has 9 modal
+    DoF: refused before any work, naming the field (exit 2)."""
+    from verification.cli import main
+    case = cbf.case_file(bench["dir"] / "cb9_interface.toml", tmp_path / "case.toml")
+    assert main(["verify", "--config", str(case), "--quick", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "[quick].cb_modes: 24 modes are too many for the Craig-Bampton component" in err
+    assert "(the component's 9 modal DoF): expected at most 8" in err
+
+
+@pytest.mark.slow
+def test_verify_config_runs_both_formulations_on_the_component(bench, tmp_path):
+    """``masv verify --config`` on a case naming the 30-mode component: MASV (modes and exact
+    residual of the component) and Exudyn (its linear structure body on the component's mesh) run,
+    and every check passes, as on the full deck."""
+    import json
+
+    from verification.cli import main
+    case = cbf.case_file(bench["dir"] / "cb30_interface.toml", tmp_path / "case.toml")
+    rc = main(["verify", "--config", str(case), "--quick", "--out", str(tmp_path / "out"),
+               "--json", str(tmp_path / "r.json")])
+    res = json.loads((tmp_path / "r.json").read_text())["cases"][0]
+    checks = res["checks"]
+    assert rc == 0 and not res.get("error")
+    assert {c["id"] for c in checks} >= {"V3", "V4", "V5", "V6", "V7", "V8", "V9", "V10"}
+    assert all(c["passed"] for c in checks), [c["quantity"] for c in checks if not c["passed"]]
+    assert res["settings"]["exudyn_structure_body"] == "linear"

@@ -125,6 +125,8 @@ def check_case(case: Case, quick: bool) -> None:
             for key, path in interface.model.items():
                 if not path.is_file():
                     raise ValidationError(f"{hw.structure.file}:model.{key}", f"file not found: {path}")
+            if interface.names.get("component") == "craig-bampton":
+                _check_component_modes(st, src, hw, interface)
         n = imported_dofs(hw.structure.file)
         if n is not None:
             _check_mode_counts(st, src, hw, n, f"the imported model ({n:,} DoF)")
@@ -138,6 +140,23 @@ def check_case(case: Case, quick: bool) -> None:
                                        f"(estimated from the structure's parts without meshing, good to a factor 1.5); "
                                        f"the limit is {MAX_FE_DOFS:,} DoF: expected a larger maxh")
     _check_mode_counts(st, src, hw, est.n_dofs, f"a mesh of about {est.n_dofs:,} DoF at maxh = {maxh:g} m")
+
+
+def _check_component_modes(st, src, hw, interface) -> None:
+    """A Craig-Bampton component (fem_models.io.cb_mesh) has as many interior DoF as the modes it
+    carries, and its FE system the patches' 6 each besides: Exudyn's fixed-interface modes and the
+    FE modes must be fewer."""
+    from fem_models.io.cb_mesh import modes_used
+    n_q = modes_used(interface)
+    n_rigid = 2 * len(hw.engines) + (6 if hw.boundary == "free" else 0)
+    n_sys = 6 * (len(interface.patches) - (1 if hw.boundary == "clamped" else 0)) + n_q + 2 * len(hw.engines)
+    for name, v, limit, what in (("cb_modes", st.cb_modes, n_q - 1, f"the component's {n_q} modal DoF"),
+                                 ("fem_modes", st.fem_modes, n_sys - n_rigid - 1,
+                                  f"its FE system of {n_sys} DoF with {n_rigid} gimbal/rigid modes")):
+        if v > limit:
+            raise ValidationError(f"{src(name)}.{name}", f"{v} modes are too many for the Craig-Bampton component "
+                                                         f"{interface.source or 'of the case'} ({what}): expected at "
+                                                         f"most {max(limit, 0)}")
 
 
 def _check_mode_counts(st, src, hw, n_dofs: int, what: str) -> None:

@@ -49,7 +49,6 @@ COMPONENT = "craig-bampton"
 
 def read_component(interface) -> tuple[CraigBampton, dict]:
     """The interface's component, read and checked: ``(cb, measured)`` (module docstring)."""
-    from .dofmap import read_dof_map
     from .nastran import read_matrices
     if "dofmap" not in interface.model:
         raise ValidationError("model.dofmap", "a Craig-Bampton component needs the rows of MAA/KAA: a USET OP2 or a "
@@ -57,13 +56,23 @@ def read_component(interface) -> tuple[CraigBampton, dict]:
     mass = interface.names.get("mass:written", interface.names["mass"])
     stiff = interface.names.get("stiffness:written", interface.names["stiffness"])
     M, K = read_matrices(interface.model["matrices"], mass, stiff)
-    path = interface.model["dofmap"]
-    written = "dofmap_set:written" in interface.names          # else the a-set of a USET OP2; a CSV lists its rows
-    dmap = read_dof_map(path, interface.names["dofmap_set"] if written else
-                        ("g" if path.suffix.lower() == ".csv" else "a"))
+    dmap = _dof_map(interface)
     bulk = read_gset_bulk(interface.model["bulk"])
     cb = from_rows(M, K, dmap.grid, dmap.comp, bulk)
     return cb, check_craig_bampton(cb, mass.upper(), stiff.upper())
+
+
+def _dof_map(interface):
+    from .dofmap import read_dof_map
+    path = interface.model["dofmap"]
+    written = "dofmap_set:written" in interface.names          # else the a-set of a USET OP2; a CSV lists its rows
+    return read_dof_map(path, interface.names["dofmap_set"] if written else ("g" if path.suffix.lower() == ".csv" else "a"))
+
+
+def modes_used(interface) -> int:
+    """How many of the component's q-set modes the mesh carries (module docstring), from its DoF
+    list alone: what a case's mode counts are checked against before any work."""
+    return 3 * (int(np.sum(_dof_map(interface).comp == 0)) // 3)
 
 
 def _patch_grids(interface, cb: CraigBampton) -> dict:
