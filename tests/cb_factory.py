@@ -37,7 +37,8 @@ def tied_deck(mystran, d: Path) -> dict:
 
 
 def full_interface(tied: dict, d: Path) -> Path:
-    """The interface of the tied deck as a g-set model (the matrix route; its bulk data without the SPC1: the clamp, grid 1400, is held by the clamp)."""
+    """The interface of the tied deck as a g-set model (the matrix route), clamped at grid 1400
+    (its bulk data without the SPC1: the clamp holds the grid)."""
     p = d / "full_interface.toml"
     p.write_text(dumps({"format": "nastran", "units": "SI", "model": {"bulk": str(tied["free"]),
                                                                      "matrices": str(tied["op4"])},

@@ -97,8 +97,9 @@ def test_q_set_in_threes_and_bad_components(bench, tmp_path):
     assert "9 of 10 modes used" in mesh.provenance["q_set"] and "highest 1 dropped" in mesh.provenance["q_set"]
     a, b = (_locked_eigenvalues(m, bench["hw"])[:8] for m in (mesh, bench["cb"][9]))
     assert np.abs(a / b - 1).max() < 1e-10
-    doc = {"format": "nastran", "units": "SI", "model": {"bulk": str(d / "cb9.dat"), "matrices": str(d / "cb9.op4"),
-                                                         "dofmap": str(d / "cb9_dofs.csv"), "component": "craig-bampton"},
+    model = {"bulk": str(d / "cb9.dat"), "matrices": str(d / "cb9.op4"), "dofmap": str(d / "cb9_dofs.csv"),
+             "component": "craig-bampton"}
+    doc = {"format": "nastran", "units": "SI", "model": model,
            "clamp": {"grid": 1400}, "gimbal": [{"engine": "E1", "grid": 900}],
            "attach": [{"actuator": "E1-pitch", "grid": 800}]}
     (tmp_path / "loose.toml").write_text(dumps(doc))

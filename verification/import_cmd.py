@@ -30,8 +30,16 @@ Nastran, matrix route (any element set; taken for every other deck): g-set K and
   are condensed exactly; a condensed DoF with mass is refused. A patch may be one grid
   (grid = N: a gimbal or attach point with its 6 DoF, e.g. an RBE2's independent grid, with or
   without a CONM2). Refused with the card named: RBE3, RBAR, RBE1, RROD, RSPLINE, MPC, SPCD,
-  SUPORT, INCLUDE (merge the files). A Craig-Bampton component (MAA/KAA over b-set grids and
-  q-set SPOINTs) is not imported into a mesh: fem_models.io.craig_bampton reads and checks it.
+  SUPORT, INCLUDE (merge the files).
+Nastran, Craig-Bampton component (model.component = "craig-bampton"): MAA/KAA from OP4 (names
+  model.mass/model.stiffness) over whole b-set grids (6 components each, in their CD frames) and
+  the q-set's fixed-interface modes (mass-normalised, on SPOINTs); their DoF list model.dofmap
+  (USET OP2, set "a", or a grid,component CSV with component 0 for scalar points, required); the
+  bulk data with the b-set GRIDs, their coordinate systems and the SPOINTs. Every b-set grid is in
+  a patch (clamp or vehicle interface, gimbal, attachment; the clamp's grids held in all 6).
+  Checked as pyyeti's cbcheck: rigid-body-free b-set stiffness, K_bq = 0, K_qq diagonal, M_qq = I,
+  a body's rigid-body mass. The q-set is used three modes per modal node: a size that is not a
+  multiple of 3 loses its highest 1-2 modes.
 Abaqus: *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET, *MATERIAL with *ELASTIC and *DENSITY; M and K from *MATRIX OUTPUT
   (FORMAT=COORDINATE) .mtx files.
 """

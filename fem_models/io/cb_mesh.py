@@ -66,7 +66,8 @@ def _dof_map(interface):
     from .dofmap import read_dof_map
     path = interface.model["dofmap"]
     written = "dofmap_set:written" in interface.names          # else the a-set of a USET OP2; a CSV lists its rows
-    return read_dof_map(path, interface.names["dofmap_set"] if written else ("g" if path.suffix.lower() == ".csv" else "a"))
+    dset = interface.names["dofmap_set"] if written else ("g" if path.suffix.lower() == ".csv" else "a")
+    return read_dof_map(path, dset)
 
 
 def modes_used(interface) -> int:

@@ -17,10 +17,8 @@ Checks (:func:`check_craig_bampton`; each failure names the matrix, the DoF and 
   definite with an isotropic translational block (the component's mass ``m``), giving ``m``, the
   centre of mass and the inertia about it.
 
-A Craig-Bampton component enters the project's formulations only as a checked component: the
-3-DoF mesh of the matrix route cannot hold modal DoF (their rows do not move under a rigid
-motion), so MASV's modes and Exudyn's linear body from it need the FE system to take a
-component's b-set and q-set directly.
+Both formulations take a checked component through :mod:`fem_models.io.cb_mesh` (an exact change
+of coordinates to a mesh of 3-DoF nodes: the b-set grids as rigid triads, the q-set on modal nodes).
 """
 from __future__ import annotations
 

@@ -24,10 +24,11 @@ Layout (paths relative to the interface file)::
     # dofmap = "vehicle_uset.op2"     # optional: the matrices' rows (USET or EQEXIN OP2, or a
     # dofmap_set = "a"                #   grid,component CSV; fem_models.io.dofmap); without it the
     #                                 #   rows are the g-set (6 per grid) or 3 per grid, ids ascending
-    # component = "craig-bampton"     # optional: the matrices are a Craig-Bampton component (default
-    #                                 #   names MAA/KAA; dofmap required, an OP2's set "a" by default): b-set grids (6 DoF
-    #                                 #   each, in their CD frames) and q-set SPOINTs; every b-set grid
-    #                                 #   is a patch's grid (fem_models.io.cb_mesh)
+    # component = "craig-bampton"     # optional: the matrices are a Craig-Bampton component (names
+    #                                 #   MAA/KAA by default; dofmap required, an OP2's set "a" by
+    #                                 #   default): b-set grids (6 DoF each, in their CD frames) and
+    #                                 #   q-set SPOINTs; every b-set grid is a patch's grid
+    #                                 #   (fem_models.io.cb_mesh)
 
     [model]                           # abaqus
     input = "vehicle.inp"             # *NODE, *ELEMENT (C3D4/C3D10), *NSET, *ELSET
