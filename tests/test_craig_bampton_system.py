@@ -7,17 +7,20 @@ change of coordinates, so the component gives the full deck's eigenvalues (MYSTR
 for the structure alone) and the full deck's MASV modal data to rounding; with fewer modes the
 elastic frequencies converge to them from above as n_q grows (the Rayleigh-Ritz bound of a
 reduction), while the gimbal modes on the exact residual are exact for any q-set."""
+import dataclasses
 import math
+import tomllib
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from fem_models.hardware import load_hardware
+from fem_models.hardware import engine_mass_properties, load_hardware
+from fem_models.hardware.description import StructureSpec
 from fem_models.io.assemble import import_model
-from fem_models.io.interface import load_interface
-from fem_models.modes import compute_modal_data, rigid_frequencies_hz
-from fem_models.system import assemble_system
+from fem_models.io.interface import interface_from_dict, load_interface
+from fem_models.modes import compute_modal_data, rigid_frequencies_hz, vehicle_mass_matrix
+from fem_models.system import assemble_system, rigid_body_motion
 from masv.validation import ValidationError
 
 from . import cb_factory as cbf
@@ -148,3 +151,32 @@ def test_verify_config_runs_both_formulations_on_the_component(bench, tmp_path):
     assert {c["id"] for c in checks} >= {"V3", "V4", "V5", "V6", "V7", "V8", "V9", "V10"}
     assert all(c["passed"] for c in checks), [c["quantity"] for c in checks if not c["passed"]]
     assert res["settings"]["exudyn_structure_body"] == "linear"
+
+
+def test_free_component_is_the_free_deck(bench):
+    """The same matrices as a free (flight) component, grid 1400 the vehicle interface: K has the
+    six rigid-body and two gimbal zero modes, the rigid motion is in K's null space, the rigid-body
+    mass is the deck's, and with every mode the elastic eigenvalues are the free deck's."""
+    d, hw = bench["dir"], bench["hw"]
+    doc = tomllib.loads((d / f"cb{ALL}_interface.toml").read_text())
+    doc["boundary"] = "free"
+    doc["vehicle_interface"] = doc.pop("clamp")
+    cb = import_model(interface_from_dict(doc, base=d))
+    full = import_model(interface_from_dict(
+        {"format": "nastran", "units": "SI", "boundary": "free",
+         "model": {"bulk": str(bench["tied"]["free"]), "matrices": str(bench["tied"]["op4"])},
+         "vehicle_interface": {"grid": 1400}, "gimbal": [{"engine": "E1", "grid": 900}],
+         "attach": [{"actuator": "E1-pitch", "grid": 800}, {"actuator": "E1-yaw", "grid": 801}]}, base=d))
+    free = dataclasses.replace(hw, structure=StructureSpec(file=str(d / "x.toml"), boundary="free"))
+    lam = []
+    for mesh in (cb, full):
+        s = assemble_system(mesh, free)
+        w = sla.eigh(s.K.toarray(), s.M.toarray(), eigvals_only=True)
+        assert np.sum(np.abs(w) < 1e-8 * w.max()) == s.n_rigid == 8
+        lam.append(w[8:30])
+    assert np.abs(lam[0] / lam[1] - 1).max() < 1e-8
+    s = assemble_system(cb, free)
+    R = rigid_body_motion(s)
+    assert np.abs(s.K @ R).max() < 1e-12 * abs(s.K).max() * np.abs(R).max()
+    m = engine_mass_properties(hw.engines[0]).mass + full.total_mass()
+    assert np.diag(vehicle_mass_matrix(s))[:3] == pytest.approx([m] * 3, rel=1e-12)
