@@ -180,3 +180,16 @@ def test_free_component_is_the_free_deck(bench):
     assert np.abs(s.K @ R).max() < 1e-12 * abs(s.K).max() * np.abs(R).max()
     m = engine_mass_properties(hw.engines[0]).mass + full.total_mass()
     assert np.diag(vehicle_mass_matrix(s))[:3] == pytest.approx([m] * 3, rel=1e-12)
+
+
+def test_cli_import_writes_the_component_mesh(bench, tmp_path, capsys):
+    """``masv import nastran`` on the component's interface says what it read and writes a mesh
+    that reloads to the same matrices."""
+    from fem_models.mesh import load_mesh
+    from verification.cli import main
+    iface = bench["dir"] / "cb30_interface.toml"
+    assert main(["import", "nastran", "--interface", str(iface), "-o", str(tmp_path / "cb.npz")]) == 0
+    out = capsys.readouterr().out
+    assert "MAA/KAA: b-set 4 grids (24 DoF), q-set 30 modes" in out and "30 of 30 modes used" in out
+    m = load_mesh(tmp_path / "cb.npz")
+    assert abs(m.K - bench["cb"][30].K).max() == 0 and m.node_sets["gimbal:E1"].nodes.size == 3

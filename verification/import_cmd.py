@@ -91,7 +91,7 @@ def cmd_import(args) -> int:
     info = {"file": str(path), "nodes": mesh.n_nodes, "dofs": mesh.n_dofs, "mass_kg": mesh.total_mass(),
             "node_sets": {k: int(v.nodes.size) for k, v in mesh.node_sets.items()}, "units_read": interface.units.describe()}
     route = {k: mesh.provenance[k] for k in ("gset", "rbe2", "spc", "singular_mass", "condensed",
-                                               "single_grid_interfaces") if k in mesh.provenance}
+                                               "single_grid_interfaces", "craig_bampton", "q_set") if k in mesh.provenance}
     info.update(route)
     if args.json:
         print(json.dumps(info, indent=2))
