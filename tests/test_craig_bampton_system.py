@@ -125,13 +125,22 @@ def test_q_set_in_threes_and_bad_components(bench, tmp_path):
 
 def test_verify_refuses_more_modes_than_the_component_has(bench, tmp_path, capsys):
     """The quick settings ask 24 Exudyn fixed-interface modes; a component of 9 modes has 9 modal
-    DoF: refused before any work, naming the field (exit 2)."""
+    DoF: refused before any work, naming the field (exit 2), from its interface or its imported
+    mesh; a 30-mode component's mesh is not held to the quarter-of-its-DoF rule of other meshes."""
+    from verification.cases import load_case_file
     from verification.cli import main
-    case = cbf.case_file(bench["dir"] / "cb9_interface.toml", tmp_path / "case.toml")
-    assert main(["verify", "--config", str(case), "--quick", "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert "[quick].cb_modes: 24 modes are too many for the Craig-Bampton component" in err
-    assert "(the component's 9 modal DoF): expected at most 8" in err
+    from verification.preflight import check_case
+    for n in (9, 30):
+        assert main(["import", "nastran", "--interface", str(bench["dir"] / f"cb{n}_interface.toml"),
+                     "-o", str(tmp_path / f"cb{n}.npz")]) == 0
+    capsys.readouterr()
+    for structure in (bench["dir"] / "cb9_interface.toml", tmp_path / "cb9.npz"):
+        case = cbf.case_file(structure, tmp_path / "case.toml")
+        assert main(["verify", "--config", str(case), "--quick", "--out", str(tmp_path / "out")]) == 2
+        err = capsys.readouterr().err
+        assert "[quick].cb_modes: 24 modes are too many for the Craig-Bampton component" in err
+        assert "(the component's 9 modal DoF): expected at most 8" in err
+    check_case(load_case_file(cbf.case_file(tmp_path / "cb30.npz", tmp_path / "case30.toml")), quick=True)
 
 
 @pytest.mark.slow

@@ -126,7 +126,14 @@ def check_case(case: Case, quick: bool) -> None:
                 if not path.is_file():
                     raise ValidationError(f"{hw.structure.file}:model.{key}", f"file not found: {path}")
             if interface.names.get("component") == "craig-bampton":
-                _check_component_modes(st, src, hw, interface)
+                from fem_models.io.cb_mesh import modes_used
+                _check_component_modes(st, src, hw, modes_used(interface), len(interface.patches), hw.structure.file)
+        else:
+            from fem_models.io.cb_mesh import stored_component
+            comp = stored_component(hw.structure.file)
+            if comp is not None:                  # a component's mesh: its modal DoF, not a quarter of its DoF
+                _check_component_modes(st, src, hw, *comp, hw.structure.file)
+                return
         n = imported_dofs(hw.structure.file)
         if n is not None:
             _check_mode_counts(st, src, hw, n, f"the imported model ({n:,} DoF)")
@@ -142,20 +149,18 @@ def check_case(case: Case, quick: bool) -> None:
     _check_mode_counts(st, src, hw, est.n_dofs, f"a mesh of about {est.n_dofs:,} DoF at maxh = {maxh:g} m")
 
 
-def _check_component_modes(st, src, hw, interface) -> None:
-    """A Craig-Bampton component (fem_models.io.cb_mesh) has as many interior DoF as the modes it
-    carries, and its FE system the patches' 6 each besides: Exudyn's fixed-interface modes and the
-    FE modes must be fewer."""
-    from fem_models.io.cb_mesh import modes_used
-    n_q = modes_used(interface)
+def _check_component_modes(st, src, hw, n_q: int, n_patches: int, source: str) -> None:
+    """A Craig-Bampton component (fem_models.io.cb_mesh) has as many interior DoF as the ``n_q``
+    modes it carries, and its FE system the patches' 6 each besides: Exudyn's fixed-interface modes
+    and the FE modes must be fewer."""
     n_rigid = 2 * len(hw.engines) + (6 if hw.boundary == "free" else 0)
-    n_sys = 6 * (len(interface.patches) - (1 if hw.boundary == "clamped" else 0)) + n_q + 2 * len(hw.engines)
+    n_sys = 6 * (n_patches - (1 if hw.boundary == "clamped" else 0)) + n_q + 2 * len(hw.engines)
     for name, v, limit, what in (("cb_modes", st.cb_modes, n_q - 1, f"the component's {n_q} modal DoF"),
                                  ("fem_modes", st.fem_modes, n_sys - n_rigid - 1,
                                   f"its FE system of {n_sys} DoF with {n_rigid} gimbal/rigid modes")):
         if v > limit:
             raise ValidationError(f"{src(name)}.{name}", f"{v} modes are too many for the Craig-Bampton component "
-                                                         f"{interface.source or 'of the case'} ({what}): expected at "
+                                                         f"{source} ({what}): expected at "
                                                          f"most {max(limit, 0)}")
 
 

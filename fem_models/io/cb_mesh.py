@@ -17,6 +17,11 @@ exact, invertible change of coordinates to such a mesh keeps every consumer as i
   rigidly and the modal nodes with it), as in the component itself, so masses, the rigid-body
   motions, gravity and the clamp are those of the component to rounding.
 
+The alternative, the b-set and q-set as the FE system's own coordinates, would give the system a
+second kind of structure without node positions, which every consumer of ``FESystem.mesh`` and
+``S`` (rigid-body motion, masses, geometry, drawing, Exudyn's FE interface) would have to learn;
+the mesh form needs none of that and loses nothing but the padding rule below.
+
 ``K_mesh = P^T KAA P``, ``M_mesh = P^T MAA P`` (``x = P [t; v]``).  Every b-set grid must be in an
 interface patch (the clamp or vehicle interface, a gimbal, an attachment): the triads' three
 deformation directions carry neither stiffness nor mass, so only a rigid patch (the project's patch
@@ -74,6 +79,21 @@ def modes_used(interface) -> int:
     """How many of the component's q-set modes the mesh carries (module docstring), from its DoF
     list alone: what a case's mode counts are checked against before any work."""
     return 3 * (int(np.sum(_dof_map(interface).comp == 0)) // 3)
+
+
+def stored_component(path) -> tuple[int, int] | None:
+    """``(modes used, patches)`` of a component mesh written by ``masv import`` (its provenance
+    ``q_set_modes_used``), read without its matrices; None for any other ``.npz``."""
+    import json
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            prov = json.loads(str(d["provenance"]))
+            n_sets = int(d["set_names"].size)
+    except Exception as exc:                    # zip, key or header errors: not a masv-femesh file
+        raise ValidationError(str(path), f"not a readable masv-femesh file ({type(exc).__name__}: {exc})") from exc
+    if "q_set_modes_used" not in prov:
+        return None
+    return int(prov["q_set_modes_used"]), n_sets
 
 
 def _patch_grids(interface, cb: CraigBampton) -> dict:
@@ -187,6 +207,7 @@ def cb_mesh(interface, hardware=None, provenance: dict | None = None) -> Structu
             "q_set": (f"{n_used} of {nq} modes used ({n_mod} modal nodes of three), up to "
                       f"{np.sort(fq)[n_used - 1]:.6g} Hz" if n_used else f"none of {nq} modes used")
                      + (f"; the highest {nq - n_used} dropped (the q-set is used in threes)" if nq > n_used else ""),
+            "q_set_modes_used": f"{n_used}",
             "single_grid_interfaces": ", ".join(f"{n}: grid{'s' if len(g) > 1 else ''} {', '.join(map(str, g))} "
                                                 f"(triad radius {radius * u.f_L:.4g} m)" for n, g in grids.items())}
     m_bulk = bulk_mass(interface.model["bulk"])
