@@ -178,3 +178,28 @@ def test_cli_import_writes_the_mesh(exported, tmp_path, capsys):
     assert rc == 0
     m = load_mesh(tmp_path / "m.npz")
     assert abs(m.K - exported[0].K).max() == 0.0 and sorted(m.node_sets) == sorted(exported[0].node_sets)
+
+
+@pytest.mark.parametrize("out,phrase", [
+    ("interface.toml", r"expected a \.npz file name"),
+    ("model.bdf", r"expected a \.npz file name"),
+    ("user.npz", r"exists and was not written by masv"),
+    (".", r"is a directory"),
+])
+def test_cli_import_never_replaces_an_input_or_a_users_file(exported, tmp_path, capsys, out, phrase):
+    """``-o`` naming the interface, the bulk data, a folder or a user's file: refused before the
+    import, exit 2, every file as it was."""
+    iface = _copy(exported[2], tmp_path)
+    (tmp_path / "user.npz").write_text("a user's file")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    rc = main(["import", "nastran", "--interface", str(iface), "-o", str(tmp_path / out)])
+    assert rc == 2
+    assert re.search(phrase, capsys.readouterr().err)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+
+
+def test_cli_import_replaces_its_own_file(exported, tmp_path):
+    iface = _copy(exported[2], tmp_path)
+    out = tmp_path / "m.npz"
+    assert main(["import", "nastran", "--interface", str(iface), "-o", str(out)]) == 0
+    assert main(["import", "nastran", "--interface", str(iface), "-o", str(out)]) == 0

@@ -9,6 +9,9 @@ file + matrix files) with the interface description that imports it again.
 from __future__ import annotations
 
 import json
+from pathlib import Path
+
+import numpy as np
 
 from masv.validation import ValidationError
 
@@ -76,15 +79,32 @@ def add_parsers(sub) -> None:
     s.set_defaults(func=cmd_export)
 
 
+def _femesh_is_ours(path) -> bool:
+    """Whether ``path`` is a masv-femesh ``.npz`` (a file :func:`fem_models.mesh.save_mesh` wrote)."""
+    from fem_models.mesh import FORMAT_NAME
+
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            return "format_name" in d.files and str(d["format_name"]) == FORMAT_NAME
+    except (OSError, ValueError, KeyError):
+        return False
+
+
 def cmd_import(args) -> int:
     from fem_models.hardware import load_hardware
     from fem_models.io.assemble import import_model
     from fem_models.io.interface import load_interface
     from fem_models.mesh import save_mesh
 
+    from .commands_common import check_output_file
+
     interface = load_interface(args.interface)
     if interface.format != args.format:
         raise ValidationError("format", f"the interface describes a {interface.format!r} model, the command says {args.format!r}")
+    inputs = {"--interface": args.interface, "--hardware": args.hardware}
+    inputs.update({f"model.{k}": v for k, v in interface.model.items() if isinstance(v, Path)})
+    # before the import: never replace an input or a file of the user's (only a masv-femesh file masv wrote)
+    check_output_file(args.out, "-o/--out", inputs, suffix=".npz", ours=_femesh_is_ours)
     hardware = load_hardware(args.hardware) if args.hardware else None
     mesh = import_model(interface, hardware=hardware)
     path = save_mesh(mesh, args.out)
