@@ -23,6 +23,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -375,9 +376,29 @@ def compute_modal_data(system_or_mesh, hardware=None, *, n_modes: int | None = N
     return (md, (w2, V)) if return_modes else md
 
 
+@dataclass(frozen=True)
+class FEStatics:
+    """The static solutions a modal data set needs, independent of the modes (SPEC 6.4, 4.6):
+    the inertia-relieved shapes of the gimbal-port loads (nq, 8 n_e), the stroke compliance
+    ``C_BB`` (m, m) and the gimbal-angle rows' ``C_RB`` (3 n_e, m) of every elastic mode."""
+
+    port_shapes: np.ndarray
+    C_BB: np.ndarray
+    C_RB: np.ndarray
+
+
+def fe_statics(system: FESystem, Phi_r: np.ndarray, *, lu=None) -> FEStatics:
+    """:class:`FEStatics` of ``system`` (``Phi_r``: its M-orthonormal rigid modes), one factor."""
+    shapes, lu = relieved_shapes(system, Phi_r, gimbal_port_loads(system), lu=lu)
+    rows = (sp.vstack([e.psi_tilde for e in system.engines]).T.toarray() if system.engines
+            else np.zeros((system.n_dofs, 0)))
+    C_BB, C_RB, _ = residual_flexibility(system, Phi_r, rows, lu=lu)
+    return FEStatics(shapes, C_BB, C_RB)
+
+
 def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, zeta: float = 0.005,
                           residual: bool = True, gimbal_residual: bool = True, progress=None,
-                          provenance: dict | None = None, factor=None) -> ModalData:
+                          provenance: dict | None = None, statics: "FEStatics | None" = None) -> ModalData:
     """Modal data (SPEC 4.1, 6.4) from given eigenpairs ``K V = M V diag(w2)`` of the system, sorted,
     M-orthonormal: computed here (:func:`compute_modal_data`) or imported (the modal route,
     :mod:`fem_models.io.modal`).  The ``2 n_e`` zero modes are replaced by the exact gimbal null
@@ -391,8 +412,8 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
     hold (``S_res`` vanishes to rounding: the gimbal rotation's static shapes are in the basis).
     Off, the gimbal loads act on the computed modes only: the paper's form.
 
-    ``factor``: the factor of ``K`` with the gimbal angles held from an earlier call on the same
-    system (:func:`relieved_shapes`), reused; the new one is in ``provenance`` no longer."""
+    ``statics``: the static solutions of the system (:func:`fe_statics`), when several mode sets of
+    one system are made (:func:`mode_count_study`): they do not depend on the modes."""
     n_e = len(system.engines)
     n_r = system.n_rigid
     hw = system.hardware
@@ -406,14 +427,15 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
     Phi_r = rigid_basis(system)
     Phi = np.hstack([Phi_r, V[:, n_r:]])
     omega = np.concatenate([np.zeros(n_r), np.sqrt(w2[n_r:])])
-    lu = factor
     n_rv = 0
     t1 = time.perf_counter()
-    if gimbal_residual and n_e:
+    if statics is None and (residual or (gimbal_residual and n_e)):
         if progress:
-            progress("gimbal residual vectors: static shapes of the gimbal-port loads, one sparse Cholesky factor")
-        shapes, lu = relieved_shapes(system, Phi_r, gimbal_port_loads(system), lu=lu)
-        w2z, Z = residual_vectors(system, Phi, shapes)
+            progress("static shapes of the actuator and gimbal-port loads: one sparse Cholesky factor of K "
+                     "with the gimbal angles held")
+        statics = fe_statics(system, Phi_r)
+    if gimbal_residual and n_e:
+        w2z, Z = residual_vectors(system, Phi, statics.port_shapes)
         if w2z.size and w2z[0] < w2[-1] * (1 - 1e-9):
             raise ValidationError("modes", f"a gimbal residual vector lies at {np.sqrt(max(w2z[0], 0)) / 2 / np.pi:.6g} Hz, "
                                            f"below the highest mode given ({np.sqrt(w2[-1]) / 2 / np.pi:.6g} Hz): the modes "
@@ -431,10 +453,7 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
             thrust=e.thrust, u0=e.u0, axes=e.axes, K_n=e.K_n, D_n=e.D_n))
     R_res = S_res = None
     if residual:
-        if progress:
-            progress("residual flexibility: one sparse Cholesky factor of K with the gimbal angles held")
-        rows = sp.vstack([e.psi_tilde for e in system.engines]).T.toarray()
-        C_BB, C_RB, _ = residual_flexibility(system, Phi_r, rows, lu=lu)
+        C_BB, C_RB = statics.C_BB, statics.C_RB
         ge = gamma[n_r:] / omega[n_r:, None] ** 2
         R_res = C_BB - gamma[n_r:].T @ ge
         R_res = 0.5 * (R_res + R_res.T)
@@ -457,20 +476,17 @@ def modal_data_from_modes(system: FESystem, w2: np.ndarray, V: np.ndarray, *, ze
 
 
 def mode_count_study(system: FESystem, w2: np.ndarray, V: np.ndarray, counts, *, gimbal_residual: bool = True,
-                     zeta: float = 0.0) -> list[ModalData]:
+                     zeta: float = 0.0, statics: "FEStatics | None" = None) -> list[ModalData]:
     """The modal data of the lowest ``n`` eigenpairs ``(w2, V)`` for each ``n`` of ``counts``
     (rigid modes included), each with its own exact residual and, with ``gimbal_residual``, its own
-    residual vectors (V10's convergence with the FEM mode count, at one factorisation)."""
-    out, lu = [], None
+    residual vectors (V10's convergence with the FEM mode count): one set of static solutions
+    (:func:`fe_statics`, computed here unless given) serves every count."""
     for n in counts:
-        n = int(n)
-        if not system.n_rigid < n <= w2.size:
-            raise ValidationError("counts", f"expected mode counts {system.n_rigid + 1}..{w2.size}, got {n}")
-        if lu is None:
-            lu = held_stiffness_factor(system)
-        out.append(modal_data_from_modes(system, w2[:n], V[:, :n], zeta=zeta, residual=True,
-                                         gimbal_residual=gimbal_residual, factor=lu))
-    return out
+        if not system.n_rigid < int(n) <= w2.size:
+            raise ValidationError("counts", f"expected mode counts {system.n_rigid + 1}..{w2.size}, got {int(n)}")
+    statics = statics or fe_statics(system, rigid_basis(system))
+    return [modal_data_from_modes(system, w2[:int(n)], V[:, :int(n)], zeta=zeta, residual=True,
+                                  gimbal_residual=gimbal_residual, statics=statics) for n in counts]
 
 
 # -- derived frequencies (SPEC 4.3), used for calibration and tests ---------------------------
