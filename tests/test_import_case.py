@@ -35,7 +35,8 @@ def _elastic_modes_agree(native, imported, rel=1e-9):
     assert fa.shape == fb.shape
     el = fa > 1e-3
     assert np.all(fb[~el] < 1e-3)                                # the gimbal modes are exactly 0
-    assert np.abs(fb[el] - fa[el]).max() / fa[el].min() < rel
+    # each frequency to ``rel`` of itself (the gimbal residual vectors, SPEC 4.6, reach 7 kHz)
+    assert np.abs(fb[el] / fa[el] - 1).max() < rel
 
 
 def _same_checks(native, imported):
