@@ -286,7 +286,7 @@ def linearized_parts(model: ExudynTVCModel, eps_q: float = 1e-7, eps_v: float = 
         Gq[:, k] = (res[0][2] - res[1][2]) / (2 * eps_q)
         Cqo[:, k] = (res[0][3] - res[1][3]) / (2 * eps_q)
     ev.set(q=q0)
-    if point == "reference":
+    if point == "reference" and not gimbal_blocks(model):
         lam0 = engine_load_reactions(model, ev.F(), Cq0)
     H = np.einsum("kaj,a->jk", dCq, lam0)
     D = np.zeros((n2, n2)); Gv = np.zeros((n1, n2))
@@ -343,6 +343,14 @@ def engine_rows(model: ExudynTVCModel) -> np.ndarray:
     mbs = model.mbs
     return np.concatenate([mbs.GetNodeODE2Index(e.node) + np.arange(6) for e in model.engines.values()]
                           ) if model.engines else np.zeros(0, int)
+
+
+def gimbal_blocks(model: ExudynTVCModel) -> bool:
+    """Whether an engine hangs on a gimbal block through the bearing spring (``EngineItems.host``
+    another body): its weight then reaches the Cardan joint through a spring that carries no force at
+    the reference configuration, so the engine rows alone cannot give the joint's reaction and the
+    loaded equilibrium's reactions are used (the block is a Green Run element, not a V6-V9 model)."""
+    return any(e.host is not None and e.host != e.body for e in model.engines.values())
 
 
 def engine_load_reactions(model: ExudynTVCModel, F0: np.ndarray, Cq: np.ndarray) -> np.ndarray:
