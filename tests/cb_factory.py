@@ -105,6 +105,7 @@ def case_file(interface: Path, path: Path) -> Path:
     doc = embedded_case_doc("single-engine")
     doc["quick"].pop("maxh", None)
     doc.get("analysis", {}).pop("maxh", None)
+    doc["quick"]["cb_modes"] = 24      # Exudyn's fixed-interface modes within a 30-mode component
     doc["name"] = "thrust-structure-cb"
     h = doc["hardware"]
     h["structure"] = {"file": str(interface), "patch_model": "rigid"}

@@ -141,7 +141,8 @@ def cmd_correlate(args) -> int:
         target, bearing = C.simplex_target(*case.simplex), False
     else:
         f = _formulations(case, args.quick, say)
-        target, bearing = C.fem_target(f.modal, f.hardware, f.settings, act), True
+        from .formulations import eigenmode_modal
+        target, bearing = C.fem_target(eigenmode_modal(f), f.hardware, f.settings, act), True
     nominal = target.response(meas.freq_hz, {})
     Q.check_units(meas, nominal)
     warnings = Q.unit_findings(meas, nominal)

@@ -152,6 +152,20 @@ def stiffness_beta(modal):
     return float(b[0])
 
 
+def eigenmode_modal(f: Formulations):
+    """``f``'s modal data from its FE eigenmodes alone, without the gimbal residual vectors (SPEC 4.6),
+    with the exact residual and the case's damping: what the Green Run's describing model with its
+    gimbal block node is built on (its block topology is not carried over to the vectors; with them
+    a fitted bearing stiffness comes out 0.46 % low).  ``f.modal`` itself when it has no vectors."""
+    if f.eigen is None or f.modal.n_residual_vectors == 0:
+        return f.modal
+    from fem_models.modes import mode_count_study
+
+    w2, V = f.eigen
+    md = mode_count_study(f.system, w2, V, [w2.size], gimbal_residual=False)[0]
+    return damped(md, f.hardware, f.settings)[1]
+
+
 def all_modes_dynamic(f: Formulations):
     """MASV with every computed mode dynamic (only the exact residual static): the diagnosis of a
     failing comparison (is the quasi-static treatment above f_c the cause?)."""

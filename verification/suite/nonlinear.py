@@ -56,6 +56,7 @@ from ..describing_model import (
     predicted_dwell_response,
     predicted_notch_hz,
 )
+from ..formulations import eigenmode_modal
 from ..identify import dwell_test, notch_from_points
 
 #: Default test programme: command amplitudes (A) and the stepped sine.
@@ -68,7 +69,7 @@ def linear_notch_hz(f, hardware, actuator: str, band_hz=(1.0, 40.0)) -> float:
     """MASV notch of ``hardware`` with its amplitude-independent elements only (the bearing; no
     friction, no deadband, no cubic spring): the centre of the dwell frequencies, Hz."""
     hw = dataclasses.replace(hardware, nonlinear=Nonlinear(bearing=hardware.nonlinear.bearing))
-    return predicted_notch_hz(f.modal, hw, f.settings, actuator, 1.0, 1.0, 1.0, band_hz=band_hz)
+    return predicted_notch_hz(eigenmode_modal(f), hw, f.settings, actuator, 1.0, 1.0, 1.0, band_hz=band_hz)
 
 
 def dwell_frequencies(f_centre: float, dwell: dict) -> np.ndarray:
@@ -127,6 +128,7 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
     ex = exudyn_model or build_exudyn_model(f.mesh, hardware, n_modes=st.cb_modes, static_modes=st.static_modes,
                                             progress=progress, structure_body="auto", **exudyn_damping(f.damping))
     fc = linear_notch_hz(f, hardware, act.name, band_hz)
+    modal = eigenmode_modal(f)                 # the describing model's block node is built on eigenmodes
     freqs = dwell_frequencies(fc, dwell)
     h = 1.0 / (dwell["steps_per_period"] * freqs[-1])
     rows = []
@@ -137,7 +139,7 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
                              measure_cycles=dwell["measure_cycles"], first_settle_cycles=dwell["first_settle_cycles"],
                              progress=progress)
         bias = {a.name: static_deflection(sim, a.name) for a in hardware.actuators}
-        pred_H = predicted_dwell_response(f.modal, hardware, st, act.name, freqs, dw.theta, dw.deflection, bias)
+        pred_H = predicted_dwell_response(modal, hardware, st, act.name, freqs, dw.theta, dw.deflection, bias)
         row = {"amplitude_A": amp, "actuator": act.name, "linear_notch_hz": fc,
                "preload_deflection_m": bias[act.name], "max_distortion": float(np.max(dw.distortion)),
                "max_drift": float(np.max(dw.drift)), "sim_s": float(sim.time[-1]),
@@ -151,7 +153,7 @@ def run(f, hardware, amplitudes=AMPLITUDES_A, actuator: str | None = None, dwell
             row.update(exudyn_notch_hz=n.freq_hz, exudyn_zeta=n.zeta, masv_df_notch_hz=p.freq_hz, masv_df_zeta=p.zeta,
                        theta_rad=float(dw.theta[k]), deflection_m=float(dw.deflection[k]),
                        outside=outside_range(hardware, act, float(dw.theta[k]), float(dw.deflection[k]),
-                                             2 * math.pi * n.freq_hz, block_node_holds(f.modal, hardware, st)))
+                                             2 * math.pi * n.freq_hz, block_node_holds(modal, hardware, st)))
         except ValidationError as exc:                # the notch left the dwell band: say so, no number
             row.update(exudyn_notch_hz=math.nan, exudyn_zeta=math.nan, masv_df_notch_hz=math.nan,
                        masv_df_zeta=math.nan, theta_rad=math.nan, deflection_m=math.nan,
