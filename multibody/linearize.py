@@ -346,10 +346,9 @@ def engine_rows(model: ExudynTVCModel) -> np.ndarray:
 
 
 def gimbal_blocks(model: ExudynTVCModel) -> bool:
-    """Whether an engine hangs on a gimbal block through the bearing spring (``EngineItems.host``
-    another body): its weight then reaches the Cardan joint through a spring that carries no force at
-    the reference configuration, so the engine rows alone cannot give the joint's reaction and the
-    loaded equilibrium's reactions are used (the block is a Green Run element, not a V6-V9 model)."""
+    """Whether an engine sits on a gimbal block (``EngineItems.host`` another body, a Green Run
+    element): the loads then reach the structure through the block and its bearing, which the engine
+    rows alone do not describe, so the loaded equilibrium's reactions are used there, as before."""
     return any(e.host is not None and e.host != e.body for e in model.engines.values())
 
 
