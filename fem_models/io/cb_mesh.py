@@ -47,7 +47,7 @@ from ..hardware import MaterialParams
 from ..mesh import NodeSet, StructureMesh
 from .craig_bampton import CraigBampton, check_craig_bampton, from_rows
 from .gset import read_gset_bulk
-from .matrix_route import TRIAD_RADIUS, bulk_mass, check_mass, triad_map, triad_offsets
+from .matrix_route import TRIAD_RADIUS, bulk_mass, check_mass, claim_grids, triad_map, triad_offsets
 
 COMPONENT = "craig-bampton"
 
@@ -112,10 +112,7 @@ def _patch_grids(interface, cb: CraigBampton) -> dict:
         bad = [g for g in p.ids if g not in bset]
         if bad:
             raise ValidationError(where, f"grid {bad[0]} is not in the component's b-set (b-set grids: {bset})")
-        for g in p.ids:
-            if g in owner:
-                raise ValidationError(where, f"overlapping patches: grid {g} is also in {owner[g]!r}")
-            owner[g] = p.name
+        claim_grids(owner, p.name, p.ids, where)
         out[p.name] = [int(g) for g in p.ids]
     loose = [g for g in bset if g not in owner]
     if loose:

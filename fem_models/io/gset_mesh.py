@@ -21,7 +21,7 @@ from ..hardware import MaterialParams
 from ..mesh import NodeSet, StructureMesh
 from .gset import read_gset_bulk, rbe2_map, to_basic
 from .inertia import check_semidefinite
-from .matrix_route import (TRIAD_RADIUS, _constrained, _labelled, bulk_mass, check_mass, condense, gset_order, read_gset_matrices,
+from .matrix_route import (TRIAD_RADIUS, claim_grids, _constrained, _labelled, bulk_mass, check_mass, condense, gset_order, read_gset_matrices,
                            triad_map, triad_offsets)
 
 
@@ -40,10 +40,7 @@ def _patch_grids(interface, model, dependents: set) -> dict:
         dep = [g for g in p.ids if g in dependents]
         if dep:
             raise ValidationError(where, f"grid {dep[0]} is a dependent grid of an RBE2: name its independent grid")
-        for g in p.ids:
-            if g in owner:
-                raise ValidationError(where, f"overlapping patches: grid {g} is also in {owner[g]!r}")
-            owner[g] = p.name
+        claim_grids(owner, p.name, p.ids, where)
         out[p.name] = list(p.ids)
     return out
 

@@ -319,3 +319,12 @@ def bulk_mass(path) -> float | None:
             m += props.get(int(c[2]), 0.0) * size
     m += sum(num(c[4]) for c in _cards(groups, "CONM2", ""))
     return m
+
+
+def claim_grids(owner: dict, name: str, ids, where: str) -> None:
+    """Record the grids ``ids`` of patch ``name`` in ``owner`` ({grid: patch}); a grid already in
+    another patch is refused, naming it and both patches."""
+    for g in ids:
+        if g in owner:
+            raise ValidationError(where, f"overlapping patches: grid {g} is also in {owner[g]!r}")
+        owner[g] = name
